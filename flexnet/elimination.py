@@ -1,0 +1,169 @@
+"""Constraint elimination: independent coordinates, DOF and the velocity map.
+
+The constraints g(q) = 0 (one per parallelogram) are eliminated by splitting
+the coordinates into dependent ones q_D (one per independent constraint) and
+independent ones q_I.  The split is chosen once, on the constraint Jacobian
+of the undeformed mechanism G₀ = ∂g/∂q(0), by Gaussian elimination with
+column pivoting in a priority order: coordinates least wanted as independent
+are tried first as pivots.  At q = 0 a parallelogram's row holds only its
+axial coordinates, so the dependent set is a set of axial coordinates; it stays
+valid at every operating point the small-deflection model covers (the
+transverse terms of G are O(t/L)), and :func:`velocity_map` checks this.
+
+With G = [G_D  G_I] at an operating point the velocity map is
+
+    q̇ = C ż,   C = P [ I ; -G_D⁻¹ G_I ]
+
+(the coordinate-partition formula of sympy.physics.mechanics' Linearizer).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ModelError
+from .kinematics import Assembly
+
+__all__ = ["Elimination", "select_independent", "velocity_map", "PIVOT_TOLERANCE", "SINGULAR_CONDITION"]
+
+#: Relative size below which an entry of the reduced G₀ counts as zero.  G₀'s
+#: entries are direction cosines (|d| = 1), so roundoff is ~1e-16; 1e-9 also
+#: treats slightly skewed directions as independent when they are.
+PIVOT_TOLERANCE = 1e-9
+#: Condition number of G_D above which the velocity map is refused.
+SINGULAR_CONDITION = 1e10
+
+
+@dataclass
+class Elimination:
+    """Result of choosing independent coordinates.
+
+    Attributes
+    ----------
+    coordinates
+        All coordinates (``STAGE.x``/``STAGE.y``).
+    constraints
+        Name of the element owning each scalar constraint.
+    rank
+        Rank of the constraint Jacobian.
+    dof
+        Degrees of freedom: coordinates - rank.
+    independent, dependent
+        Coordinate names, in the order used for M and K (independent) and
+        for G_D (dependent).
+    notes
+        Human-readable remarks (e.g. preferred coordinates that could not be kept).
+    """
+
+    coordinates: list[str]
+    constraints: list[str]
+    rank: int
+    independent: list[str]
+    dependent: list[str]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def dof(self) -> int:
+        return len(self.coordinates) - self.rank
+
+
+def _independence_priority(assembly: Assembly) -> list[str]:
+    """Coordinates ordered from most wanted independent to least wanted.
+
+    Order: the user's ``independent`` list; coordinates of outputs, inputs and
+    prescribed displacements (the motion coordinates a designer reads); then
+    heavier stages first; then declaration order.
+    """
+    data = assembly.data
+    wanted: list[str] = [c for c in data.preferred_independent if c in assembly.index]
+    for channel in [*data.outputs.values(), *data.inputs.values()]:
+        wanted += [c for c, v in zip(assembly.coordinates, assembly.force_vector(channel)) if v]
+    wanted += [p.coordinate for p in data.prescribed]
+    by_mass = sorted(
+        assembly.coordinates,
+        key=lambda c: (-data.stages[c.rpartition(".")[0]].mass, assembly.index[c]),
+    )
+    return list(dict.fromkeys([*wanted, *by_mass]))
+
+
+def select_independent(assembly: Assembly) -> Elimination:
+    """Choose dependent and independent coordinates from G₀.
+
+    Raises
+    ------
+    ModelError
+        If the constraints are redundant or conflicting (G₀ rank-deficient),
+        naming the elements involved, or if no DOF remain.
+    """
+    G0 = assembly.constraint_jacobian(np.zeros(assembly.n))
+    m, n = G0.shape
+    priority = _independence_priority(assembly)
+    order = [assembly.index[c] for c in reversed(priority)]  # least wanted independent first
+    reduced = G0.copy()
+    combination = np.eye(m)  # rows of `reduced` as combinations of the rows of G0
+    free_rows = list(range(m))
+    dependent: list[int] = []
+    scale = max(float(np.abs(G0).max(initial=0.0)), 1.0)
+    for j in order:
+        if not free_rows:
+            break
+        column = np.abs(reduced[free_rows, j])
+        best = int(np.argmax(column))
+        if column[best] <= PIVOT_TOLERANCE * scale:
+            continue
+        row = free_rows.pop(best)
+        factors = reduced[:, j] / reduced[row, j]
+        factors[row] = 0.0
+        reduced -= np.outer(factors, reduced[row])
+        combination -= np.outer(factors, combination[row])
+        dependent.append(j)
+    names = assembly.constraint_names()
+    if free_rows:
+        involved = sorted({names[k] for r in free_rows for k in np.flatnonzero(np.abs(combination[r]) > 1e-9)})
+        raise ModelError(
+            "redundant or conflicting constraints: the arc-length relations of "
+            f"{', '.join(involved)} are not independent (a stage is over-constrained)",
+            file=assembly.data.file,
+        )
+    dependent_names = [assembly.coordinates[j] for j in sorted(dependent)]
+    independent = [c for c in assembly.coordinates if c not in set(dependent_names)]
+    if not independent:
+        raise ModelError("the mechanism has no degree of freedom: every coordinate is constrained", file=assembly.data.file)
+    notes = []
+    refused = [c for c in assembly.data.preferred_independent if c in dependent_names]
+    if refused:
+        notes.append(
+            f"could not keep {', '.join(refused)} independent: together with the other choices "
+            "they would leave a flexure's axial coordinate undetermined; chose "
+            f"{', '.join(independent)}"
+        )
+    return Elimination(assembly.coordinates, names, len(dependent), independent, dependent_names, notes)
+
+
+def velocity_map(assembly: Assembly, elimination: Elimination, q: np.ndarray) -> np.ndarray:
+    """C (coordinates × independent) with q̇ = C ż at the configuration ``q``.
+
+    Raises
+    ------
+    ModelError
+        If G_D is singular or ill-conditioned at ``q`` (the chosen split is not
+        valid there).
+    """
+    G = assembly.constraint_jacobian(q)
+    dep = [assembly.index[c] for c in elimination.dependent]
+    ind = [assembly.index[c] for c in elimination.independent]
+    C = np.zeros((assembly.n, len(ind)))
+    C[ind, np.arange(len(ind))] = 1.0
+    if dep:
+        G_D = G[:, dep]
+        condition = np.linalg.cond(G_D)
+        if not condition < SINGULAR_CONDITION:
+            raise ModelError(
+                f"the dependent coordinates {', '.join(elimination.dependent)} cannot be solved for at this "
+                f"operating point (cond(G_D) = {condition:.2g}); the deflection is outside the model's range",
+                file=assembly.data.file,
+            )
+        C[dep] = -np.linalg.solve(G_D, G[:, ind])
+    return C

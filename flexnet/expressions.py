@@ -1,0 +1,232 @@
+"""Safe arithmetic over named parameters, and quantities with units.
+
+Numeric fields of a mechanism file may be numbers, arithmetic expressions
+over parameters (``"0.018*(1+dm23)"``), or quantities with units
+(``"47.5 mm"``, converted to SI with pint).  Expressions are parsed with
+:mod:`ast` and evaluated by walking a whitelist of node types: ``+ - * / **``,
+parentheses, unary minus, the constant ``pi`` and the function ``sqrt``.
+Nothing is ever passed to :func:`eval`.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+import re
+from collections.abc import Mapping
+from functools import lru_cache
+
+__all__ = [
+    "ExpressionError",
+    "MAX_MAGNITUDE",
+    "evaluate",
+    "names_in",
+    "parse",
+]
+
+#: Largest magnitude accepted for any evaluated number (SI units).  Nothing in
+#: a flexure mechanism comes near it; reaching it signals a typo or an attack.
+MAX_MAGNITUDE = 1e30
+#: Longest expression accepted, in characters.
+MAX_LENGTH = 500
+
+_BINARY = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+}
+_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_FUNCTIONS = {"sqrt": math.sqrt}
+_CONSTANTS = {"pi": math.pi}
+
+# "<number> <unit>" such as "47.5 mm", "6.9e10 Pa", "4.4 kN/m".
+_QUANTITY = re.compile(
+    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z\u00b5\u03bc][\w/*^ .\u00b5\u03bc-]*)\s*$"
+)
+
+
+class ExpressionError(ValueError):
+    """An expression is malformed, uses something outside the whitelist,
+    names an unknown parameter, or evaluates to a non-physical value."""
+
+
+def _check_node(node: ast.AST) -> None:
+    """Raise ExpressionError unless every node of the tree is whitelisted."""
+    for sub in ast.walk(node):
+        if isinstance(sub, (ast.Expression, ast.Load)):
+            continue
+        if isinstance(sub, ast.BinOp) and type(sub.op) in _BINARY:
+            continue
+        if isinstance(sub, ast.UnaryOp) and type(sub.op) in _UNARY:
+            continue
+        if isinstance(sub, tuple(_BINARY)) or isinstance(sub, tuple(_UNARY)):
+            continue
+        if isinstance(sub, ast.Constant):
+            if isinstance(sub.value, bool) or not isinstance(sub.value, (int, float)):
+                raise ExpressionError(f"only numbers are allowed, not {sub.value!r}")
+            continue
+        if isinstance(sub, ast.Name):
+            continue
+        if isinstance(sub, ast.Call):
+            if not (isinstance(sub.func, ast.Name) and sub.func.id in _FUNCTIONS):
+                raise ExpressionError("only sqrt(...) may be called")
+            if len(sub.args) != 1 or sub.keywords:
+                raise ExpressionError("sqrt takes exactly one argument")
+            continue
+        raise ExpressionError(
+            f"`{ast.unparse(sub) if hasattr(ast, 'unparse') else type(sub).__name__}` is not allowed "
+            "(use numbers, parameter names, + - * / **, parentheses, pi and sqrt)"
+        )
+
+
+@lru_cache(maxsize=4096)
+def parse(text: str) -> ast.Expression:
+    """Parse and whitelist-check an expression.
+
+    Raises
+    ------
+    ExpressionError
+        On a syntax error or a construct outside the whitelist.
+    """
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_LENGTH} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(f"cannot parse `{text}`: {exc.msg}") from None
+    _check_node(tree)
+    return tree
+
+
+def names_in(text: str | float | int) -> set[str]:
+    """Parameter names an expression refers to (empty for numbers and quantities)."""
+    if not isinstance(text, str) or _QUANTITY.match(text):
+        return set()
+    tree = parse(text)
+    called = {
+        n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+    }
+    return {
+        n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called
+    } - set(_CONSTANTS)
+
+
+def _finite(value: float) -> float:
+    if not math.isfinite(value):
+        raise ExpressionError("the value is not finite")
+    if abs(value) > MAX_MAGNITUDE:
+        raise ExpressionError(f"the value {value:.3g} is too large to be physical")
+    return value
+
+
+def _eval(node: ast.AST, names: Mapping[str, float]) -> float:
+    if isinstance(node, ast.Expression):
+        return _eval(node.body, names)
+    if isinstance(node, ast.Constant):
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        if node.id in names:
+            return float(names[node.id])
+        if node.id in _CONSTANTS:
+            return _CONSTANTS[node.id]
+        known = ", ".join(sorted(names)) or "none declared"
+        raise ExpressionError(f"unknown name `{node.id}` (parameters: {known})")
+    if isinstance(node, ast.UnaryOp):
+        return _UNARY[type(node.op)](_eval(node.operand, names))
+    if isinstance(node, ast.BinOp):
+        left, right = _eval(node.left, names), _eval(node.right, names)
+        try:
+            return _finite(_BINARY[type(node.op)](left, right))
+        except ZeroDivisionError:
+            raise ExpressionError("division by zero") from None
+        except OverflowError:
+            raise ExpressionError("the value is too large to be physical") from None
+        except TypeError:  # complex result of a negative base to a fractional power
+            raise ExpressionError("the value is not a real number") from None
+    if isinstance(node, ast.Call):
+        arg = _eval(node.args[0], names)
+        try:
+            return _FUNCTIONS[node.func.id](arg)
+        except ValueError:
+            raise ExpressionError(f"sqrt of a negative number ({arg:g})") from None
+    raise ExpressionError(f"unsupported expression node {type(node).__name__}")
+
+
+def _quantity(number: str, unit: str, expected: str | None) -> float:
+    """Convert ``number unit`` to SI with pint, checking its dimension."""
+    try:
+        import pint
+    except ImportError:  # pragma: no cover - pint is a dependency
+        raise ExpressionError("quantities with units need the `pint` package") from None
+    registry = _registry()
+    try:
+        quantity = registry.Quantity(float(number), registry.parse_units(unit.strip()))
+    except Exception as exc:  # pint raises many types for unknown units
+        raise ExpressionError(f"unknown unit `{unit.strip()}` ({type(exc).__name__})") from None
+    if expected is not None:
+        target = registry.parse_units(expected) if expected else registry.dimensionless
+        if quantity.dimensionality != registry.Quantity(1, target).dimensionality:
+            raise ExpressionError(
+                f"`{number} {unit.strip()}` has dimension {quantity.dimensionality}, "
+                f"expected {expected or 'a dimensionless number'}"
+            )
+    del pint
+    return float(quantity.to_base_units().magnitude)
+
+
+@lru_cache(maxsize=1)
+def _registry():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def evaluate(
+    value: str | float | int, names: Mapping[str, float] | None = None, unit: str | None = None
+) -> float:
+    """Evaluate a number, an expression over ``names`` or a quantity, in SI.
+
+    Parameters
+    ----------
+    value
+        A number, an expression such as ``"24*E/(1-nu**2)*I/L**3"`` or a
+        quantity such as ``"47.5 mm"``.
+    names
+        Parameter values [SI] the expression may refer to.
+    unit
+        The SI unit the field expects (``"kg"``, ``"m"``, ``"N/m"``); a
+        quantity with another dimension is rejected.  ``None`` skips the check.
+
+    Returns
+    -------
+    float
+        The value in SI units.
+
+    Examples
+    --------
+    >>> evaluate("0.018*(1+dm23)", {"dm23": 0.05})
+    0.0189
+    >>> evaluate("47.5 mm", unit="m")
+    0.0475
+    """
+    if isinstance(value, bool):
+        raise ExpressionError("expected a number, not a boolean")
+    if isinstance(value, (int, float)):
+        return _finite(float(value))
+    if not isinstance(value, str):
+        raise ExpressionError(f"expected a number or an expression, not {type(value).__name__}")
+    match = _QUANTITY.match(value)
+    if match and not _is_plain_expression(value):
+        return _finite(_quantity(match.group(1), match.group(2), unit))
+    return _finite(_eval(parse(value), names or {}))
+
+
+def _is_plain_expression(text: str) -> bool:
+    try:
+        parse(text)
+    except ExpressionError:
+        return False
+    return True

@@ -1,0 +1,175 @@
+"""The :class:`Mechanism`: a loaded file, ready to solve and linearize."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+
+from .elimination import Elimination, select_independent, velocity_map
+from .graph import MechanismData, build
+from .kinematics import Assembly
+from .linear import LinearModel
+from .schema import MechanismSpec, validate
+from .source import parse_yaml, read_yaml
+from .statics import OperatingPoint, solve_operating_point
+
+__all__ = ["Mechanism", "load", "loads"]
+
+
+class Mechanism:
+    """A planar flexure mechanism: stages joined by flexures.
+
+    Build one with :func:`load`.  Structure (coordinates, DOF, independent
+    coordinates, graph) is available at once; the operating point and the
+    linear model are computed on request and cached.
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> mech = flexnet.load("mechanisms/sr4dof.yaml")
+    >>> mech.dof, mech.independent
+    (4, ['1.x', '1.y', '2.y', '3.y'])
+    """
+
+    def __init__(self, data: MechanismData, spec: MechanismSpec | None = None):
+        self.data = data
+        self.spec = spec
+        self.assembly = Assembly(data)
+        self.elimination: Elimination = select_independent(self.assembly)
+
+    # --- structure -------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.data.name
+
+    @property
+    def graph(self) -> nx.MultiGraph:
+        """Stages (and ``ground``) as nodes, elements as edges (attribute ``element``)."""
+        return self.data.graph
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return self.data.parameters
+
+    @property
+    def stages(self):
+        return self.data.stages
+
+    @property
+    def elements(self):
+        return self.data.elements
+
+    @property
+    def coordinates(self) -> list[str]:
+        return self.elimination.coordinates
+
+    @property
+    def independent(self) -> list[str]:
+        return self.elimination.independent
+
+    @property
+    def n_constraints(self) -> int:
+        return self.assembly.n_constraints
+
+    @property
+    def dof(self) -> int:
+        return self.elimination.dof
+
+    @property
+    def notes(self) -> list[str]:
+        return self.elimination.notes + self.data.warnings
+
+    # --- physics ---------------------------------------------------------
+    @cached_property
+    def _operating_point(self) -> OperatingPoint:
+        return solve_operating_point(self.assembly)
+
+    def operating_point(self) -> OperatingPoint:
+        """The static equilibrium (see :mod:`flexnet.statics`)."""
+        return self._operating_point
+
+    def linearize(self, geometric_stiffness: bool | None = None) -> LinearModel:
+        """The linear model about the operating point (see :mod:`flexnet.linear`).
+
+        Parameters
+        ----------
+        geometric_stiffness
+            Include Σλ∇²g; default from the file (``geometric_stiffness``, true).
+        """
+        op = self.operating_point()
+        use_lambda = self.data.geometric_stiffness if geometric_stiffness is None else geometric_stiffness
+        C = velocity_map(self.assembly, self.elimination, op.q)
+        stiffness = self.assembly.elastic_stiffness(op.q)
+        if use_lambda:
+            stiffness = stiffness + self.assembly.constraint_hessian_sum(op.q, op.multipliers)
+        masses = self.assembly.masses()
+        M = C.T @ (masses[:, None] * C)
+        K = C.T @ stiffness @ C
+        K = 0.5 * (K + K.T)
+        inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
+        outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}
+        return LinearModel(
+            M=M,
+            K=K,
+            C=C,
+            coordinates=list(self.coordinates),
+            independent=list(self.independent),
+            inputs=inputs,
+            outputs=outputs,
+            damping=dict(self.data.damping),
+            operating_point=op,
+            name=self.name,
+        )
+
+    def with_parameters(self, **overrides: Any) -> Mechanism:
+        """A new mechanism from the same file with parameters changed."""
+        if self.spec is None:
+            raise ValueError("this mechanism was not built from a file")
+        merged = {**self._overrides, **overrides}
+        return _from_spec(self.spec, merged, {}, self.data.file)
+
+    _overrides: dict[str, Any] = {}
+
+    def __repr__(self) -> str:
+        return (
+            f"<Mechanism {self.name!r}: {len(self.stages)} stages, {len(self.elements)} elements, "
+            f"{len(self.coordinates)} coordinates, {self.dof} DOF>"
+        )
+
+
+def _from_spec(spec: MechanismSpec, overrides, lines, file) -> Mechanism:
+    mech = Mechanism(build(spec, overrides, lines, file), spec)
+    mech._overrides = dict(overrides)
+    return mech
+
+
+def load(path: str | Path, **parameters: Any) -> Mechanism:
+    """Load a mechanism file.
+
+    Parameters
+    ----------
+    path
+        YAML mechanism file.
+    **parameters
+        Values replacing the file's parameter defaults (SI numbers or expressions).
+
+    Raises
+    ------
+    flexnet.SchemaError
+        For an invalid file (every problem listed, with field paths and lines).
+    flexnet.ModelError
+        For a valid file describing a mechanism that cannot be analysed.
+    """
+    data, lines = read_yaml(path)
+    spec = validate(data, lines, str(path))
+    return _from_spec(spec, parameters, lines, str(path))
+
+
+def loads(text: str, name: str | None = None, **parameters: Any) -> Mechanism:
+    """Load a mechanism from YAML text (see :func:`load`)."""
+    data, lines = parse_yaml(text, file=name)
+    spec = validate(data, lines, name)
+    return _from_spec(spec, parameters, lines, name)

@@ -1,0 +1,326 @@
+"""The mechanism file format: pydantic models of the YAML.
+
+This module is the single definition of what a mechanism file may contain.
+Numeric fields accept a number, an arithmetic expression over ``parameters``
+or a quantity with units (see :mod:`flexnet.expressions`); they are checked
+for syntax here and evaluated when the mechanism is built
+(:mod:`flexnet.graph`).  Unknown keys are errors.
+
+A minimal file::
+
+    parameters: {L: 0.0475, k: 8826}
+    stages:
+      stage: {mass: 0.2}
+    elements:
+      - {type: parallelogram, from: ground, to: stage, direction: +y, length: L, stiffness: k}
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
+
+from .errors import Problem, SchemaError
+from .expressions import ExpressionError, parse, _QUANTITY
+from .source import line_of
+
+__all__ = [
+    "MechanismSpec",
+    "StageSpec",
+    "ParallelogramSpec",
+    "DPFMSpec",
+    "SpringSpec",
+    "BeamSpec",
+    "ChannelSpec",
+    "PrescribedSpec",
+    "LoadSpec",
+    "OperatingPointSpec",
+    "DampingSpec",
+    "validate",
+    "json_schema",
+    "GROUND",
+]
+
+#: Name of the implicit fixed stage.
+GROUND = "ground"
+
+
+def _check_expression(value: str) -> str:
+    if not _QUANTITY.match(value):
+        try:
+            parse(value)
+        except ExpressionError as exc:
+            raise ValueError(str(exc)) from None
+    return value
+
+
+def _as_name(value: Any) -> Any:
+    """Stage names may be written as bare integers in YAML (``1``)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    return value
+
+
+Expression = Annotated[str, AfterValidator(_check_expression)]
+#: A number [SI], an expression over parameters, or a quantity with units.
+Number = Union[float, Expression]
+Name = Annotated[str, BeforeValidator(_as_name), Field(min_length=1)]
+#: ``+x``, ``-x``, ``+y``, ``-y`` (``x``, ``y`` mean ``+x``, ``+y``) or a vector ``[dx, dy]``.
+Direction = Union[Literal["+x", "-x", "+y", "-y", "x", "y"], tuple[Number, Number]]
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class StageSpec(_Spec):
+    """A rigid stage that translates in the plane."""
+
+    mass: Number = Field(description="Mass [kg].")
+    fixed: list[Literal["x", "y"]] = Field(
+        default_factory=list, description="Coordinates held by a bearing or support."
+    )
+    position: tuple[Number, Number] | None = Field(
+        default=None, description="Drawing position [m]; not used by the physics."
+    )
+    label: str | None = Field(default=None, description="Text for drawings and reports.")
+
+
+class BeamSpec(_Spec):
+    """Beam geometry and material; the parallelogram's transverse stiffness is
+    ``count * 12 * E' * I / L**3`` with ``I = height * thickness**3 / 12`` and
+    the plate modulus ``E' = E / (1 - nu**2)`` (``modulus: plain`` uses E)."""
+
+    thickness: Number = Field(description="In-plane beam thickness T [m].")
+    height: Number = Field(description="Out-of-plane beam height H [m].")
+    E: Number = Field(description="Young's modulus [Pa].")
+    nu: Number = Field(default=0.0, description="Poisson's ratio [-].")
+    modulus: Literal["plate", "plain"] = Field(
+        default="plate", description="Bending modulus: plate E/(1-nu^2) (wide beams) or plain E."
+    )
+    count: int = Field(default=2, ge=1, description="Number of parallel beams.")
+
+
+class _Flexure(_Spec):
+    length: Number = Field(description="Beam length L [m].")
+    stiffness: Number | None = Field(
+        default=None, description="Transverse stiffness of the whole parallelogram [N/m]."
+    )
+    beam: BeamSpec | None = Field(default=None, description="Beam geometry, instead of stiffness.")
+
+    @model_validator(mode="after")
+    def _stiffness_or_beam(self):
+        if (self.stiffness is None) == (self.beam is None):
+            raise ValueError("give exactly one of `stiffness` or `beam`")
+        return self
+
+
+class ParallelogramSpec(_Flexure):
+    """A parallelogram flexure joining stage ``from`` to stage ``to``."""
+
+    type: Literal["parallelogram"]
+    name: Name | None = None
+    from_: Name = Field(alias="from", description="Stage at the near end of the beams.")
+    to: Name = Field(description="Stage at the far end of the beams.")
+    direction: Direction = Field(description="Unit direction of the beams from `from` to `to`.")
+
+
+class DPFMSpec(_Flexure):
+    """A double parallelogram flexure module primary → secondary → reference.
+
+    Expands to parallelograms ``NAME.ps`` (primary→secondary along
+    ``direction``) and ``NAME.sr`` (secondary→reference along its opposite).
+    """
+
+    type: Literal["dpfm"]
+    name: Name | None = None
+    primary: Name
+    secondary: Name = Field(description="The secondary stage (declared under `stages`).")
+    reference: Name
+    direction: Direction = Field(description="Unit direction of the primary→secondary beams.")
+
+
+class SpringSpec(_Spec):
+    """A linear spring along ``axis`` between stage ``from`` and stage ``to`` (default ground)."""
+
+    type: Literal["spring"]
+    name: Name | None = None
+    from_: Name = Field(alias="from")
+    to: Name = GROUND
+    axis: Direction = Field(description="Direction along which the spring acts.")
+    stiffness: Number = Field(description="Stiffness [N/m].")
+
+
+ElementSpec = Annotated[
+    Union[ParallelogramSpec, DPFMSpec, SpringSpec], Field(discriminator="type")
+]
+
+
+class ChannelSpec(_Spec):
+    """A force input or a displacement output on a stage, along ``direction``."""
+
+    stage: Name
+    direction: Direction
+
+
+class PrescribedSpec(_Spec):
+    """A prescribed displacement of one coordinate (``STAGE.x`` or ``STAGE.y``)."""
+
+    coordinate: str
+    value: Number = Field(description="Displacement [m].")
+    held_by: str | None = Field(
+        default=None,
+        description="Input name or coordinate whose force holds it (default: the coordinate itself).",
+    )
+
+
+class LoadSpec(_Spec):
+    """A constant static force on a stage."""
+
+    stage: Name
+    direction: Direction
+    force: Number = Field(description="Force [N].")
+
+
+class OperatingPointSpec(_Spec):
+    prescribed: list[PrescribedSpec] = Field(default_factory=list)
+    loads: list[LoadSpec] = Field(default_factory=list)
+
+
+class DampingSpec(_Spec):
+    """Damping for frequency responses: modal ratio or Rayleigh ``D = alpha M + beta K``."""
+
+    model: Literal["modal", "rayleigh"] = "modal"
+    ratio: Number = Field(default=1e-3, description="Modal damping ratio [-].")
+    alpha: Number = Field(default=0.0, description="Rayleigh mass coefficient [1/s].")
+    beta: Number = Field(default=0.0, description="Rayleigh stiffness coefficient [s].")
+
+
+class MechanismSpec(_Spec):
+    """A planar flexure mechanism: stages (nodes) joined by elements (edges)."""
+
+    name: str | None = None
+    description: str | None = None
+    parameters: dict[Name, Number] = Field(
+        default_factory=dict, description="Named numbers; later ones may use earlier ones."
+    )
+    stages: dict[Name, StageSpec]
+    elements: list[ElementSpec]
+    inputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
+    outputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
+    operating_point: OperatingPointSpec = Field(default_factory=OperatingPointSpec)
+    independent: list[str] = Field(
+        default_factory=list, description="Coordinates preferred as independent."
+    )
+    geometric_stiffness: bool = Field(
+        default=True, description="Include the load-stiffening term sum(lambda * Hessian(g))."
+    )
+    damping: DampingSpec = Field(default_factory=DampingSpec)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _stage_keys_as_text(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key in ("stages", "parameters", "inputs", "outputs"):
+                if isinstance(data.get(key), dict):
+                    data = {**data, key: {_as_name(k): v for k, v in data[key].items()}}
+        return data
+
+
+_TAGS = {"parallelogram", "dpfm", "spring"}
+
+
+def _path(loc: tuple[Any, ...]) -> str:
+    parts: list[str] = []
+    for i, item in enumerate(loc):
+        if i >= 2 and loc[i - 2] == "elements" and item in _TAGS:
+            continue  # discriminator tag pydantic inserts
+        if isinstance(item, str) and item.startswith(("function-", "tagged-union")):
+            continue
+        if item in ("float", "str", "constrained-str", "tuple[...]") or str(item).startswith(
+            ("literal[", "function-after", "tuple[")
+        ):
+            continue
+        parts.append("from" if item == "from_" else str(item))
+    return ".".join(parts)
+
+
+def _message(error: dict[str, Any]) -> str:
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        return "unknown key (check the spelling; see `flexnet schema`)"
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "union_tag_invalid":
+        return f"unknown element type {error.get('input', {}).get('type')!r}; expected one of {sorted(_TAGS)}"
+    if kind == "union_tag_not_found":
+        return "element needs a `type` (parallelogram, dpfm or spring)"
+    msg = error["msg"]
+    return msg.removeprefix("Value error, ")
+
+
+def validate(data: dict[str, Any], lines: dict[str, int] | None = None, file: str | None = None) -> MechanismSpec:
+    """Validate parsed YAML against the schema.
+
+    Raises
+    ------
+    SchemaError
+        Listing every problem with its field path and line.
+    """
+    try:
+        return MechanismSpec.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        seen = set()
+        for error in exc.errors():
+            path = _path(error["loc"])
+            message = _message(error)
+            if (path, message) in seen:
+                continue
+            seen.add((path, message))
+            problems.append(Problem(path, message, line_of(lines or {}, path)))
+        # A Number that is neither float nor str yields two messages; keep the clearest.
+        raise SchemaError(_merge_union_messages(problems), file=file) from None
+
+
+def _merge_union_messages(problems: list[Problem]) -> list[Problem]:
+    """A union field (number-or-expression, axis-or-vector) fails once per
+    alternative; report one message per field, the most specific one."""
+    by_path: dict[str, list[Problem]] = {}
+    for p in problems:
+        by_path.setdefault(p.path, []).append(p)
+    merged = []
+    for path, group in by_path.items():
+        specific = [p for p in group if not p.message.startswith("Input should be")]
+        if len(group) == 1 or len(specific) == 1:
+            merged.append(specific[0] if specific else group[0])
+            continue
+        if specific:
+            merged.extend(specific)
+            continue
+        text = " ".join(p.message for p in group)
+        if "tuple" in text and "'+x'" in text:
+            message = "expected +x, -x, +y, -y or a vector [dx, dy]"
+        elif "number" in text:
+            message = "expected a number, an expression or a quantity with units"
+        else:
+            message = "; ".join(p.message for p in group)
+        merged.append(Problem(path, message, group[0].line))
+    return merged
+
+
+def json_schema() -> dict[str, Any]:
+    """JSON Schema of the mechanism file format (for editors)."""
+    schema = MechanismSpec.model_json_schema(by_alias=True)
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "flexnet mechanism"
+    return schema

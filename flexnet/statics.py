@@ -1,0 +1,163 @@
+"""The nonlinear operating point: static equilibrium with the constraints
+kept nonlinear.
+
+Unknowns: all coordinates q [m], the constraint forces λ [N] (one per
+parallelogram: its axial force, tension positive) and the holding forces F [N]
+of the prescribed displacements.  Equations (stationarity of
+V(q) - fᵀq + λᵀg(q) with the prescriptions enforced):
+
+    ∇V(q) - f_loads - Σ_p F_p h_p + G(q)ᵀ λ = 0      (force balance)
+    g(q) = 0                                         (arc-length relations)
+    q_p - value_p = 0                                (prescribed displacements)
+
+with h_p the unit force pattern holding prescription p.  Solved by
+:func:`scipy.optimize.root` with the analytic Jacobian
+
+    [[∇²V + Σλᵢ∇²gᵢ,  Gᵀ,  -H],
+     [G,              0,    0],
+     [E_pᵀ,           0,    0]],
+
+stepping the prescriptions and loads up from zero when a direct solve fails.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import root
+
+from .elements import Parallelogram
+from .errors import ConvergenceError
+from .kinematics import Assembly
+
+__all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "RESIDUAL_TOLERANCE"]
+
+#: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned).
+VALIDITY_LIMIT = 0.10
+#: Accepted residual, relative: forces against the largest force scale, constraints against L.
+RESIDUAL_TOLERANCE = 1e-9
+
+
+@dataclass
+class OperatingPoint:
+    """A static equilibrium.
+
+    Attributes
+    ----------
+    q
+        All coordinates [m], in ``coordinates`` order.
+    coordinates
+        Coordinate names.
+    multipliers
+        Constraint forces λ [N], one per constraint (axial force, tension positive).
+    holding_forces
+        Force [N] that holds each prescribed coordinate, by coordinate name.
+    deflections
+        Transverse deflection t = n·r [m] of each parallelogram.
+    axial_forces
+        λ [N] by parallelogram name.
+    residual
+        Largest scaled residual of the solved equations.
+    warnings
+        Remarks such as deflections beyond the model's validity.
+    """
+
+    q: np.ndarray
+    coordinates: list[str]
+    multipliers: np.ndarray
+    holding_forces: dict[str, float]
+    deflections: dict[str, float]
+    axial_forces: dict[str, float]
+    residual: float
+    iterations: int
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def displacements(self) -> dict[str, float]:
+        """Coordinate name → displacement [m]."""
+        return dict(zip(self.coordinates, map(float, self.q)))
+
+
+def _system(assembly: Assembly, targets, patterns, loads, selector):
+    n, m, p = assembly.n, assembly.n_constraints, len(targets)
+
+    def fun(z, scale):
+        q, lam, F = z[:n], z[n : n + m], z[n + m :]
+        G = assembly.constraint_jacobian(q)
+        force = assembly.energy_gradient(q) - scale * loads - patterns.T @ F + G.T @ lam
+        residual = np.concatenate([force, assembly.constraints(q), selector @ q - scale * targets])
+        J = np.zeros((n + m + p, n + m + p))
+        J[:n, :n] = assembly.elastic_stiffness(q) + assembly.constraint_hessian_sum(q, lam)
+        J[:n, n : n + m] = G.T
+        J[:n, n + m :] = -patterns.T
+        J[n : n + m, :n] = G
+        J[n + m :, :n] = selector
+        return residual, J
+
+    return fun
+
+
+def solve_operating_point(assembly: Assembly) -> OperatingPoint:
+    """Solve the static equilibrium of the mechanism's operating point.
+
+    Raises
+    ------
+    ConvergenceError
+        If no equilibrium is found (not reachable, or the mechanism is not held).
+    """
+    data = assembly.data
+    n, m = assembly.n, assembly.n_constraints
+    selector = np.zeros((len(data.prescribed), n))
+    for k, p in enumerate(data.prescribed):
+        selector[k, assembly.index[p.coordinate]] = 1.0
+    targets = np.array([p.value for p in data.prescribed])
+    patterns = np.array([assembly.force_vector(p.holder) for p in data.prescribed]).reshape(-1, n)
+    loads = sum((assembly.force_vector(c) for c in data.loads), np.zeros(n))
+    fun = _system(assembly, targets, patterns, loads, selector)
+    lengths = [e.length for e in assembly.constrained if isinstance(e, Parallelogram)] or [1.0]
+    force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
+
+    def scaled_residual(z):
+        r, _ = fun(z, 1.0)
+        force = np.abs(r[:n]).max(initial=0) / force_scale
+        geometric = np.abs(r[n:]).max(initial=0) / min(lengths)
+        return max(force, geometric)
+
+    z = np.zeros(n + m + len(targets))
+    iterations = 0
+    for steps in (1, 4, 16, 64):
+        z = np.zeros_like(z)
+        ok = True
+        for s in np.linspace(0, 1, steps + 1)[1:]:
+            sol = root(lambda v: fun(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            iterations += int(sol.nfev)
+            if not np.all(np.isfinite(sol.x)):
+                ok = False
+                break
+            z = sol.x
+        if ok and scaled_residual(z) < RESIDUAL_TOLERANCE:
+            break
+    residual = scaled_residual(z)
+    if not residual < RESIDUAL_TOLERANCE:
+        raise ConvergenceError(
+            "no static equilibrium found for the operating point "
+            f"(scaled residual {residual:.2g} after load stepping); the prescribed displacement may be "
+            "unreachable, or a coordinate is not held by any stiffness",
+            file=data.file,
+        )
+    q, lam, F = z[:n], z[n : n + m], z[n + m :]
+    deflections, axial = {}, {}
+    warnings: list[str] = []
+    for e in assembly.constrained:
+        if isinstance(e, Parallelogram):
+            t = e.transverse_deflection(assembly.relative(q, e))
+            deflections[e.name] = t
+            axial[e.name] = float(lam[assembly.constraint_rows[e.name]][0])
+            if abs(t) > VALIDITY_LIMIT * e.length:
+                warnings.append(
+                    f"flexure {e.name} deflects {abs(t) / e.length:.1%} of its length; the 3/5 "
+                    f"arc-length law loses accuracy above {VALIDITY_LIMIT:.0%}"
+                )
+    holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
+    return OperatingPoint(q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings)
