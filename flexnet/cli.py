@@ -20,7 +20,9 @@ from .errors import FlexnetError
 
 __all__ = ["main", "command", "load_from_args", "emit"]
 
-_COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int | None], str]] = {}
+_COMMANDS: dict[
+    str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int | None], str]
+] = {}
 
 
 def command(name: str, help: str):
@@ -59,13 +61,19 @@ def parse_assignments(items: Sequence[str] | None, flag: str = "--set") -> dict[
     return out
 
 
-def add_common(parser: argparse.ArgumentParser, file: bool = True, json_flag: bool = True, setters: bool = True) -> None:
+def add_common(
+    parser: argparse.ArgumentParser, file: bool = True, json_flag: bool = True, setters: bool = True
+) -> None:
     """FILE, --set, --json."""
     if file:
         parser.add_argument("file", metavar="FILE", help="mechanism YAML file")
     if setters:
         parser.add_argument(
-            "--set", dest="set", action="append", metavar="NAME=VALUE", default=[],
+            "--set",
+            dest="set",
+            action="append",
+            metavar="NAME=VALUE",
+            default=[],
             help="override a parameter (repeatable); VALUE is SI or an expression",
         )
     if json_flag:
@@ -118,7 +126,9 @@ def matrix_text(name: str, matrix: np.ndarray, labels: Sequence[str], unit: str)
     """A labelled matrix as aligned text."""
     width = max(12, *(len(label) + 1 for label in labels))
     head = f"{name} [{unit}]\n" + " " * width + "".join(f"{label:>{width}}" for label in labels)
-    rows = [f"{label:<{width}}" + "".join(f"{v:>{width}.6g}" for v in row) for label, row in zip(labels, matrix)]
+    rows = [
+        f"{label:<{width}}" + "".join(f"{v:>{width}.6g}" for v in row) for label, row in zip(labels, matrix)
+    ]
     return "\n".join([head, *rows])
 
 

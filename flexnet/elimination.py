@@ -121,7 +121,9 @@ def select_independent(assembly: Assembly) -> Elimination:
         dependent.append(j)
     names = assembly.constraint_names()
     if free_rows:
-        involved = sorted({names[k] for r in free_rows for k in np.flatnonzero(np.abs(combination[r]) > 1e-9)})
+        involved = sorted(
+            {names[k] for r in free_rows for k in np.flatnonzero(np.abs(combination[r]) > 1e-9)}
+        )
         raise ModelError(
             "redundant or conflicting constraints: the arc-length relations of "
             f"{', '.join(involved)} are not independent (a stage is over-constrained)",
@@ -130,7 +132,9 @@ def select_independent(assembly: Assembly) -> Elimination:
     dependent_names = [assembly.coordinates[j] for j in sorted(dependent)]
     independent = [c for c in assembly.coordinates if c not in set(dependent_names)]
     if not independent:
-        raise ModelError("the mechanism has no degree of freedom: every coordinate is constrained", file=assembly.data.file)
+        raise ModelError(
+            "the mechanism has no degree of freedom: every coordinate is constrained", file=assembly.data.file
+        )
     notes = []
     refused = [c for c in assembly.data.preferred_independent if c in dependent_names]
     if refused:

@@ -106,12 +106,8 @@ def names_in(text: str | float | int) -> set[str]:
     if not isinstance(text, str) or _QUANTITY.match(text):
         return set()
     tree = parse(text)
-    called = {
-        n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
-    }
-    return {
-        n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called
-    } - set(_CONSTANTS)
+    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+    return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called} - set(_CONSTANTS)
 
 
 def _finite(value: float) -> float:

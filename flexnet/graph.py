@@ -27,7 +27,14 @@ from .source import line_of
 __all__ = ["Stage", "Channel", "Prescription", "MechanismData", "build", "AXES", "coordinate_name"]
 
 AXES = ("x", "y")
-_NAMED_DIRECTIONS = {"+x": (1.0, 0.0), "x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "y": (0.0, 1.0), "-y": (0.0, -1.0)}
+_NAMED_DIRECTIONS = {
+    "+x": (1.0, 0.0),
+    "x": (1.0, 0.0),
+    "-x": (-1.0, 0.0),
+    "+y": (0.0, 1.0),
+    "y": (0.0, 1.0),
+    "-y": (0.0, -1.0),
+}
 
 
 def coordinate_name(stage: str, axis: str) -> str:
@@ -137,7 +144,9 @@ def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: 
     undeclared = sorted(set(overrides) - set(spec.parameters))
     for name in undeclared:
         declared = ", ".join(sorted(spec.parameters)) or "none"
-        res.problems.append(Problem(f"parameters.{name}", f"cannot set `{name}`: no such parameter (declared: {declared})"))
+        res.problems.append(
+            Problem(f"parameters.{name}", f"cannot set `{name}`: no such parameter (declared: {declared})")
+        )
     raw = {**spec.parameters, **{k: v for k, v in overrides.items() if k in spec.parameters}}
     pending = dict(raw)
     while pending:
@@ -146,7 +155,11 @@ def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: 
             for n, v in pending.items():
                 missing = sorted(_names(v, res, f"parameters.{n}") - set(res.names))
                 unknown = [m for m in missing if m not in raw]
-                why = f"unknown name `{unknown[0]}`" if unknown else f"circular definition through {', '.join(missing)}"
+                why = (
+                    f"unknown name `{unknown[0]}`"
+                    if unknown
+                    else f"circular definition through {', '.join(missing)}"
+                )
                 res.problem(f"parameters.{n}", why)
             return
         for n in ready:
@@ -216,7 +229,9 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> list[Element]:
     return elements
 
 
-def _channel(name: str, stage: str, direction: Any, path: str, spec: MechanismSpec, res: _Resolver) -> Channel:
+def _channel(
+    name: str, stage: str, direction: Any, path: str, spec: MechanismSpec, res: _Resolver
+) -> Channel:
     res.stage(stage, f"{path}.stage", spec.stages, allow_ground=False)
     return Channel(name, stage, res.direction(direction, f"{path}.direction"))
 
@@ -319,7 +334,9 @@ def build(
     stages = _stages(spec, res)
     elements = _elements(spec, res)
     inputs = {n: _channel(n, c.stage, c.direction, f"inputs.{n}", spec, res) for n, c in spec.inputs.items()}
-    outputs = {n: _channel(n, c.stage, c.direction, f"outputs.{n}", spec, res) for n, c in spec.outputs.items()}
+    outputs = {
+        n: _channel(n, c.stage, c.direction, f"outputs.{n}", spec, res) for n, c in spec.outputs.items()
+    }
     prescribed, loads = _operating_point(spec, inputs, res)
     for i, c in enumerate(spec.independent):
         _coordinate_channel(c, f"independent.{i}", spec, res)

@@ -46,7 +46,9 @@ class Assembly:
         self.index = {c: i for i, c in enumerate(self.coordinates)}
         self.elements: list[Element] = list(data.elements)
         self.constrained = [e for e in self.elements if e.n_constraints]
-        self._ends = {e.name: _Ends(self._stage_indices(e.a), self._stage_indices(e.b)) for e in self.elements}
+        self._ends = {
+            e.name: _Ends(self._stage_indices(e.a), self._stage_indices(e.b)) for e in self.elements
+        }
         rows, start = {}, 0
         for e in self.constrained:
             rows[e.name] = slice(start, start + e.n_constraints)
@@ -101,7 +103,9 @@ class Assembly:
         """G = ∂g/∂q, shape (constraints, coordinates)."""
         G = np.zeros((self.n_constraints, self.n))
         for e in self.constrained:
-            self._scatter_vector(G[self.constraint_rows[e.name]], e, e.constraint_jacobian(self.relative(q, e)))
+            self._scatter_vector(
+                G[self.constraint_rows[e.name]], e, e.constraint_jacobian(self.relative(q, e))
+            )
         return G
 
     def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray) -> np.ndarray:

@@ -45,7 +45,9 @@ class LinearModel:
     independent: list[str]
     inputs: dict[str, np.ndarray]
     outputs: dict[str, np.ndarray]
-    damping: dict = field(default_factory=lambda: {"model": "modal", "ratio": 1e-3, "alpha": 0.0, "beta": 0.0})
+    damping: dict = field(
+        default_factory=lambda: {"model": "modal", "ratio": 1e-3, "alpha": 0.0, "beta": 0.0}
+    )
     operating_point: object | None = None
     name: str = "mechanism"
 
@@ -84,8 +86,16 @@ class LinearModel:
 
     def state_matrices(self, inputs=None, outputs=None, ratio: float | None = None):
         """(A, B, C, D) of x = [z, ż]: A = [[0, I], [-M⁻¹K, -M⁻¹D]], B = [0; M⁻¹Q], C = [c, 0]."""
-        inputs = list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
-        outputs = list(self.outputs) if outputs is None else [outputs] if isinstance(outputs, str) else list(outputs)
+        inputs = (
+            list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
+        )
+        outputs = (
+            list(self.outputs)
+            if outputs is None
+            else [outputs]
+            if isinstance(outputs, str)
+            else list(outputs)
+        )
         n = self.dof
         Minv = np.linalg.inv(self.M)
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ self.K, -Minv @ self.damping_matrix(ratio)]])
@@ -107,8 +117,16 @@ class LinearModel:
             import control
         except ImportError:
             raise ImportError("python-control is not installed: pip install 'flexnet[control]'") from None
-        inputs = list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
-        outputs = list(self.outputs) if outputs is None else [outputs] if isinstance(outputs, str) else list(outputs)
+        inputs = (
+            list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
+        )
+        outputs = (
+            list(self.outputs)
+            if outputs is None
+            else [outputs]
+            if isinstance(outputs, str)
+            else list(outputs)
+        )
         A, B, C, D = self.state_matrices(inputs, outputs, ratio)
         states = [f"{c}" for c in self.independent] + [f"{c}.dot" for c in self.independent]
         return control.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=states, name=self.name)

@@ -30,7 +30,7 @@ from pydantic import (
 )
 
 from .errors import Problem, SchemaError
-from .expressions import ExpressionError, parse, _QUANTITY
+from .expressions import _QUANTITY, ExpressionError, parse
 from .source import line_of
 
 __all__ = [
@@ -160,9 +160,7 @@ class SpringSpec(_Spec):
     stiffness: Number = Field(description="Stiffness [N/m].")
 
 
-ElementSpec = Annotated[
-    Union[ParallelogramSpec, DPFMSpec, SpringSpec], Field(discriminator="type")
-]
+ElementSpec = Annotated[Union[ParallelogramSpec, DPFMSpec, SpringSpec], Field(discriminator="type")]
 
 
 class ChannelSpec(_Spec):
@@ -218,9 +216,7 @@ class MechanismSpec(_Spec):
     inputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
     outputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
     operating_point: OperatingPointSpec = Field(default_factory=OperatingPointSpec)
-    independent: list[str] = Field(
-        default_factory=list, description="Coordinates preferred as independent."
-    )
+    independent: list[str] = Field(default_factory=list, description="Coordinates preferred as independent.")
     geometric_stiffness: bool = Field(
         default=True, description="Include the load-stiffening term sum(lambda * Hessian(g))."
     )
@@ -268,7 +264,9 @@ def _message(error: dict[str, Any]) -> str:
     return msg.removeprefix("Value error, ")
 
 
-def validate(data: dict[str, Any], lines: dict[str, int] | None = None, file: str | None = None) -> MechanismSpec:
+def validate(
+    data: dict[str, Any], lines: dict[str, int] | None = None, file: str | None = None
+) -> MechanismSpec:
     """Validate parsed YAML against the schema.
 
     Raises

@@ -72,7 +72,9 @@ def parse_yaml(text: str, file: str | None = None) -> tuple[dict[str, Any], dict
         raise SchemaError([Problem("", f"malformed YAML: {reason}", line)], file=file) from None
     if not isinstance(data, dict):
         kind = type(data).__name__ if data is not None else "nothing"
-        raise SchemaError([Problem("", f"expected a mapping of sections at the top, found {kind}", 1)], file=file)
+        raise SchemaError(
+            [Problem("", f"expected a mapping of sections at the top, found {kind}", 1)], file=file
+        )
     lines: dict[str, int] = {}
     _index_lines(node, "", lines)
     return data, lines

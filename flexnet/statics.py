@@ -130,7 +130,7 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
         z = np.zeros_like(z)
         ok = True
         for s in np.linspace(0, 1, steps + 1)[1:]:
-            sol = root(lambda v: fun(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            sol = root(lambda v, s=s: fun(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
             iterations += int(sol.nfev)
             if not np.all(np.isfinite(sol.x)):
                 ok = False
@@ -160,4 +160,6 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
                     f"arc-length law loses accuracy above {VALIDITY_LIMIT:.0%}"
                 )
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
-    return OperatingPoint(q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings)
+    return OperatingPoint(
+        q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings
+    )

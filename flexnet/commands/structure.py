@@ -41,7 +41,9 @@ def _info_text(mech) -> str:
         extra = f" dir {row.get('direction', row.get('axis'))}"
         if "length_m" in row:
             extra += f" L {row['length_m'] * 1e3:.4g} mm"
-        lines.append(f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']}{extra} k {row['stiffness_n_per_m']:.6g} N/m")
+        lines.append(
+            f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']}{extra} k {row['stiffness_n_per_m']:.6g} N/m"
+        )
     lines.append(f"coordinates ({len(mech.coordinates)}): {' '.join(mech.coordinates)}")
     lines.append(f"constraints: {mech.n_constraints} (rank {mech.elimination.rank})")
     lines.append(f"DOF: {mech.dof}")
@@ -95,7 +97,8 @@ def _matrices_text(mech, model) -> str:
 def _matrices(parser):
     add_common(parser)
     parser.add_argument(
-        "--no-geometric-stiffness", action="store_true",
+        "--no-geometric-stiffness",
+        action="store_true",
         help="leave out the load-stiffening term (the paper's linearize-at-the-onset model)",
     )
 
@@ -117,7 +120,13 @@ def _matrices(parser):
             "holding_forces": op.holding_forces,
             "deflections": op.deflections,
             "axial_forces": op.axial_forces,
-            "units": {"M": "kg", "K": "N/m", "operating_point": "m", "holding_forces": "N", "axial_forces": "N"},
+            "units": {
+                "M": "kg",
+                "K": "N/m",
+                "operating_point": "m",
+                "holding_forces": "N",
+                "axial_forces": "N",
+            },
         }
         emit(args, data, lambda: _matrices_text(mech, model))
 
@@ -137,7 +146,10 @@ def _check(parser):
                 emit(args, {"valid": False, "problems": [vars(p) for p in exc.problems]}, str)
             else:
                 print("\n".join(problems), file=sys.stderr)
-                print(f"flexnet: {len(problems)} problem{'s' if len(problems) > 1 else ''} in {args.file}", file=sys.stderr)
+                print(
+                    f"flexnet: {len(problems)} problem{'s' if len(problems) > 1 else ''} in {args.file}",
+                    file=sys.stderr,
+                )
             return 2
         emit(
             args,

@@ -1,0 +1,577 @@
+"""Dynamics analysis of a :class:`~flexnet.linear.LinearModel`: modes, modal
+residues, frequency response, transfer-function zeros and their classes, the
+discriminant of eq. (8), and the phase drop CNMP zeros cause.
+
+Zeros are never computed through polynomial coefficients.  For a SISO
+channel (input vector Q, output row c) the zeros are the finite generalized
+eigenvalues of the structured pencil
+
+    [[A - z E,  Q],
+     [cᵀ,       0]]                         (A = K, E = -M, z = u = s²: undamped)
+                                             (A = state matrix, E = I, z = s: damped)
+
+which :func:`pencil_zeros` first deflates exactly to the (n-1)×(n-1) pencil
+N_Qᵀ (A - z E) N_c with orthonormal bases N_Q ⟂ Q and N_c ⟂ c: a zero is a z
+for which some v ⟂ c has (A - zE) v ∥ Q.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import linalg
+
+from .errors import ModelError
+from .linear import LinearModel
+
+__all__ = [
+    "Modes",
+    "ChannelZeros",
+    "FrequencyResponse",
+    "modes",
+    "residues",
+    "pencil_zeros",
+    "zeros",
+    "damped_zeros",
+    "classify_u",
+    "cubic_discriminant",
+    "discriminant",
+    "frequency_response",
+    "measured_phase_drop",
+    "ZERO_CLASSES",
+    "REAL_TOLERANCE",
+    "CANCELLATION_TOLERANCE",
+]
+
+ZERO_CLASSES = ("MMP", "RMP", "RNMP", "CMP", "CNMP")
+
+#: Relative imaginary part |Im u|/|u| below which a pair of zeros in u = s² is
+#: real.  A double real root of a pencil perturbed by roundoff ε·‖pencil‖
+#: splits by O(√ε) ≈ 1.5e-8, so complex pairs closer to the real axis than
+#: ~10√ε cannot be told from a double real root: they are "indeterminate".
+REAL_TOLERANCE = 10 * math.sqrt(np.finfo(float).eps)
+#: A mode whose residue is below this fraction of the largest residue is
+#: treated as cancelled (uncontrollable or unobservable).  Exactly cancelled
+#: modes come out at roundoff (~1e-15); physical couplings stay above 1e-9
+#: down to operating points of ~1e-5 L.
+CANCELLATION_TOLERANCE = 1e-9
+#: Relative eigenvalue gap below which modes form one repeated eigenvalue.
+CLUSTER_TOLERANCE = 1e-8
+#: |β|/|α| of a pencil eigenvalue below this (scaled) means an infinite one.
+INFINITE_TOLERANCE = 1e-11
+
+
+# --------------------------------------------------------------------- modes
+@dataclass
+class Modes:
+    """Natural frequencies and mode shapes.
+
+    Attributes
+    ----------
+    frequencies_hz
+        Natural frequencies f = ω/2π [Hz], ascending.
+    omega
+        ω [rad/s].
+    shapes
+        Mass-normalized shapes (ΦᵀMΦ = I), columns over ``independent`` [1/√kg].
+    shapes_unit
+        Unit-norm shapes, largest-magnitude component positive.
+    shapes_physical
+        ``C @ shapes_unit``: every coordinate's motion in each unit mode [-].
+    """
+
+    frequencies_hz: np.ndarray
+    omega: np.ndarray
+    shapes: np.ndarray
+    shapes_unit: np.ndarray
+    shapes_physical: np.ndarray
+    coordinates: list[str]
+    independent: list[str]
+
+
+def _sign_fixed(phi: np.ndarray) -> np.ndarray:
+    """Flip each column so its largest-magnitude component is positive."""
+    idx = np.argmax(np.abs(phi), axis=0)
+    signs = np.sign(phi[idx, np.arange(phi.shape[1])])
+    signs[signs == 0] = 1.0
+    return phi * signs
+
+
+def modes(model: LinearModel) -> Modes:
+    """Modes from the symmetric-definite eigenproblem K φ = ω² M φ.
+
+    Raises
+    ------
+    ModelError
+        If M is not positive definite or K has a clearly negative eigenvalue
+        (an unstable operating point).
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> from flexnet.analysis import modes
+    >>> f = modes(flexnet.load("mechanisms/sr4dof.yaml").linearize()).frequencies_hz
+    >>> [round(x, 1) for x in f]
+    [18.2, 27.6, 156.4, 157.3]
+    """
+    try:
+        w2, phi = linalg.eigh(model.K, model.M)
+    except linalg.LinAlgError:
+        raise ModelError("the mass matrix is not positive definite") from None
+    scale = max(abs(w2).max(initial=0.0), 1.0)
+    if w2.min(initial=0.0) < -1e-9 * scale:
+        raise ModelError(
+            f"the operating point is unstable: the stiffness matrix has a negative eigenvalue "
+            f"({w2.min():.3g} rad²/s²)"
+        )
+    omega = np.sqrt(np.clip(w2, 0.0, None))
+    phi = _sign_fixed(phi)
+    unit = phi / np.linalg.norm(phi, axis=0)
+    return Modes(
+        omega / (2 * np.pi),
+        omega,
+        phi,
+        unit,
+        model.C @ unit,
+        list(model.coordinates),
+        list(model.independent),
+    )
+
+
+def residues(model: LinearModel, input: str, output: str, m: Modes | None = None) -> np.ndarray:
+    """Modal residues bᵢ = (c·φᵢ)(φᵢ·Q) of G(s) = Σ bᵢ/(s² + ωᵢ²) (eq. 7) [m/(N·s²)]."""
+    m = m or modes(model)
+    return (model.output_row(output) @ m.shapes) * (m.shapes.T @ model.input_vector(input))
+
+
+# --------------------------------------------------------------------- zeros
+def _orthogonal_complement(v: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (n × n-1) of the space orthogonal to vector ``v``."""
+    q, _ = np.linalg.qr(v.reshape(-1, 1), mode="complete")
+    return q[:, 1:]
+
+
+def pencil_zeros(A: np.ndarray, E: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Finite zeros z of the SISO pencil [[A - zE, b], [cᵀ, 0]].
+
+    Parameters
+    ----------
+    A, E
+        n × n matrices.
+    b, c
+        Input column and output row (length n, nonzero).
+
+    Returns
+    -------
+    numpy.ndarray
+        Finite zeros (complex), sorted by real then imaginary part.
+    """
+    if not np.any(b) or not np.any(c):
+        raise ModelError("the channel is empty: the input or output does not move any independent coordinate")
+    Nb, Nc = _orthogonal_complement(b), _orthogonal_complement(c)
+    Ar, Er = Nb.T @ A @ Nc, Nb.T @ E @ Nc
+    if Ar.size == 0:
+        return np.zeros(0, complex)
+    ab = linalg.eigvals(Ar, Er, homogeneous_eigvals=True)
+    alpha, beta = ab[0], ab[1]
+    ratio = np.linalg.norm(Er, 2) / max(np.linalg.norm(Ar, 2), np.finfo(float).tiny)
+    finite = np.abs(beta) > INFINITE_TOLERANCE * ratio * np.abs(alpha)
+    z = alpha[finite] / beta[finite]
+    return z[np.lexsort((z.imag, z.real))]
+
+
+def classify_u(u: np.ndarray, scale: float) -> tuple[dict[str, int], list[str]]:
+    """Classify zeros given as roots u = s² (each u gives the two zeros ±√u).
+
+    Parameters
+    ----------
+    u
+        Roots in u (complex; conjugate pairs both listed).
+    scale
+        A representative |u| (e.g. the largest ω²) for deciding u ≈ 0.
+
+    Returns
+    -------
+    counts, labels
+        Zero counts per class (``MMP``, ``RMP``, ``RNMP``, ``CMP``, ``CNMP``,
+        ``indeterminate``) — each u contributes two zeros — and one label per u.
+        A complex u with |Im u| ≤ REAL_TOLERANCE·|u| or two real u closer than
+        that cannot be classified reliably and is ``indeterminate``.
+    """
+    counts = dict.fromkeys((*ZERO_CLASSES, "indeterminate"), 0)
+    labels = []
+    for k, value in enumerate(u):
+        size = abs(value)
+        near_real = abs(value.imag) <= REAL_TOLERANCE * size
+        if size <= 1e-12 * scale:
+            label = "MMP"  # a double zero at the origin
+        elif not near_real:
+            label = "quartet"
+        else:
+            others = np.delete(u, k)
+            close = np.abs(others - value) <= REAL_TOLERANCE * size
+            if value.imag != 0 and np.any(close):
+                label = "indeterminate"
+            else:
+                label = "MMP" if value.real < 0 else "RMP/RNMP"
+        labels.append(label)
+        if label == "MMP":
+            counts["MMP"] += 2
+        elif label == "RMP/RNMP":
+            counts["RMP"] += 1
+            counts["RNMP"] += 1
+        elif label == "quartet":
+            counts["CMP"] += 1  # each of u, ū gives one CMP and one CNMP zero
+            counts["CNMP"] += 1
+        else:
+            counts["indeterminate"] += 2
+    return counts, labels
+
+
+def _s_from_u(u: np.ndarray) -> np.ndarray:
+    """Both square roots ±√u of each u (rad/s)."""
+    root = np.sqrt(u.astype(complex))
+    s = np.concatenate([root, -root])
+    return s[np.lexsort((s.imag, s.real))]
+
+
+@dataclass
+class ChannelZeros:
+    """Zeros of one input→output channel of the undamped model.
+
+    Attributes
+    ----------
+    input, output
+        Channel names.
+    u
+        Zeros in u = s² [rad²/s²] of the minimal transfer function.
+    zeros
+        Zeros in s [rad/s] (±√u), cancellations removed.
+    classes
+        Counts of ``MMP``, ``RMP``, ``RNMP``, ``CMP``, ``CNMP`` zeros (a CNMP
+        quartet gives ``CNMP: 2``) and ``indeterminate``.
+    cancellations
+        Modes cancelled by a coincident zero: ``{"mode", "frequency_hz",
+        "reason", "zero_hz"}`` (1-based mode numbers).
+    discriminant
+        D of eq. (8) in scaled form (4-DOF channels), else None; see
+        :func:`discriminant`.
+    discriminant_reliable
+        False where |D| is within roundoff of zero.
+    phase_drop_deg
+        Extra phase lost against the minimum-phase counterpart:
+        180° × number of right-half-plane zeros.
+    residues, frequencies_hz
+        Modal data the zeros come from.
+    """
+
+    input: str
+    output: str
+    u: np.ndarray
+    zeros: np.ndarray
+    classes: dict[str, int]
+    cancellations: list[dict]
+    discriminant: float | None
+    discriminant_reliable: bool
+    phase_drop_deg: float
+    residues: np.ndarray
+    frequencies_hz: np.ndarray
+    labels: list[str] = field(default_factory=list)
+
+    @property
+    def zeros_hz(self) -> np.ndarray:
+        """Zeros s/2π [Hz]."""
+        return self.zeros / (2 * np.pi)
+
+    @property
+    def has_cnmp(self) -> bool:
+        return self.classes["CNMP"] > 0
+
+
+def _clusters(w2: np.ndarray) -> list[list[int]]:
+    """Group indices of (sorted) eigenvalues that coincide to CLUSTER_TOLERANCE."""
+    groups: list[list[int]] = []
+    for i, value in enumerate(w2):
+        if groups and abs(value - w2[groups[-1][-1]]) <= CLUSTER_TOLERANCE * max(abs(value), 1e-300):
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
+
+
+def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
+    """Retained poles ω² and residues of the minimal realization, plus the
+    cancelled modes.  Within a cluster of repeated eigenvalues only the
+    combined residue is meaningful (its eigenvectors are arbitrary)."""
+    w2 = m.omega**2
+    r = obs * ctrl
+    rmax = max(np.abs(r).max(initial=0.0), np.finfo(float).tiny)
+    omax = max(np.abs(obs).max(initial=0.0), np.finfo(float).tiny)
+    cmax = max(np.abs(ctrl).max(initial=0.0), np.finfo(float).tiny)
+    kept_w2, kept_r, cancelled = [], [], []
+    for group in _clusters(w2):
+        total = r[group].sum()
+        keep = abs(total) > CANCELLATION_TOLERANCE * rmax
+        if keep:
+            kept_w2.append(w2[group].mean())
+            kept_r.append(total)
+        dropped = group[1:] if keep else group
+        for i in dropped:
+            unobservable = abs(obs[i]) <= math.sqrt(CANCELLATION_TOLERANCE) * omax
+            uncontrollable = abs(ctrl[i]) <= math.sqrt(CANCELLATION_TOLERANCE) * cmax
+            reason = (
+                "unobservable and uncontrollable"
+                if unobservable and uncontrollable
+                else "unobservable"
+                if unobservable
+                else "uncontrollable"
+                if uncontrollable
+                else "repeated eigenvalue (one residue per repeated pole)"
+            )
+            cancelled.append(
+                {
+                    "mode": i + 1,
+                    "frequency_hz": float(m.frequencies_hz[i]),
+                    "reason": reason,
+                    "zero_hz": complex(0.0, float(m.frequencies_hz[i])),
+                }
+            )
+    return np.array(kept_w2), np.array(kept_r), cancelled
+
+
+def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
+    """Zeros of the undamped channel ``input`` → ``output`` and their classes.
+
+    The transfer function is reduced to its minimal modal form
+    G(u) = Σⱼ rⱼ/(u + ωⱼ²) over the controllable and observable poles
+    (cancelled modes are listed in ``cancellations``), and its zeros in u are
+    the finite eigenvalues of the structured pencil of :func:`pencil_zeros`
+    with A = diag(ωⱼ²), E = -I, b = r, c = 1.
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> from flexnet.analysis import zeros
+    >>> model = flexnet.load("mechanisms/sr4dof.yaml", Y1o=0.05, dm23=0.05).linearize()
+    >>> z = zeros(model, "P", "X1")
+    >>> z.classes["CNMP"], z.phase_drop_deg
+    (2, 360.0)
+    """
+    m = modes(model)
+    obs = model.output_row(output) @ m.shapes
+    ctrl = m.shapes.T @ model.input_vector(input)
+    w2, r, cancelled = _minimal_modal_channel(m, obs, ctrl)
+    if r.size == 0:
+        raise ModelError(f"the channel {input} → {output} has no observable and controllable mode")
+    u = (
+        pencil_zeros(np.diag(w2), -np.eye(w2.size), r, np.ones(w2.size))
+        if w2.size > 1
+        else np.zeros(0, complex)
+    )
+    scale = float((m.omega**2).max(initial=1.0))
+    classes, labels = classify_u(u, scale)
+    for item in cancelled:
+        item["zero_hz"] = item["zero_hz"]
+    residue = obs * ctrl
+    disc, reliable = (None, True)
+    if model.dof == 4:
+        disc, reliable = discriminant(residue, m.omega**2)
+    drop = 180.0 * (classes["RNMP"] + classes["CNMP"])
+    return ChannelZeros(
+        input,
+        output,
+        u,
+        _s_from_u(u),
+        classes,
+        cancelled,
+        disc,
+        reliable,
+        drop,
+        residue,
+        m.frequencies_hz,
+        labels,
+    )
+
+
+def damped_zeros(model: LinearModel, input: str, output: str, ratio: float | None = None) -> np.ndarray:
+    """Invariant zeros s [rad/s] of the damped channel c(Ms² + Ds + K)⁻¹Q.
+
+    These are the zeros of the state space :meth:`LinearModel.to_statespace`
+    (including any that cancel uncontrollable or unobservable modes).  The
+    quadratic pencil is deflated as in :func:`pencil_zeros` to
+    N_Qᵀ(M s² + D s + K)N_c and linearized as
+    [[0, I], [-K', -D']] - σ [[I, 0], [0, M']] in the scaled variable
+    σ = s/ω_s (ω_s² = ‖K‖/‖M‖), which keeps both blocks O(1).
+    """
+    Q, c = model.input_vector(input), model.output_row(output)
+    if not np.any(Q) or not np.any(c):
+        raise ModelError(f"the channel {input} → {output} is empty")
+    Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
+    scale = math.sqrt(np.linalg.norm(model.K, 2) / np.linalg.norm(model.M, 2))
+    Kr = Nb.T @ model.K @ Nc / scale**2
+    Dr = Nb.T @ model.damping_matrix(ratio) @ Nc / scale
+    Mr = Nb.T @ model.M @ Nc
+    k = Kr.shape[0]
+    if k == 0:
+        return np.zeros(0, complex)
+    eye, zero = np.eye(k), np.zeros((k, k))
+    A = np.block([[zero, eye], [-Kr, -Dr]])
+    E = np.block([[eye, zero], [zero, Mr]])
+    alpha, beta = linalg.eigvals(A, E, homogeneous_eigvals=True)
+    finite = np.abs(beta) > INFINITE_TOLERANCE * np.abs(alpha)
+    s = scale * alpha[finite] / beta[finite]
+    return s[np.lexsort((s.imag, s.real))]
+
+
+# ------------------------------------------------------------- discriminant
+def cubic_discriminant(b3: float, b2: float, b1: float, b0: float) -> tuple[float, float]:
+    """Δ = 18 b3 b2 b1 b0 - 4 b2³ b0 + b2² b1² - 4 b3 b1³ - 27 b3² b0² (eq. 8).
+
+    Returns
+    -------
+    value, relative_size
+        Δ summed with :func:`math.fsum`, and |Δ| / Σ|terms| (how far Δ stands
+        above the cancellation of its terms).
+    """
+    terms = [18 * b3 * b2 * b1 * b0, -4 * b2**3 * b0, b2**2 * b1**2, -4 * b3 * b1**3, -27 * b3**2 * b0**2]
+    value = math.fsum(terms)
+    total = math.fsum(abs(t) for t in terms)
+    return value, (abs(value) / total if total else 0.0)
+
+
+def discriminant(residue: np.ndarray, w2: np.ndarray) -> tuple[float | None, bool]:
+    """D of eq. (8) for a 4-mode channel, in scaled form.
+
+    N(u) = Σᵢ bᵢ Πⱼ≠ᵢ (u + ωⱼ²) is formed with u scaled by the largest ωⱼ² and b
+    by the largest |bᵢ|, so its coefficients are O(1); the discriminant of the
+    scaled cubic equals the true one times a positive factor (β⁻⁴ s⁶ for
+    scales β, s), so its sign is the paper's.  D < 0 ⇔ one CNMP quartet.
+
+    Returns
+    -------
+    D, reliable
+        Scaled D (dimensionless) and whether |D| stands clear of roundoff
+        (|D| > 1e3 ε Σ|terms|).
+    """
+    if residue.size != 4:
+        return None, True
+    s = float(np.max(w2))
+    beta = float(np.max(np.abs(residue)))
+    if s <= 0 or beta == 0:
+        return None, True
+    b = residue / beta
+    w = w2 / s
+    coefficients = np.zeros(4)
+    for i in range(4):
+        poly = np.array([1.0])
+        for j in range(4):
+            if j != i:
+                poly = np.convolve(poly, [1.0, w[j]])
+        coefficients += b[i] * poly
+    value, relative = cubic_discriminant(*coefficients)
+    return value, relative > 1e3 * np.finfo(float).eps
+
+
+# ------------------------------------------------------- frequency response
+@dataclass
+class FrequencyResponse:
+    """G(j2πf) of one channel of the damped model.
+
+    Attributes
+    ----------
+    f_hz
+        Frequencies [Hz].
+    response
+        Complex G [m/N].
+    magnitude
+        |G| [m/N].
+    phase_deg
+        Unwrapped phase [deg], starting within (-180°, 180°].
+    """
+
+    f_hz: np.ndarray
+    response: np.ndarray
+    input: str
+    output: str
+
+    @property
+    def magnitude(self) -> np.ndarray:
+        return np.abs(self.response)
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+
+def _evaluate(model: LinearModel, Q, c, D, f_hz) -> np.ndarray:
+    """c (K - ω²M + jωD)⁻¹ Q at each f (direct solves, batched)."""
+    omega = 2 * np.pi * np.asarray(f_hz)
+    out = np.empty(omega.size, complex)
+    for start in range(0, omega.size, 2048):
+        w = omega[start : start + 2048, None, None]
+        dynamic = model.K[None] - w**2 * model.M[None] + 1j * w * D[None]
+        out[start : start + 2048] = (
+            np.linalg.solve(dynamic, np.broadcast_to(Q, (w.shape[0], Q.size))[..., None])[..., 0] @ c
+        )
+    return out
+
+
+def frequency_response(
+    model: LinearModel,
+    input: str,
+    output: str,
+    f_hz: np.ndarray | None = None,
+    ratio: float | None = None,
+    max_phase_step_deg: float = 10.0,
+) -> FrequencyResponse:
+    """Frequency response of the damped channel, on a grid fine enough to unwrap.
+
+    Parameters
+    ----------
+    f_hz
+        Frequencies [Hz]; default a log grid from f₁/100 to 100·fₙ, refined
+        where consecutive phases differ by more than ``max_phase_step_deg``
+        (lightly damped resonances are only ~2ζ wide).
+    ratio
+        Modal damping ratio overriding the model's.
+    """
+    Q, c = model.input_vector(input), model.output_row(output)
+    D = model.damping_matrix(ratio)
+    if f_hz is not None:
+        f = np.asarray(f_hz, float)
+        return FrequencyResponse(f, _evaluate(model, Q, c, D, f), input, output)
+    f_modes = modes(model).frequencies_hz
+    low = max(f_modes[f_modes > 0].min(initial=1.0) / 100, 1e-6)
+    high = 100 * max(f_modes.max(initial=1.0), low)
+    f = np.geomspace(low, high, int(200 * np.log10(high / low)) + 1)
+    g = _evaluate(model, Q, c, D, f)
+    for _ in range(40):
+        step = np.abs(np.angle(g[1:] / g[:-1], deg=True))
+        coarse = np.flatnonzero(step > max_phase_step_deg)
+        if coarse.size == 0:
+            break
+        mid = np.sqrt(f[coarse] * f[coarse + 1])
+        f_new = np.concatenate([f, mid])
+        order = np.argsort(f_new)
+        f, g = f_new[order], np.concatenate([g, _evaluate(model, Q, c, D, mid)])[order]
+    return FrequencyResponse(f, g, input, output)
+
+
+def measured_phase_drop(response: FrequencyResponse) -> float:
+    """Extra phase lost across the response's band against the minimum-phase
+    counterpart [deg], from the frequency response alone.
+
+    The minimum-phase counterpart's phase change across the band follows from
+    the magnitude (Bode): 90° × (slope at the top - slope at the bottom), with
+    slopes in decades of |G| per decade of frequency, measured at the band
+    edges where the response is asymptotic.  The extra drop is that minus the
+    actual unwrapped phase change.
+    """
+    f, mag, phase = response.f_hz, response.magnitude, response.phase_deg
+    logf, logm = np.log10(f), np.log10(mag)
+    slope_low = (logm[1] - logm[0]) / (logf[1] - logf[0])
+    slope_high = (logm[-1] - logm[-2]) / (logf[-1] - logf[-2])
+    minimum_phase_change = 90.0 * (slope_high - slope_low)
+    return float(minimum_phase_change - (phase[-1] - phase[0]))
