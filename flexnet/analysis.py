@@ -533,7 +533,8 @@ def frequency_response(
     f_hz
         Frequencies [Hz]; default a log grid from f₁/100 to 100·fₙ, refined
         where consecutive phases differ by more than ``max_phase_step_deg``
-        (lightly damped resonances are only ~2ζ wide).
+        or magnitudes by more than 0.4 dB (lightly damped resonances are
+        only ~2ζ wide).
     ratio
         Modal damping ratio overriding the model's.
     """
@@ -549,7 +550,8 @@ def frequency_response(
     g = _evaluate(model, Q, c, D, f)
     for _ in range(40):
         step = np.abs(np.angle(g[1:] / g[:-1], deg=True))
-        coarse = np.flatnonzero(step > max_phase_step_deg)
+        gain_step = np.abs(np.diff(np.log10(np.abs(g))))
+        coarse = np.flatnonzero((step > max_phase_step_deg) | (gain_step > 0.02))
         if coarse.size == 0:
             break
         mid = np.sqrt(f[coarse] * f[coarse + 1])

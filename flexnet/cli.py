@@ -160,6 +160,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code = args._run(args)
     except FlexnetError as exc:
+        if exc.file is None and isinstance(getattr(args, "file", None), str):
+            exc.file = args.file
         print(f"flexnet: error: {exc.describe()}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,4 +1,4 @@
 """Subcommands of the ``flexnet`` CLI, one module per family; importing
 this package registers them all with :func:`flexnet.cli.command`."""
 
-from . import structure  # noqa: F401
+from . import dynamics, structure  # noqa: F401
