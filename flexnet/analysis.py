@@ -211,9 +211,9 @@ def classify_u(u: np.ndarray, scale: float) -> tuple[dict[str, int], list[str]]:
             label = "quartet"
         else:
             others = np.delete(u, k)
-            close = np.abs(others - value) <= REAL_TOLERANCE * size
-            if value.imag != 0 and np.any(close):
-                label = "indeterminate"
+            close = np.abs(others - value) <= 2 * REAL_TOLERANCE * size
+            if value.imag != 0 or np.any(close):
+                label = "indeterminate"  # a (near-)double real root: class not resolvable
             else:
                 label = "MMP" if value.real < 0 else "RMP/RNMP"
         labels.append(label)

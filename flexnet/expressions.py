@@ -17,6 +17,8 @@ import re
 from collections.abc import Mapping
 from functools import lru_cache
 
+import numpy as np
+
 __all__ = [
     "ExpressionError",
     "MAX_MAGNITUDE",
@@ -226,3 +228,43 @@ def _is_plain_expression(text: str) -> bool:
     except ExpressionError:
         return False
     return True
+
+
+def _eval_array(node: ast.AST, names: Mapping[str, np.ndarray]):
+    """Vectorized twin of :func:`_eval` over numpy arrays (already whitelisted tree)."""
+    if isinstance(node, ast.Expression):
+        return _eval_array(node.body, names)
+    if isinstance(node, ast.Constant):
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        if node.id in names:
+            return names[node.id]
+        if node.id in _CONSTANTS:
+            return _CONSTANTS[node.id]
+        raise ExpressionError(f"unknown name `{node.id}`")
+    if isinstance(node, ast.UnaryOp):
+        return _UNARY[type(node.op)](_eval_array(node.operand, names))
+    if isinstance(node, ast.BinOp):
+        return _BINARY[type(node.op)](_eval_array(node.left, names), _eval_array(node.right, names))
+    if isinstance(node, ast.Call):
+        return np.sqrt(_eval_array(node.args[0], names))
+    raise ExpressionError(f"unsupported expression node {type(node).__name__}")
+
+
+def evaluate_array(
+    value: str | float | int, names: Mapping[str, np.ndarray], unit: str | None = None
+) -> np.ndarray:
+    """:func:`evaluate` over arrays of parameter values (for batched sweeps).
+
+    Raises
+    ------
+    ExpressionError
+        If any result is not finite or exceeds :data:`MAX_MAGNITUDE`.
+    """
+    if isinstance(value, str) and not (_QUANTITY.match(value) and not _is_plain_expression(value)):
+        with np.errstate(all="ignore"):
+            result = np.asarray(_eval_array(parse(value), names), float)
+        if not np.all(np.isfinite(result)) or np.any(np.abs(result) > MAX_MAGNITUDE):
+            raise ExpressionError(f"`{value}` is not finite or too large for some parameter values")
+        return result
+    return np.asarray(evaluate(value, {}, unit))

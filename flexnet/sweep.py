@@ -1,0 +1,542 @@
+"""Batched parameter studies.
+
+A sweep evaluates a channel's dynamics at many parameter points.  Points are
+split by what they change:
+
+* **structural** parameters (anything but stage masses: geometry,
+  stiffnesses, the operating point) need a new operating point, velocity map
+  C and stiffness K — solved once per distinct structural combination;
+* **mass-only** parameters (referenced only by stage masses) change only
+  M = Cᵀ diag(m) C, which is assembled for a whole chunk of points at once
+  with numpy broadcasting.
+
+Each chunk's eigenproblems and zero pencils are then solved by single batched
+LAPACK calls (:func:`analyze_chunk`).  Chunks bound the memory and are the
+unit of work of the backends (in-process, or Dask).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .analysis import REAL_TOLERANCE, _orthogonal_complement
+from .errors import ModelError
+from .expressions import ExpressionError, evaluate_array, names_in
+from .mechanism import Mechanism
+
+__all__ = [
+    "SweepResult",
+    "ChannelGroup",
+    "sweep",
+    "analyze_chunk",
+    "mass_only_parameters",
+    "grid_points",
+    "MEMORY_BUDGET_BYTES",
+]
+
+#: Working memory a chunk may use [bytes]; keeps 10⁶-point XY studies far below 2 GB.
+MEMORY_BUDGET_BYTES = 256 * 1024**2
+
+_NOT_NUMERIC = {
+    "type",
+    "name",
+    "from",
+    "to",
+    "primary",
+    "secondary",
+    "reference",
+    "stage",
+    "coordinate",
+    "held_by",
+    "fixed",
+    "label",
+    "model",
+    "modulus",
+    "description",
+    "independent",
+    "count",
+}
+
+
+# ------------------------------------------------------------------ roles
+def _numeric_leaves(tree: Any, path: str = ""):
+    """(path, value) of every string leaf that may hold an expression."""
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            if key in _NOT_NUMERIC or (key in ("direction", "axis") and isinstance(value, str)):
+                continue
+            yield from _numeric_leaves(value, f"{path}.{key}" if path else str(key))
+    elif isinstance(tree, (list, tuple)):
+        for i, value in enumerate(tree):
+            yield from _numeric_leaves(value, f"{path}.{i}")
+    elif isinstance(tree, str):
+        yield path, tree
+
+
+def _names(value: str) -> set[str]:
+    try:
+        return names_in(value)
+    except ExpressionError:
+        return set()
+
+
+def mass_only_parameters(mech: Mechanism) -> set[str]:
+    """Parameters that only stage masses depend on (directly or through other parameters)."""
+    spec = mech.spec.model_dump(by_alias=True)
+    params = spec.pop("parameters", {})
+    uses = {p: _names(v) if isinstance(v, str) else set() for p, v in params.items()}
+    structural: set[str] = set()
+    massive: set[str] = set()
+    for path, value in _numeric_leaves(spec):
+        target = massive if path.startswith("stages.") and path.endswith(".mass") else structural
+        target |= _names(value)
+    for seed in (structural, massive):
+        stack = list(seed)
+        while stack:
+            for dep in uses.get(stack.pop(), ()):
+                if dep not in seed:
+                    seed.add(dep)
+                    stack.append(dep)
+    return set(params) - structural
+
+
+def grid_points(grid: Mapping[str, Iterable[float]]) -> dict[str, np.ndarray]:
+    """Flatten a grid (first axis first, 'ij' order) into per-parameter point arrays."""
+    axes = [np.asarray(list(v), float) for v in grid.values()]
+    mesh = np.meshgrid(*axes, indexing="ij") if axes else []
+    return {name: m.ravel() for name, m in zip(grid, mesh)}
+
+
+# ------------------------------------------------------------ batched core
+@dataclass
+class ChannelGroup:
+    """What a structural point fixes: K, C, Q, c and the stage→coordinate map."""
+
+    K: np.ndarray
+    C: np.ndarray
+    Q: np.ndarray
+    c: np.ndarray
+    coordinate_stage: np.ndarray  # stage index of each coordinate
+    stage_names: list[str]
+    mass_fields: list[Any]
+
+
+def _group(mech: Mechanism, input: str, output: str) -> ChannelGroup:
+    model = mech.linearize()
+    names = list(mech.stages)
+    coord_stage = np.array([names.index(c.rpartition(".")[0]) for c in mech.coordinates])
+    fields = [mech.spec.stages[n].mass for n in names]
+    return ChannelGroup(
+        model.K, model.C, model.input_vector(input), model.output_row(output), coord_stage, names, fields
+    )
+
+
+def _stage_masses(
+    mech: Mechanism, group: ChannelGroup, values: Mapping[str, np.ndarray], count: int
+) -> np.ndarray:
+    """Stage masses [kg], shape (points, stages), evaluated vectorized."""
+    names: dict[str, np.ndarray] = {}
+    raw = mech.spec.parameters
+    for name in raw:  # parameters may use earlier ones
+        names[name] = values[name] if name in values else np.full(count, mech.parameters[name])
+    pending = [n for n in raw if n not in values and isinstance(raw[n], str) and _names(raw[n])]
+    for name in pending:
+        names[name] = np.broadcast_to(evaluate_array(raw[name], names), (count,))
+    masses = np.column_stack(
+        [np.broadcast_to(evaluate_array(f, names, "kg"), (count,)) for f in group.mass_fields]
+    )
+    if not np.all(masses > 0):
+        raise ModelError("some sweep points give a non-positive stage mass")
+    return masses
+
+
+def analyze_chunk(
+    K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray, shapes: bool = False
+) -> dict[str, np.ndarray]:
+    """Dynamics of a batch of models sharing K, Q, c, with masses M (P × n × n).
+
+    Eigenproblems: M = LLᵀ, L⁻¹KL⁻ᵀψ = ω²ψ, φ = L⁻ᵀψ (batched Cholesky and
+    eigh).  Zeros in u = s²: the deflated pencil of
+    :func:`flexnet.analysis.pencil_zeros`, N_Qᵀ(K + uM)N_c, solved as the
+    batched eigenvalues of -(N_QᵀMN_c)⁻¹N_QᵀKN_c.  Invariant zeros are
+    counted (a zero cancelling an unobservable mode is an MMP pair).
+
+    Returns
+    -------
+    dict
+        ``frequencies_hz`` (P × n), ``cnmp``, ``rnmp``, ``mmp``,
+        ``indeterminate`` (zero counts, P), ``discriminant`` (scaled D, P; NaN
+        unless n = 4), ``discriminant_reliable`` (bool), ``phase_drop_deg``,
+        and ``shapes`` (P × n × n, unit-norm) on request.
+    """
+    L = np.linalg.cholesky(M)
+    A = np.linalg.solve(L, np.linalg.solve(L, K).swapaxes(-1, -2))
+    w2, psi = np.linalg.eigh(0.5 * (A + A.swapaxes(-1, -2)))
+    phi = np.linalg.solve(L.swapaxes(-1, -2), psi)
+    w2 = np.clip(w2, 0.0, None)
+    out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
+    Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
+    Kr = Nb.T @ K @ Nc
+    Mr = np.einsum("ia,pij,jb->pab", Nb, M, Nc)
+    u = np.linalg.eigvals(-np.linalg.solve(Mr, np.broadcast_to(Kr, Mr.shape)))
+    size = np.abs(u)
+    real = np.abs(u.imag) <= REAL_TOLERANCE * size
+    exactly_real = u.imag == 0
+    scale = w2.max(axis=1, keepdims=True)
+    origin = size <= 1e-12 * scale
+    complex_pair = ~real & ~origin
+    ordered = np.sort(np.where(exactly_real, u.real, np.inf), axis=1)
+    with np.errstate(invalid="ignore"):
+        gaps = np.diff(ordered, axis=1)
+    close = np.isfinite(gaps) & (np.abs(gaps) <= 2 * REAL_TOLERANCE * np.abs(ordered[:, 1:]))
+    indeterminate = 2 * (real & ~exactly_real & ~origin).sum(axis=1) + 4 * close.sum(axis=1)
+    out["cnmp"] = complex_pair.sum(axis=1)
+    out["rnmp"] = (exactly_real & ~origin & (u.real > 0)).sum(axis=1)
+    out["mmp"] = 2 * ((exactly_real & (u.real < 0)) | origin).sum(axis=1)
+    out["indeterminate"] = indeterminate
+    out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
+    residue = np.einsum("i,pij->pj", c, phi) * np.einsum("pij,i->pj", phi, Q)
+    out["discriminant"], out["discriminant_reliable"] = _batched_discriminant(residue, w2)
+    if shapes:
+        out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
+    return out
+
+
+def _batched_discriminant(residue: np.ndarray, w2: np.ndarray):
+    """Scaled D of eq. (8) per point (see :func:`flexnet.analysis.discriminant`)."""
+    P, n = residue.shape
+    if n != 4:
+        return np.full(P, np.nan), np.zeros(P, bool)
+    b = residue / np.abs(residue).max(axis=1, keepdims=True)
+    w = w2 / w2.max(axis=1, keepdims=True)
+    others = np.stack([np.delete(w, i, axis=1) for i in range(4)], axis=1)  # P × 4 × 3
+    e1 = others.sum(axis=2)
+    e2 = others[..., 0] * others[..., 1] + others[..., 0] * others[..., 2] + others[..., 1] * others[..., 2]
+    e3 = others.prod(axis=2)
+    b3, b2, b1, b0 = b.sum(axis=1), (b * e1).sum(axis=1), (b * e2).sum(axis=1), (b * e3).sum(axis=1)
+    terms = np.stack(
+        [18 * b3 * b2 * b1 * b0, -4 * b2**3 * b0, b2**2 * b1**2, -4 * b3 * b1**3, -27 * b3**2 * b0**2]
+    )
+    value = terms.sum(axis=0)
+    reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
+    return value, reliable
+
+
+# ------------------------------------------------------------------ result
+@dataclass
+class SweepResult:
+    """Labelled results of a sweep.
+
+    ``axes`` maps each grid parameter to its values (grid order, first axis
+    first); arrays in ``data`` have shape ``shape`` (+ trailing mode axes).
+    For random samples ``axes`` is ``{"sample": 0..N-1}`` and ``samples``
+    holds the drawn parameter values.
+    """
+
+    mechanism: str
+    input: str
+    output: str
+    axes: dict[str, np.ndarray]
+    data: dict[str, np.ndarray]
+    samples: dict[str, np.ndarray] = field(default_factory=dict)
+    elapsed_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.axes.values())
+
+    @property
+    def points(self) -> int:
+        return int(np.prod(self.shape))
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON contract of ``flexnet sweep --json``."""
+        disc = self.data["discriminant"]
+        return {
+            "mechanism": self.mechanism,
+            "input": self.input,
+            "output": self.output,
+            "axes": {k: v.tolist() for k, v in self.axes.items()},
+            "cnmp": self.data["cnmp"].tolist(),
+            "discriminant": None if np.all(np.isnan(disc)) else np.where(np.isnan(disc), None, disc).tolist(),
+            "phase_drop_deg": self.data["phase_drop_deg"].tolist(),
+            "frequencies_hz": self.data["frequencies_hz"].tolist(),
+            "samples": {k: v.tolist() for k, v in self.samples.items()},
+            "points": self.points,
+            "elapsed_s": self.elapsed_s,
+            "notes": self.notes,
+        }
+
+    def to_xarray(self):
+        """An xarray.Dataset with the parameter axes as dimensions (needs the ``netcdf`` extra)."""
+        import xarray as xr
+
+        dims = list(self.axes)
+        variables = {}
+        for name, array in self.data.items():
+            extra = [f"{name}_{i}" for i in range(array.ndim - len(dims))]
+            if name == "frequencies_hz":
+                extra = ["mode"]
+            elif name == "shapes":
+                extra = ["coordinate", "mode"]
+            variables[name] = (dims + extra, array.astype(float) if array.dtype == bool else array)
+        for name, values in self.samples.items():
+            variables[f"sample_{name}"] = (dims, values)
+        ds = xr.Dataset(variables, coords={k: v for k, v in self.axes.items()})
+        ds.attrs.update(
+            mechanism=self.mechanism, input=self.input, output=self.output, elapsed_s=self.elapsed_s
+        )
+        ds["frequencies_hz"].attrs["units"] = "Hz"
+        ds["phase_drop_deg"].attrs["units"] = "deg"
+        return ds
+
+    def save(self, path: str) -> None:
+        """Save as NetCDF (``.nc``), JSON (``.json``) or CSV (``.csv``, one row per point)."""
+        import json
+
+        if path.endswith(".nc"):
+            self.to_xarray().to_netcdf(path, engine="h5netcdf")
+        elif path.endswith(".json"):
+            with open(path, "w") as fh:
+                json.dump({**self.to_json(), "data": {k: v.tolist() for k, v in self.data.items()}}, fh)
+        elif path.endswith(".csv"):
+            self._save_csv(path)
+        else:
+            raise ModelError(f"unknown result format `{path}`: use .nc, .json or .csv")
+
+    def _save_csv(self, path: str) -> None:
+        import csv
+
+        flat = grid_points(self.axes)
+        columns = list(flat) + [k for k, v in self.data.items() if v.ndim == len(self.axes)]
+        modes = self.data["frequencies_hz"].shape[-1]
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(columns + [f"f{i + 1}_hz" for i in range(modes)])
+            freq = self.data["frequencies_hz"].reshape(-1, modes)
+            for k in range(self.points):
+                row = [flat[c][k] for c in flat] + [self.data[c].ravel()[k] for c in columns[len(flat) :]]
+                writer.writerow(row + list(freq[k]))
+
+    @classmethod
+    def load(cls, path: str) -> SweepResult:
+        """Reload a result saved as ``.nc`` or ``.json``."""
+        import json
+
+        if path.endswith(".nc"):
+            import xarray as xr
+
+            ds = xr.load_dataset(path, engine="h5netcdf")
+            dims = [d for d in ds["cnmp"].dims]
+            axes = {d: ds[d].values for d in dims}
+            data = {k: ds[k].values for k in ds.data_vars if not k.startswith("sample_")}
+            samples = {
+                k.removeprefix("sample_"): ds[k].values for k in ds.data_vars if k.startswith("sample_")
+            }
+            return cls(
+                ds.attrs["mechanism"],
+                ds.attrs["input"],
+                ds.attrs["output"],
+                axes,
+                data,
+                samples,
+                float(ds.attrs["elapsed_s"]),
+            )
+        with open(path) as fh:
+            raw = json.load(fh)
+        axes = {k: np.asarray(v) for k, v in raw["axes"].items()}
+        data = {
+            k: np.asarray(v, dtype=float if k not in ("cnmp", "rnmp", "mmp", "indeterminate") else int)
+            for k, v in raw["data"].items()
+        }
+        samples = {k: np.asarray(v) for k, v in raw.get("samples", {}).items()}
+        return cls(
+            raw["mechanism"],
+            raw["input"],
+            raw["output"],
+            axes,
+            data,
+            samples,
+            raw["elapsed_s"],
+            raw.get("notes", []),
+        )
+
+
+# ------------------------------------------------------------------ driver
+def _chunk_size(n: int) -> int:
+    per_point = 40 * n * n * 8 + 1
+    return max(1, min(200_000, MEMORY_BUDGET_BYTES // per_point))
+
+
+def _progress(total: int, enabled: bool | None):
+    """A tqdm bar on a terminal for sweeps that will take a while, else a no-op."""
+    if enabled is None:
+        enabled = sys.stderr.isatty() and not os.environ.get("CI")
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="pt", unit_scale=True, mininterval=0.5, delay=2.0, file=sys.stderr)
+
+
+def _chunk_task(K, M, Q, c, shapes):
+    return analyze_chunk(K, M, Q, c, shapes)
+
+
+def sweep(
+    mech: Mechanism,
+    input: str,
+    output: str,
+    grid: Mapping[str, Iterable[float]] | None = None,
+    samples: Mapping[str, np.ndarray] | None = None,
+    shapes: bool = False,
+    backend: str = "local",
+    scheduler: str | None = None,
+    progress: bool | None = None,
+    chunk_size: int | None = None,
+    client: Any = None,
+) -> SweepResult:
+    """Evaluate the channel ``input`` → ``output`` over a parameter grid or samples.
+
+    Parameters
+    ----------
+    mech
+        The mechanism (its file's parameters are the defaults).
+    grid
+        Parameter name → values; the result has one axis per parameter.
+    samples
+        Parameter name → values (equal lengths): one point per index.
+    shapes
+        Also return unit-norm mode shapes.
+    backend
+        ``"local"`` (in-process) or ``"dask"`` (a local ``dask.distributed``
+        cluster, or ``scheduler``'s address; needs the ``dask`` extra).
+    """
+    t0 = time.perf_counter()
+    if (grid is None) == (samples is None):
+        raise ModelError("give either a grid or samples")
+    declared = set(mech.parameters)
+    chosen = dict(grid or samples)
+    for name in chosen:
+        if name not in declared:
+            raise ModelError(
+                f"cannot sweep `{name}`: no such parameter (declared: {', '.join(sorted(declared))})"
+            )
+    if grid is not None:
+        axes = {k: np.asarray(list(v), float) for k, v in grid.items()}
+        points = grid_points(axes)
+    else:
+        points = {k: np.asarray(v, float) for k, v in samples.items()}
+        lengths = {v.size for v in points.values()}
+        if len(lengths) != 1:
+            raise ModelError("all sampled parameters need the same number of samples")
+        axes = {"sample": np.arange(lengths.pop())}
+    total = int(np.prod([len(v) for v in axes.values()]))
+    mass_only = mass_only_parameters(mech) & set(points)
+    structural = [k for k in points if k not in mass_only]
+    keys = np.column_stack([points[k] for k in structural]) if structural else np.zeros((total, 0))
+    unique, inverse = (
+        np.unique(keys, axis=0, return_inverse=True)
+        if structural
+        else (np.zeros((1, 0)), np.zeros(total, int))
+    )
+    inverse = np.asarray(inverse).ravel()
+    n = mech.dof
+    chunk = chunk_size or _chunk_size(n)
+    runner = _Runner(backend, scheduler, client)
+    bar = _progress(total, progress)
+    pieces: list[tuple[np.ndarray, Any]] = []
+    try:
+        for g, key in enumerate(unique):
+            index = np.flatnonzero(inverse == g)
+            group_mech = (
+                mech.with_parameters(**dict(zip(structural, map(float, key)))) if structural else mech
+            )
+            group = _group(group_mech, input, output)
+            for start in range(0, index.size, chunk):
+                idx = index[start : start + chunk]
+                values = {k: points[k][idx] for k in mass_only}
+                stage_m = _stage_masses(group_mech, group, values, idx.size)
+                coord_m = stage_m[:, group.coordinate_stage]
+                M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
+                pieces.append((idx, runner.submit(group.K, M, group.Q, group.c, shapes)))
+                if bar is not None and runner.local:
+                    bar.update(idx.size)
+        data = _assemble(pieces, runner, total, bar)
+    finally:
+        runner.close()
+        if bar is not None:
+            bar.close()
+    shape = tuple(len(v) for v in axes.values())
+    data = {k: v.reshape(shape + v.shape[1:]) for k, v in data.items()}
+    result = SweepResult(
+        mech.name, input, output, axes, data, points if samples is not None else {}, time.perf_counter() - t0
+    )
+    if np.any(data["indeterminate"]):
+        result.notes.append(
+            f"{int(np.count_nonzero(data['indeterminate']))} points have zeros too close to a double real root to classify"
+        )
+    return result
+
+
+def _assemble(pieces, runner, total, bar) -> dict[str, np.ndarray]:
+    data: dict[str, np.ndarray] = {}
+    for idx, handle in pieces:
+        part = runner.result(handle)
+        for key, value in part.items():
+            if key not in data:
+                data[key] = np.zeros((total,) + value.shape[1:], value.dtype)
+            data[key][idx] = value
+        if bar is not None and not runner.local:
+            bar.update(idx.size)
+    return data
+
+
+class _Runner:
+    """Runs chunk tasks in-process or on a Dask cluster."""
+
+    def __init__(self, backend: str, scheduler: str | None, client: Any):
+        self.local = backend == "local"
+        self.client = None
+        self._own = False
+        if backend not in ("local", "dask"):
+            raise ModelError(f"unknown backend `{backend}`: use local or dask")
+        if not self.local:
+            try:
+                from dask.distributed import Client, LocalCluster
+            except ImportError:
+                raise ModelError(
+                    "the dask backend needs the dask extra: pip install 'flexnet[dask]'"
+                ) from None
+            if client is not None:
+                self.client = client
+            elif scheduler:
+                self.client, self._own = Client(scheduler), True
+            else:
+                cluster = LocalCluster(
+                    n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+                )
+                self.client, self._own = Client(cluster), True
+
+    def submit(self, K, M, Q, c, shapes):
+        if self.local:
+            return _chunk_task(K, M, Q, c, shapes)
+        return self.client.submit(_chunk_task, K, M, Q, c, shapes, pure=False)
+
+    def result(self, handle):
+        return handle if self.local else handle.result()
+
+    def close(self):
+        if self._own and self.client is not None:
+            cluster = self.client.cluster
+            self.client.close()
+            if cluster is not None:
+                cluster.close()
