@@ -34,9 +34,12 @@ class Mechanism:
     (4, ['1.x', '1.y', '2.y', '3.y'])
     """
 
-    def __init__(self, data: MechanismData, spec: MechanismSpec | None = None):
+    def __init__(
+        self, data: MechanismData, spec: MechanismSpec | None = None, overrides: dict[str, Any] | None = None
+    ):
         self.data = data
         self.spec = spec
+        self.overrides = dict(overrides or {})
         self.assembly = Assembly(data)
         self.elimination: Elimination = select_independent(self.assembly)
 
@@ -128,10 +131,7 @@ class Mechanism:
         """A new mechanism from the same file with parameters changed."""
         if self.spec is None:
             raise ValueError("this mechanism was not built from a file")
-        merged = {**self._overrides, **overrides}
-        return _from_spec(self.spec, merged, {}, self.data.file)
-
-    _overrides: dict[str, Any] = {}
+        return _from_spec(self.spec, {**self.overrides, **overrides}, {}, self.data.file)
 
     def __repr__(self) -> str:
         return (
@@ -141,9 +141,7 @@ class Mechanism:
 
 
 def _from_spec(spec: MechanismSpec, overrides, lines, file) -> Mechanism:
-    mech = Mechanism(build(spec, overrides, lines, file), spec)
-    mech._overrides = dict(overrides)
-    return mech
+    return Mechanism(build(spec, overrides, lines, file), spec, overrides)
 
 
 def load(path: str | Path, **parameters: Any) -> Mechanism:
