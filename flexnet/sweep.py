@@ -38,6 +38,8 @@ __all__ = [
     "analyze_chunk",
     "mass_only_parameters",
     "grid_points",
+    "stage_masses",
+    "analyze_stage_masses",
     "MEMORY_BUDGET_BYTES",
 ]
 
@@ -227,6 +229,60 @@ def _batched_discriminant(residue: np.ndarray, w2: np.ndarray):
     value = terms.sum(axis=0)
     reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
     return value, reliable
+
+
+# ------------------------------------------------- stage-mass batches
+def stage_masses(mech: Mechanism, values: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+    """Stage masses [kg], shape (points, stages in ``mech.stages`` order).
+
+    ``values`` maps mass-only parameters to arrays of equal length (one point
+    each); without it, the file's masses as one row.
+    """
+    values = {k: np.atleast_1d(np.asarray(v, float)) for k, v in (values or {}).items()}
+    count = max((v.size for v in values.values()), default=1)
+    names = list(mech.stages)
+    fields = [mech.spec.stages[n].mass for n in names]
+    group = ChannelGroup(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, int), names, fields)
+    return _stage_masses(mech, group, values, count)
+
+
+def analyze_stage_masses(
+    mech: Mechanism,
+    input: str,
+    output: str,
+    masses: np.ndarray,
+    shapes: bool = False,
+    chunk_size: int | None = None,
+    group: ChannelGroup | None = None,
+) -> dict[str, np.ndarray]:
+    """Analyse the channel at ``mech``'s structural point for many stage-mass sets.
+
+    Parameters
+    ----------
+    masses
+        Stage masses [kg], shape (points, stages in ``mech.stages`` order):
+        set directly, independent of the file's mass expressions.
+    group
+        A precomputed :func:`_group` of ``mech`` (skips the linearization).
+
+    Returns
+    -------
+    dict
+        As :func:`analyze_chunk`, one entry per row of ``masses``.
+    """
+    masses = np.atleast_2d(np.asarray(masses, float))
+    group = group or _group(mech, input, output)
+    if masses.shape[1] != len(group.stage_names):
+        raise ModelError(f"expected {len(group.stage_names)} stage masses per point, got {masses.shape[1]}")
+    if not np.all(masses > 0):
+        raise ModelError("some mass samples are not positive")
+    chunk = chunk_size or _chunk_size(mech.dof)
+    parts = []
+    for start in range(0, masses.shape[0], chunk):
+        coord_m = masses[start : start + chunk][:, group.coordinate_stage]
+        M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
+        parts.append(analyze_chunk(group.K, M, group.Q, group.c, shapes))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 # ------------------------------------------------------------------ result
