@@ -21,6 +21,7 @@ import numpy as np
 
 __all__ = [
     "ExpressionError",
+    "match_quantity",
     "MAX_MAGNITUDE",
     "evaluate",
     "names_in",
@@ -48,6 +49,13 @@ _CONSTANTS = {"pi": math.pi}
 _QUANTITY = re.compile(
     r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z\u00b5\u03bc][\w/*^ .\u00b5\u03bc-]*)\s*$"
 )
+
+
+def match_quantity(text: str) -> re.Match | None:
+    """Match ``"<number> <unit>"``; texts longer than :data:`MAX_LENGTH` never
+    match (they are refused as expressions), which also keeps the regular
+    expression's backtracking bounded."""
+    return None if len(text) > MAX_LENGTH else _QUANTITY.match(text)
 
 
 class ExpressionError(ValueError):
@@ -105,11 +113,18 @@ def parse(text: str) -> ast.Expression:
 
 def names_in(text: str | float | int) -> set[str]:
     """Parameter names an expression refers to (empty for numbers and quantities)."""
-    if not isinstance(text, str) or _QUANTITY.match(text):
+    if not isinstance(text, str) or match_quantity(text):
         return set()
     tree = parse(text)
     called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
     return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called} - set(_CONSTANTS)
+
+
+def _as_float(value: int | float) -> float:
+    try:
+        return float(value)
+    except OverflowError:
+        raise ExpressionError("the value is too large to be physical") from None
 
 
 def _finite(value: float) -> float:
@@ -124,7 +139,7 @@ def _eval(node: ast.AST, names: Mapping[str, float]) -> float:
     if isinstance(node, ast.Expression):
         return _eval(node.body, names)
     if isinstance(node, ast.Constant):
-        return float(node.value)
+        return _finite(_as_float(node.value))
     if isinstance(node, ast.Name):
         if node.id in names:
             return float(names[node.id])
@@ -213,10 +228,10 @@ def evaluate(
     if isinstance(value, bool):
         raise ExpressionError("expected a number, not a boolean")
     if isinstance(value, (int, float)):
-        return _finite(float(value))
+        return _finite(_as_float(value))
     if not isinstance(value, str):
         raise ExpressionError(f"expected a number or an expression, not {type(value).__name__}")
-    match = _QUANTITY.match(value)
+    match = match_quantity(value)
     if match and not _is_plain_expression(value):
         return _finite(_quantity(match.group(1), match.group(2), unit))
     return _finite(_eval(parse(value), names or {}))
@@ -235,7 +250,7 @@ def _eval_array(node: ast.AST, names: Mapping[str, np.ndarray]):
     if isinstance(node, ast.Expression):
         return _eval_array(node.body, names)
     if isinstance(node, ast.Constant):
-        return float(node.value)
+        return _finite(_as_float(node.value))
     if isinstance(node, ast.Name):
         if node.id in names:
             return names[node.id]
@@ -261,7 +276,7 @@ def evaluate_array(
     ExpressionError
         If any result is not finite or exceeds :data:`MAX_MAGNITUDE`.
     """
-    if isinstance(value, str) and not (_QUANTITY.match(value) and not _is_plain_expression(value)):
+    if isinstance(value, str) and not (match_quantity(value) and not _is_plain_expression(value)):
         with np.errstate(all="ignore"):
             result = np.asarray(_eval_array(parse(value), names), float)
         if not np.all(np.isfinite(result)) or np.any(np.abs(result) > MAX_MAGNITUDE):

@@ -20,7 +20,7 @@ import numpy as np
 
 from .elements import Element, Parallelogram, Spring
 from .errors import Problem, SchemaError
-from .expressions import ExpressionError, evaluate, names_in
+from .expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in
 from .schema import GROUND, DPFMSpec, MechanismSpec, ParallelogramSpec, SpringSpec
 from .source import line_of
 
@@ -100,6 +100,9 @@ class _Resolver:
         self.file = file
         self.names: dict[str, float] = {}
         self.problems: list[Problem] = []
+        #: Parameters that could not be evaluated; fields using them are not
+        #: reported again (the parameter's own problem says it all).
+        self.failed: set[str] = set()
 
     def problem(self, path: str, message: str) -> None:
         self.problems.append(Problem(path, message, line_of(dict(self.lines), path)))
@@ -108,7 +111,8 @@ class _Resolver:
         try:
             result = evaluate(value, self.names, unit)
         except ExpressionError as exc:
-            self.problem(path, str(exc))
+            if not _names(value) & self.failed:
+                self.problem(path, str(exc))
             return math.nan
         if positive and not result > 0:
             self.problem(path, f"must be positive, got {result:g}")
@@ -150,23 +154,38 @@ def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: 
     raw = {**spec.parameters, **{k: v for k, v in overrides.items() if k in spec.parameters}}
     pending = dict(raw)
     while pending:
-        ready = [n for n, v in pending.items() if _names(v, res, f"parameters.{n}") <= set(res.names)]
+        known = set(res.names) | res.failed
+        ready = [n for n, v in pending.items() if _names(v) <= known]
         if not ready:
-            for n, v in pending.items():
-                missing = sorted(_names(v, res, f"parameters.{n}") - set(res.names))
-                unknown = [m for m in missing if m not in raw]
-                why = (
-                    f"unknown name `{unknown[0]}`"
-                    if unknown
-                    else f"circular definition through {', '.join(missing)}"
-                )
-                res.problem(f"parameters.{n}", why)
+            _report_unresolved(pending, known, res)
+            res.failed.update(pending)
             return
         for n in ready:
-            res.names[n] = res.number(pending.pop(n), f"parameters.{n}")
+            value = res.number(pending.pop(n), f"parameters.{n}")
+            if math.isfinite(value):
+                res.names[n] = value
+            else:
+                res.failed.add(n)
 
 
-def _names(value: Any, res: _Resolver, path: str) -> set[str]:
+def _report_unresolved(pending: Mapping[str, Any], known: set[str], res: _Resolver) -> None:
+    """Report parameters using undeclared names, and cycles of definitions;
+    parameters that merely depend on those are not reported again."""
+    uses = nx.DiGraph()
+    for n, v in pending.items():
+        uses.add_node(n)
+        uses.add_edges_from((n, m) for m in _names(v) if m in pending)
+        unknown = sorted(_names(v) - known - set(pending))
+        if unknown:
+            res.problem(f"parameters.{n}", f"unknown name `{unknown[0]}`")
+    for component in nx.strongly_connected_components(uses):
+        cycle = sorted(component)
+        if len(cycle) > 1 or uses.has_edge(cycle[0], cycle[0]):
+            for n in cycle:
+                res.problem(f"parameters.{n}", f"circular definition: {' → '.join([*cycle, cycle[0]])}")
+
+
+def _names(value: Any) -> set[str]:
     try:
         return names_in(value)
     except ExpressionError:
@@ -183,11 +202,18 @@ def _stiffness(spec: ParallelogramSpec | DPFMSpec, length: float, path: str, res
     height = res.number(beam.height, f"{b}.height", "m", positive=True)
     modulus = res.number(beam.E, f"{b}.E", "Pa", positive=True)
     nu = res.number(beam.nu, f"{b}.nu", "")
-    if not (-1.0 < nu < 0.5):
+    if math.isfinite(nu) and not (-1.0 < nu < 0.5):
         res.problem(f"{b}.nu", f"Poisson's ratio must lie in (-1, 0.5), got {nu:g}")
+    if not (
+        all(v > 0 and math.isfinite(v) for v in (thickness, height, modulus, length)) and -1.0 < nu < 0.5
+    ):
+        return math.nan, None  # already reported
     bending = modulus / (1 - nu**2) if beam.modulus == "plate" else modulus
     inertia = height * thickness**3 / 12
-    return beam.count * 12 * bending * inertia / length**3, (bending, inertia, beam.count)
+    stiffness = beam.count * 12 * bending * inertia / length**3
+    if not 0 < stiffness <= MAX_MAGNITUDE:
+        res.problem(b, f"the beams give a transverse stiffness of {stiffness:.3g} N/m, which is not physical")
+    return stiffness, (bending, inertia, beam.count)
 
 
 def _parallelogram(name, a, b, direction, length, stiffness, section) -> Parallelogram:
@@ -209,6 +235,11 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> list[Element]:
             b = res.stage(e.to, f"{path}.to", spec.stages)
             axis = res.direction(e.axis, f"{path}.axis")
             k = res.number(e.stiffness, f"{path}.stiffness", "N/m", positive=True)
+            ends = [x for x in (a, b) if x == GROUND or x in spec.stages]
+            if len(ends) == 2 and all(_only_fixed(axis, x, spec) for x in ends):
+                res.problem(
+                    f"{path}.axis", f"spring `{name}` acts only along fixed coordinates; it would do nothing"
+                )
             elements.append(Spring(name, a, b, axis=axis, stiffness=k))
             continue
         length = res.number(e.length, f"{path}.length", "m", positive=True)
@@ -230,10 +261,26 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> list[Element]:
 
 
 def _channel(
-    name: str, stage: str, direction: Any, path: str, spec: MechanismSpec, res: _Resolver
+    name: str, stage: str, direction: Any, path: str, spec: MechanismSpec, res: _Resolver, what: str
 ) -> Channel:
     res.stage(stage, f"{path}.stage", spec.stages, allow_ground=False)
-    return Channel(name, stage, res.direction(direction, f"{path}.direction"))
+    channel = Channel(name, stage, res.direction(direction, f"{path}.direction"))
+    if stage in spec.stages and _only_fixed(channel.direction, stage, spec):
+        fixed = ", ".join(coordinate_name(stage, a) for a in spec.stages[stage].fixed)
+        effect = "read zero" if what == "output" else "do nothing"
+        res.problem(
+            f"{path}.direction",
+            f"{what} `{name}` acts along {fixed}, which a bearing fixes (`stages.{stage}.fixed`); it would {effect}",
+        )
+    return channel
+
+
+def _only_fixed(direction: np.ndarray, stage: str, spec: MechanismSpec) -> bool:
+    """True when ``direction`` has no component along a free coordinate of ``stage``."""
+    if not np.all(np.isfinite(direction)):
+        return False
+    fixed = AXES if stage == GROUND else spec.stages[stage].fixed
+    return all(direction[k] == 0 for k, axis in enumerate(AXES) if axis not in fixed)
 
 
 def _coordinate_channel(text: str, path: str, spec: MechanismSpec, res: _Resolver) -> Channel | None:
@@ -273,7 +320,7 @@ def _operating_point(spec, inputs, res):
     loads = []
     for i, load in enumerate(spec.operating_point.loads):
         path = f"operating_point.loads.{i}"
-        ch = _channel(f"load{i + 1}", load.stage, load.direction, path, spec, res)
+        ch = _channel(f"load{i + 1}", load.stage, load.direction, path, spec, res, "load")
         force = res.number(load.force, f"{path}.force", "N")
         loads.append(Channel(ch.name, ch.stage, ch.direction * force))
     return prescribed, loads
@@ -333,9 +380,13 @@ def build(
     _resolve_parameters(spec, overrides or {}, res)
     stages = _stages(spec, res)
     elements = _elements(spec, res)
-    inputs = {n: _channel(n, c.stage, c.direction, f"inputs.{n}", spec, res) for n, c in spec.inputs.items()}
+    inputs = {
+        n: _channel(n, c.stage, c.direction, f"inputs.{n}", spec, res, "input")
+        for n, c in spec.inputs.items()
+    }
     outputs = {
-        n: _channel(n, c.stage, c.direction, f"outputs.{n}", spec, res) for n, c in spec.outputs.items()
+        n: _channel(n, c.stage, c.direction, f"outputs.{n}", spec, res, "output")
+        for n, c in spec.outputs.items()
     }
     prescribed, loads = _operating_point(spec, inputs, res)
     for i, c in enumerate(spec.independent):

@@ -6,6 +6,15 @@ or a quantity with units (see :mod:`flexnet.expressions`); they are checked
 for syntax here and evaluated when the mechanism is built
 (:mod:`flexnet.graph`).  Unknown keys are errors.
 
+Directions (``direction`` of flexures, inputs, outputs and loads, ``axis``
+of springs) are an axis name, ``+x``, ``-x``, ``+y`` or ``-y`` (``x`` and
+``y`` mean ``+x`` and ``+y``; any other name, such as ``z`` or ``xy``, is an
+error), or a vector ``[dx, dy]`` that is normalized and need not be
+axis-aligned.  A vector that is zero or not finite is an error, and so is a
+direction that lies only along coordinates a bearing fixes (an input that
+would do nothing, an output that would always read zero, a spring that would
+never stretch).
+
 A minimal file::
 
     parameters: {L: 0.0475, k: 8826}
@@ -30,7 +39,7 @@ from pydantic import (
 )
 
 from .errors import Problem, SchemaError
-from .expressions import _QUANTITY, ExpressionError, parse
+from .expressions import ExpressionError, match_quantity, parse
 from .source import line_of
 
 __all__ = [
@@ -55,7 +64,7 @@ GROUND = "ground"
 
 
 def _check_expression(value: str) -> str:
-    if not _QUANTITY.match(value):
+    if not match_quantity(value):
         try:
             parse(value)
         except ExpressionError as exc:
@@ -74,7 +83,8 @@ Expression = Annotated[str, AfterValidator(_check_expression)]
 #: A number [SI], an expression over parameters, or a quantity with units.
 Number = Union[float, Expression]
 Name = Annotated[str, BeforeValidator(_as_name), Field(min_length=1)]
-#: ``+x``, ``-x``, ``+y``, ``-y`` (``x``, ``y`` mean ``+x``, ``+y``) or a vector ``[dx, dy]``.
+#: ``+x``, ``-x``, ``+y``, ``-y`` (``x``, ``y`` mean ``+x``, ``+y``) or a vector ``[dx, dy]``
+#: (normalized; see the module docstring).
 Direction = Union[Literal["+x", "-x", "+y", "-y", "x", "y"], tuple[Number, Number]]
 
 
@@ -107,7 +117,7 @@ class BeamSpec(_Spec):
     modulus: Literal["plate", "plain"] = Field(
         default="plate", description="Bending modulus: plate E/(1-nu^2) (wide beams) or plain E."
     )
-    count: int = Field(default=2, ge=1, description="Number of parallel beams.")
+    count: int = Field(default=2, ge=1, le=1000, description="Number of parallel beams.")
 
 
 class _Flexure(_Spec):

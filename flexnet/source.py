@@ -10,7 +10,7 @@ import yaml
 
 from .errors import Problem, SchemaError
 
-__all__ = ["MAX_FILE_BYTES", "read_yaml", "parse_yaml"]
+__all__ = ["MAX_FILE_BYTES", "MAX_DEPTH", "read_yaml", "parse_yaml", "line_of"]
 
 #: Largest mechanism file accepted [bytes]; real ones are a few kB.
 MAX_FILE_BYTES = 10 * 1024 * 1024
@@ -28,7 +28,8 @@ def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
     ------
     SchemaError
         When the file is missing, empty, over 10 MB, not UTF-8, not YAML,
-        uses anchors/aliases, or is not a mapping at the top.
+        uses anchors/aliases, nests deeper than :data:`MAX_DEPTH`, repeats a
+        key within a mapping, or is not a mapping at the top.
     """
     path = Path(path)
     name = str(path)
@@ -41,7 +42,10 @@ def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
             [Problem("", f"the file is {size / 1e6:.1f} MB; mechanism files are limited to 10 MB")],
             file=name,
         )
-    raw = path.read_bytes()
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise SchemaError([Problem("", f"cannot read the file ({exc.strerror})")], file=name) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -53,23 +57,34 @@ def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
 
 
 def parse_yaml(text: str, file: str | None = None) -> tuple[dict[str, Any], dict[str, int]]:
-    """Parse mechanism YAML text; see :func:`read_yaml`."""
+    """Parse mechanism YAML text; see :func:`read_yaml`.
+
+    The text is composed once by a loader that refuses anchors, aliases and
+    nesting deeper than :data:`MAX_DEPTH` as it meets them, so time and
+    memory stay linear in the size of the text.  Repeated keys in a mapping,
+    which YAML would silently merge (the last one winning), are errors.
+    """
+    if len(text) > MAX_FILE_BYTES or len(text.encode("utf-8", "replace")) > MAX_FILE_BYTES:
+        raise SchemaError(
+            [Problem("", "the text is over 10 MB; mechanism files are limited to 10 MB")], file=file
+        )
     if not text.strip():
         raise SchemaError([Problem("", "the file is empty; expected a mechanism description")], file=file)
+    loader = None
     try:
-        _reject_aliases(text)
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except _AliasFound as exc:
-        raise SchemaError(
-            [Problem("", "YAML anchors and aliases (&, *) are not supported in mechanism files", exc.line)],
-            file=file,
-        ) from None
+        loader = _Loader(text)
+        node = loader.get_single_node()
+        _reject_duplicate_keys(node, file)
+        data = loader.construct_document(node) if node is not None else None
+    except _Refused as exc:
+        raise SchemaError([Problem("", exc.message, exc.line)], file=file) from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        reason = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SchemaError([Problem("", f"malformed YAML: {reason}", line)], file=file) from None
+        raise SchemaError(
+            [Problem("", f"malformed YAML: {_reason(exc)}", _line(exc, text))], file=file
+        ) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     if not isinstance(data, dict):
         kind = type(data).__name__ if data is not None else "nothing"
         raise SchemaError(
@@ -80,21 +95,93 @@ def parse_yaml(text: str, file: str | None = None) -> tuple[dict[str, Any], dict
     return data, lines
 
 
-class _AliasFound(Exception):
-    def __init__(self, line: int):
+#: Deepest nesting of mappings and lists accepted; mechanism files use about 5.
+MAX_DEPTH = 64
+
+
+class _Refused(Exception):
+    def __init__(self, message: str, line: int):
+        self.message = message
         self.line = line
 
 
-def _reject_aliases(text: str) -> None:
-    """Scan the event stream (linear time, no expansion) for anchors or aliases.
+class _Loader(yaml.SafeLoader):
+    """The safe loader, refusing anchors, aliases and deep nesting while composing.
 
-    Rejecting them outright bounds time and memory against alias bombs
-    ("billion laughs"); a mechanism file has no use for them.
+    Rejecting anchors and aliases outright bounds time and memory against
+    alias bombs ("billion laughs"); a mechanism file has no use for them.
     """
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
-        anchor = getattr(event, "anchor", None)
-        if isinstance(event, yaml.AliasEvent) or anchor is not None:
-            raise _AliasFound(event.start_mark.line + 1)
+
+    def __init__(self, stream: str):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        line = event.start_mark.line + 1
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise _Refused("YAML anchors and aliases (&, *) are not supported in mechanism files", line)
+        if self._depth >= MAX_DEPTH:
+            raise _Refused(f"lists and mappings nested deeper than {MAX_DEPTH} levels", line)
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _reason(exc: yaml.YAMLError) -> str:
+    reason = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    if isinstance(exc, yaml.reader.ReaderError):
+        code = f"U+{exc.character:04X}" if isinstance(exc.character, int) else repr(exc.character)
+        reason = f"the control character {code} is not allowed in YAML text"
+    return reason
+
+
+def _line(exc: yaml.YAMLError, text: str) -> int | None:
+    mark = getattr(exc, "problem_mark", None)
+    if mark is not None:
+        return mark.line + 1
+    if isinstance(exc, yaml.reader.ReaderError):
+        return text.count("\n", 0, exc.position) + 1
+    return None
+
+
+def _reject_duplicate_keys(node: yaml.Node | None, file: str | None) -> None:
+    """Raise a SchemaError listing every key repeated within one mapping."""
+    problems: list[Problem] = []
+    stack = [(node, "")]
+    while stack:
+        current, prefix = stack.pop()
+        if isinstance(current, yaml.MappingNode):
+            first: dict[str, int] = {}
+            for key, value in current.value:
+                path = _join(prefix, key)
+                line = key.start_mark.line + 1
+                if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                    if key.value in first:
+                        problems.append(
+                            Problem(
+                                path,
+                                f"duplicate key `{key.value}` (first given on line {first[key.value]}); "
+                                "YAML would silently keep only the last one",
+                                line,
+                            )
+                        )
+                    first.setdefault(key.value, line)
+                stack.append((value, path))
+        elif isinstance(current, yaml.SequenceNode):
+            stack.extend(
+                (item, f"{prefix}.{i}" if prefix else str(i)) for i, item in enumerate(current.value)
+            )
+    if problems:
+        problems.sort(key=lambda p: p.line or 0)
+        raise SchemaError(problems, file=file)
+
+
+def _join(prefix: str, key: yaml.Node) -> str:
+    name = key.value if isinstance(key, yaml.ScalarNode) else "[key]"
+    return f"{prefix}.{name}" if prefix else str(name)
 
 
 def _index_lines(node: yaml.Node | None, prefix: str, lines: dict[str, int]) -> None:
@@ -103,7 +190,7 @@ def _index_lines(node: yaml.Node | None, prefix: str, lines: dict[str, int]) -> 
     lines.setdefault(prefix, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
         for key, value in node.value:
-            path = f"{prefix}.{key.value}" if prefix else str(key.value)
+            path = _join(prefix, key)
             lines[path] = key.start_mark.line + 1
             _index_lines(value, path, lines)
             lines[path] = key.start_mark.line + 1

@@ -31,10 +31,13 @@ from .elements import Parallelogram
 from .errors import ConvergenceError
 from .kinematics import Assembly
 
-__all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "RESIDUAL_TOLERANCE"]
+__all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "REACH_LIMIT", "RESIDUAL_TOLERANCE"]
 
 #: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned).
 VALIDITY_LIMIT = 0.10
+#: Transverse deflection |t|/L at or above which an operating point is refused:
+#: a guided beam of length L cannot deflect sideways by its own length.
+REACH_LIMIT = 1.0
 #: Accepted residual, relative: forces against the largest force scale, constraints against L.
 RESIDUAL_TOLERANCE = 1e-9
 
@@ -104,7 +107,9 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
     Raises
     ------
     ConvergenceError
-        If no equilibrium is found (not reachable, or the mechanism is not held).
+        If no equilibrium is found (not reachable, or the mechanism is not
+        held), or if it would deflect a flexure by :data:`REACH_LIMIT` of its
+        length or more.  Deflections above :data:`VALIDITY_LIMIT` are warned.
     """
     data = assembly.data
     n, m = assembly.n, assembly.n_constraints
@@ -141,7 +146,7 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
     residual = scaled_residual(z)
     if not residual < RESIDUAL_TOLERANCE:
         raise ConvergenceError(
-            "no static equilibrium found for the operating point "
+            "field `operating_point`: no static equilibrium found "
             f"(scaled residual {residual:.2g} after load stepping); the prescribed displacement may be "
             "unreachable, or a coordinate is not held by any stiffness",
             file=data.file,
@@ -159,6 +164,18 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
                     f"flexure {e.name} deflects {abs(t) / e.length:.1%} of its length; the 3/5 "
                     f"arc-length law loses accuracy above {VALIDITY_LIMIT:.0%}"
                 )
+    ratio = {
+        e.name: abs(deflections[e.name]) / e.length for e in assembly.constrained if e.name in deflections
+    }
+    worst = max(ratio, key=ratio.get, default=None)
+    if worst is not None and ratio[worst] >= REACH_LIMIT:
+        raise ConvergenceError(
+            f"field `operating_point`: flexure {worst} would deflect {ratio[worst]:.0%} of its length, "
+            "which a guided beam "
+            "cannot reach; the operating point is beyond the model (are fractions of L written as "
+            "fractions, e.g. 0.05 for 5 %?)",
+            file=data.file,
+        )
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
     return OperatingPoint(
         q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings
