@@ -18,12 +18,35 @@ from .graph import AXES, Channel, MechanismData, coordinate_name
 __all__ = ["Assembly"]
 
 
+_SIGNS = np.array([1.0, 1.0, -1.0, -1.0])  # ∂r/∂(u_b, u_a) = [I, -I]
+
+
 @dataclass(frozen=True)
 class _Ends:
-    """Coordinate indices of an element's two ends (-1: ground or fixed)."""
+    """Coordinate indices of an element's two ends (-1: ground or fixed), with
+    the index maps that gather r from q and scatter 2 × 2 blocks into n × n
+    (precomputed: assembly runs once per residual evaluation)."""
 
     a: np.ndarray  # (2,) int
     b: np.ndarray  # (2,) int
+    gather: tuple  # (a index, a is a coordinate, b index, b is a coordinate)
+    rows: tuple  # np.ix_ of the kept coordinates of [b, a]
+    h_index: tuple  # np.ix_ into the 2 × 2 block h for each kept entry
+    signs: np.ndarray  # sign signᵀ of the kept entries
+
+    @classmethod
+    def of(cls, a: np.ndarray, b: np.ndarray) -> _Ends:
+        # ∂r/∂qᵀ h ∂r/∂q = [[h, h], [h, h]] ⊙ (sign signᵀ) on the coordinates [b, a]
+        idx = np.concatenate([b, a])
+        kept = np.flatnonzero(idx >= 0)
+        return cls(
+            a,
+            b,
+            (np.maximum(a, 0), a >= 0, np.maximum(b, 0), b >= 0),
+            np.ix_(idx[kept], idx[kept]),
+            np.ix_(kept % 2, kept % 2),
+            np.outer(_SIGNS[kept], _SIGNS[kept]),
+        )
 
 
 class Assembly:
@@ -47,7 +70,7 @@ class Assembly:
         self.elements: list[Element] = list(data.elements)
         self.constrained = [e for e in self.elements if e.n_constraints]
         self._ends = {
-            e.name: _Ends(self._stage_indices(e.a), self._stage_indices(e.b)) for e in self.elements
+            e.name: _Ends.of(self._stage_indices(e.a), self._stage_indices(e.b)) for e in self.elements
         }
         rows, start = {}, 0
         for e in self.constrained:
@@ -70,9 +93,9 @@ class Assembly:
 
     def relative(self, q: np.ndarray, element: Element) -> np.ndarray:
         """r = u_b - u_a [m] for ``element`` at coordinates ``q``."""
-        ends = self._ends[element.name]
-        qa = np.where(ends.a >= 0, q[np.maximum(ends.a, 0)], 0.0)
-        qb = np.where(ends.b >= 0, q[np.maximum(ends.b, 0)], 0.0)
+        ia, keep_a, ib, keep_b = self._ends[element.name].gather
+        qa = np.where(keep_a, q[ia], 0.0)
+        qb = np.where(keep_b, q[ib], 0.0)
         return qb - qa
 
     def _scatter_vector(self, out: np.ndarray, element: Element, v: np.ndarray) -> None:
@@ -87,11 +110,7 @@ class Assembly:
     def _scatter_matrix(self, out: np.ndarray, element: Element, h: np.ndarray) -> None:
         """Add ∂r/∂qᵀ h ∂r/∂q into ``out`` (n × n)."""
         ends = self._ends[element.name]
-        idx = np.concatenate([ends.b, ends.a])
-        sign = np.array([1.0, 1.0, -1.0, -1.0])
-        block = np.block([[h, h], [h, h]]) * np.outer(sign, sign)
-        keep = idx >= 0
-        out[np.ix_(idx[keep], idx[keep])] += block[np.ix_(keep, keep)]
+        out[ends.rows] += h[ends.h_index] * ends.signs
 
     def constraints(self, q: np.ndarray) -> np.ndarray:
         """g(q), one entry per scalar constraint [m]."""
