@@ -1,0 +1,53 @@
+"""Smoke runs of the benchmark scripts: they run to the end at tiny sizes and
+print every figure.  No timing is asserted (CI machines vary)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+BENCHMARKS = ROOT / "benchmarks"
+
+
+def _smoke(script: str) -> str:
+    path = BENCHMARKS / script
+    if not path.exists():
+        pytest.skip(f"{script} is not in benchmarks/")
+    if "--smoke" not in path.read_text():
+        pytest.skip(f"{script} has no --smoke mode")
+    done = subprocess.run(
+        [sys.executable, str(path), "--smoke"], capture_output=True, text=True, timeout=120, cwd=ROOT
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_sweep_benchmark_smoke_run_prints_all_figures():
+    out = _smoke("bench_sweep.py")
+    for figure in (
+        "nproc",
+        "numpy",
+        "OPENBLAS_CORETYPE",
+        "OPENBLAS_L2_SIZE",
+        "(1) SR4DOF CNMP map",
+        "(2) per-point loop",
+        "extrapolated to",
+        "(3) floor",
+        "(4) XY stage",
+        "(5) XY stage",
+        "peak RSS",
+        "sweep vs per-point loop",
+        "sweep vs floor",
+    ):
+        assert figure in out, figure
+    ratios = out.split("Ratios and targets", 1)[1]
+    assert ratios.count(" target ") == 6  # one row per target
+
+
+def test_scale_benchmark_smoke_run():
+    out = _smoke("bench_scale.py")
+    assert out.strip()
