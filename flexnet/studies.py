@@ -303,7 +303,9 @@ def wilson_interval(successes: np.ndarray, n: int, confidence: float = 0.95) -> 
     denom = n + z**2
     center = (k + z**2 / 2) / denom
     half = z / denom * np.sqrt(k * (n - k) / n + z**2 / 4)
-    return np.clip(center - half, 0.0, 1.0), np.clip(center + half, 0.0, 1.0)
+    lower = np.where(k == 0, 0.0, np.clip(center - half, 0.0, 1.0))  # exact ends, no roundoff
+    upper = np.where(k == n, 1.0, np.clip(center + half, 0.0, 1.0))
+    return lower, upper
 
 
 def _deviations(rng: np.random.Generator, distribution: str, sigma: float, shape) -> np.ndarray:
@@ -516,7 +518,8 @@ class AsymmetryDesign:
     feasible
         ``worst_upper < target``.
     chosen
-        The feasible candidate closest to the nominal (zero) offset, or None.
+        The feasible candidate closest to the nominal (zero) offset that
+        passes the check, or None.
     boundary
         Per offset parameter, the refined feasibility boundary next to the
         chosen design (1-D searches), else None.
@@ -595,11 +598,12 @@ def design_asymmetry(
     below ``target`` at every operating value, for the tolerance given (as in
     :func:`tolerance`, with the same random deviations for every candidate).
     The chosen design is the feasible candidate nearest the nominal (zero)
-    offset — the smallest intentional asymmetry; with one offset parameter the
+    offset — the smallest intentional asymmetry — that also passes a
+    fresh-seed :func:`tolerance` check (the ``check``; candidates failing it
+    are skipped, see ``notes``); with one offset parameter the
     feasibility boundary next to it is refined by bisection to
     ``refine_tolerance``.  The margin is the distance from the chosen offset
-    to that boundary (the nearest infeasible candidate otherwise); a fresh-seed
-    :func:`tolerance` study at the chosen design is the check.
+    to that boundary (the nearest infeasible candidate otherwise).
 
     Parameters
     ----------
@@ -638,10 +642,34 @@ def design_asymmetry(
     chosen = boundary = margin = check = None
     mesh = np.stack(np.meshgrid(*grid.values(), indexing="ij"), axis=-1)  # shape × names
     if np.any(feasible):
-        norms = np.linalg.norm(mesh, axis=-1)
-        flat = np.flatnonzero(np.where(feasible, norms, np.inf) == np.where(feasible, norms, np.inf).min())[0]
-        index = np.unravel_index(flat, shape)
-        chosen = {k: float(mesh[index][a]) for a, k in enumerate(grid)}
+        norms = np.where(feasible, np.linalg.norm(mesh, axis=-1), np.inf)
+        for flat in np.argsort(norms, axis=None, kind="stable"):
+            index = np.unravel_index(flat, shape)
+            if not feasible[index]:
+                break
+            candidate = {k: float(mesh[index][a]) for a, k in enumerate(grid)}
+            check = tolerance(
+                mech.with_parameters(**candidate),
+                input,
+                output,
+                operating_param,
+                values,
+                mass_sigma,
+                stiffness_sigma,
+                distribution,
+                samples,
+                None if seed is None else seed + 1,
+                confidence,
+            )
+            if check.upper.max() < target:
+                chosen = candidate
+                break
+            notes.append(
+                f"candidate {candidate} passed the search but not the fresh-seed check "
+                f"(upper bound {check.upper.max():.3g}): moved further from the boundary"
+            )
+            check = None
+    if chosen is not None:
         bad = mesh[~feasible]
         if bad.size:
             margin = float(np.linalg.norm(bad - mesh[index], axis=-1).min())
@@ -649,35 +677,22 @@ def design_asymmetry(
             name = next(iter(grid))
             axis = grid[name]
             good_x = chosen[name]
-            neighbours = [axis[i] for i in (index[0] - 1, index[0] + 1) if 0 <= i < axis.size]
-            bad_x = [x for x in neighbours if not feasible[list(axis).index(x)]]
-            if bad_x:
-                b = bad_x[0]
-                a = good_x
-                while abs(b - a) > refine_tolerance:
-                    mid = 0.5 * (a + b)
-                    if worst({name: np.array([mid])})[0] < target:
-                        a = mid
-                    else:
-                        b = mid
-                boundary = {name: 0.5 * (a + b)}
-                margin = abs(good_x - boundary[name])
-        design = mech.with_parameters(**chosen)
-        check = tolerance(
-            design,
-            input,
-            output,
-            operating_param,
-            values,
-            mass_sigma,
-            stiffness_sigma,
-            distribution,
-            samples,
-            None if seed is None else seed + 1,
-            confidence,
-        )
+            # the nearest infeasible candidate on the side of the nominal offset
+            side = [x for x in axis[~feasible.ravel()]]
+            b = min(side, key=lambda x: abs(x - good_x))
+            a = good_x
+            while abs(b - a) > refine_tolerance:
+                mid = 0.5 * (a + b)
+                if worst({name: np.array([mid])})[0] < target:
+                    a = mid
+                else:
+                    b = mid
+            boundary = {name: 0.5 * (a + b)}
+            margin = abs(good_x - boundary[name])
     else:
-        notes.append("no candidate offset keeps P(CNMP) below the target: widen the search")
+        notes.append(
+            "no candidate offset keeps P(CNMP) below the target (and passes the check): widen the search"
+        )
     return AsymmetryDesign(
         grid,
         operating_param,

@@ -1,4 +1,5 @@
 """Subcommands of the ``flexnet`` CLI, one module per family; importing
 this package registers them all with :func:`flexnet.cli.command`."""
 
-from . import dynamics, structure  # noqa: F401
+from . import authoring, dynamics, structure, studies  # noqa: F401
+from . import symbolic  # noqa: F401
