@@ -310,6 +310,13 @@ def _operating_point(spec, inputs, res):
         elif p.held_by in inputs:
             holder = inputs[p.held_by]
         else:
+            if p.held_by.rpartition(".")[2] not in AXES:
+                declared = ", ".join(inputs) or "none"
+                res.problem(
+                    f"{path}.held_by",
+                    f"`{p.held_by}` is neither an input (declared: {declared}) nor a coordinate STAGE.x / STAGE.y",
+                )
+                continue
             holder = _coordinate_channel(p.held_by, f"{path}.held_by", spec, res)
             if holder is None:
                 continue

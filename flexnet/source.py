@@ -131,7 +131,8 @@ class _Loader(yaml.SafeLoader):
 
 
 def _reason(exc: yaml.YAMLError) -> str:
-    reason = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    parts = [getattr(exc, "context", None), getattr(exc, "problem", None)]
+    reason = ", ".join(p for p in parts if p) or str(exc).splitlines()[0]
     if isinstance(exc, yaml.reader.ReaderError):
         code = f"U+{exc.character:04X}" if isinstance(exc.character, int) else repr(exc.character)
         reason = f"the control character {code} is not allowed in YAML text"

@@ -151,11 +151,14 @@ def _check(parser):
                     file=sys.stderr,
                 )
             return 2
+        warnings = mech.operating_point().warnings  # an unreachable operating point is an error too
         emit(
             args,
-            {"valid": True, "dof": mech.dof, "notes": mech.notes},
+            {"valid": True, "dof": mech.dof, "notes": mech.notes, "warnings": warnings},
             lambda: f"{args.file}: valid; {len(mech.coordinates)} coordinates, {mech.dof} DOF",
         )
+        for w in warnings:
+            note(args, f"warning: {w}")
 
     return run
 
