@@ -200,7 +200,7 @@ def veering_figure(study, title: str = ""):
             ax.plot(p, study.components[:, c, k], styles[c % 4], lw=1.5, label=name)
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_ylabel(f"mode {mode} shape [-, unit norm]")
-        ax.legend(fontsize="small", ncol=min(4, len(study.independent)))
+        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0), title="coordinate")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.axvline(study.minimum_parameter * scale, color="0.4", lw=0.8, ls=":")
