@@ -21,10 +21,10 @@ parameters:
 
 stages:
   "1": {mass: 0.284, position: [0, 0], label: motion stage}
-  "2": {mass: "m_secondary*(1+dm23)", position: ["-L", 0], label: secondary}
-  "3": {mass: m_secondary, position: [L, 0], label: secondary}
-  "4": {mass: 0.177, fixed: [y], position: [-0.02, -0.035], label: intermediate}
-  "5": {mass: 0.177, fixed: [y], position: [0.02, -0.035], label: intermediate}
+  "2": {mass: "m_secondary*(1+dm23)", position: ["-1.285*L", "-0.37*L"], label: secondary}
+  "3": {mass: m_secondary, position: ["1.285*L", "-0.37*L"], label: secondary}
+  "4": {mass: 0.177, fixed: [y], position: ["-0.5*L", "-0.74*L"], label: intermediate}
+  "5": {mass: 0.177, fixed: [y], position: ["0.5*L", "-0.74*L"], label: intermediate}
 
 elements:
   # DPFM 1-2-4: stage 1 -> secondary 2 along -x, 2 -> intermediate 4 along +x

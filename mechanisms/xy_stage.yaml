@@ -25,18 +25,18 @@ parameters:
 
 stages:
   ms: {mass: 0.284, position: [0, 0], label: motion stage}
-  xl: {mass: 0.177, position: [-0.12, 0]}
-  xr: {mass: 0.177, position: [0.12, 0]}
-  yb: {mass: 0.177, position: [0, -0.12]}
-  yt: {mass: 0.177, position: [0, 0.12]}
-  a: {mass: "m_secondary*(1+dma)", position: [-0.06, 0.02]}
-  b: {mass: "m_secondary*(1+dmb)", position: [0.06, -0.02]}
-  c: {mass: "m_secondary*(1+dmc)", position: [-0.02, -0.06]}
-  d: {mass: "m_secondary*(1+dmd)", position: [0.02, 0.06]}
-  e: {mass: "m_secondary*(1+dme)", position: [-0.14, 0.06]}
-  f: {mass: "m_secondary*(1+dmf)", position: [0.14, -0.06]}
-  g: {mass: "m_secondary*(1+dmg)", position: [0.06, -0.14]}
-  h: {mass: "m_secondary*(1+dmh)", position: [-0.06, 0.14]}
+  xl: {mass: 0.177, position: [-0.032, -0.090]}
+  xr: {mass: 0.177, position: [0.032, 0.090]}
+  yb: {mass: 0.177, position: [0.030, -0.045]}
+  yt: {mass: 0.177, position: [-0.030, 0.045]}
+  a: {mass: "m_secondary*(1+dma)", position: [-0.061, -0.044]}
+  b: {mass: "m_secondary*(1+dmb)", position: [0.061, 0.044]}
+  c: {mass: "m_secondary*(1+dmc)", position: [0, -0.075]}
+  d: {mass: "m_secondary*(1+dmd)", position: [0, 0.075]}
+  e: {mass: "m_secondary*(1+dme)", position: [-0.048, -0.025]}
+  f: {mass: "m_secondary*(1+dmf)", position: [0.048, 0.025]}
+  g: {mass: "m_secondary*(1+dmg)", position: [0.094, -0.060]}
+  h: {mass: "m_secondary*(1+dmh)", position: [-0.094, 0.060]}
 
 elements:
   # DPFM: primary -> secondary along `direction`, secondary -> reference along its opposite
