@@ -168,6 +168,7 @@ def _eval(node: ast.AST, names: Mapping[str, float]) -> float:
     raise ExpressionError(f"unsupported expression node {type(node).__name__}")
 
 
+@lru_cache(maxsize=1024)
 def _quantity(number: str, unit: str, expected: str | None) -> float:
     """Convert ``number unit`` to SI with pint, checking its dimension."""
     try:

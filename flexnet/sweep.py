@@ -186,7 +186,7 @@ def analyze_chunk(
     out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
     Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
     Kr = Nb.T @ K @ Nc
-    Mr = np.einsum("ia,pij,jb->pab", Nb, M, Nc)
+    Mr = Nb.T @ M @ Nc  # broadcast matmul: far faster than a three-operand einsum
     u = np.linalg.eigvals(-np.linalg.solve(Mr, np.broadcast_to(Kr, Mr.shape)))
     size = np.abs(u)
     real = np.abs(u.imag) <= REAL_TOLERANCE * size
