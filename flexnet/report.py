@@ -110,6 +110,12 @@ def table_html(header: list[str], rows: list[list[Any]], left: int = 1) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
+def _degrees(value: float) -> str:
+    """A phase in degrees to 0.1°, without a negative zero."""
+    text = f"{value:.1f}"
+    return "0.0" if text == "-0.0" else text
+
+
 def find_mechanism(name: str) -> Path:
     """Path of a shipped mechanism file: ./mechanisms/NAME.yaml, else beside the package."""
     for base in (Path.cwd() / "mechanisms", Path(__file__).resolve().parent.parent / "mechanisms"):
@@ -194,7 +200,7 @@ def bode_cases_section(
                     f"{v:.0%}",
                     z.classes["CNMP"],
                     z.phase_drop_deg,
-                    round(measured, 2),
+                    _degrees(measured),
                 ]
             )
             data.append(
@@ -402,7 +408,7 @@ def table2_section(path: Path) -> Section:
                 *[f"{100 * r.row.deviations[s]:+.2f}" for s in SECONDARY_STAGES],
                 r.row.phase_drop_deg,
                 r.predicted_deg,
-                round(r.measured_deg, 2),
+                _degrees(r.measured_deg),
             ]
         )
         data.append(
