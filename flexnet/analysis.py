@@ -113,7 +113,7 @@ def modes(model: LinearModel) -> Modes:
     >>> import flexnet
     >>> from flexnet.analysis import modes
     >>> f = modes(flexnet.load("mechanisms/sr4dof.yaml").linearize()).frequencies_hz
-    >>> [round(x, 1) for x in f]
+    >>> [round(float(x), 1) for x in f]
     [18.2, 27.6, 156.4, 157.3]
     """
     try:
@@ -372,8 +372,6 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
     )
     scale = float((m.omega**2).max(initial=1.0))
     classes, labels = classify_u(u, scale)
-    for item in cancelled:
-        item["zero_hz"] = item["zero_hz"]
     residue = obs * ctrl
     disc, reliable = (None, True)
     if model.dof == 4:
@@ -446,7 +444,7 @@ def discriminant(residue: np.ndarray, w2: np.ndarray) -> tuple[float | None, boo
 
     N(u) = Σᵢ bᵢ Πⱼ≠ᵢ (u + ωⱼ²) is formed with u scaled by the largest ωⱼ² and b
     by the largest |bᵢ|, so its coefficients are O(1); the discriminant of the
-    scaled cubic equals the true one times a positive factor (β⁻⁴ s⁶ for
+    scaled cubic equals the true one times a positive factor (β⁻⁴ s⁻⁶ for
     scales β, s), so its sign is the paper's.  D < 0 ⇔ one CNMP quartet.
 
     Returns

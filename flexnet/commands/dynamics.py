@@ -66,7 +66,7 @@ def zeros_record(model, z: analysis.ChannelZeros, measured: float | None = None)
         "zeros": _complex_list(z.zeros),
         "zeros_hz": _complex_list(z.zeros_hz),
         "classes": {k: z.classes[k] for k in (*analysis.ZERO_CLASSES, "indeterminate")},
-        "cancellations": [{**c, "zero_hz": None} for c in z.cancellations],
+        "cancellations": z.cancellations,  # zero_hz: the cancelling zero, {"re", "im"} in Hz
         "discriminant": z.discriminant,
         "discriminant_reliable": z.discriminant_reliable,
         "phase_drop_deg": z.phase_drop_deg,
