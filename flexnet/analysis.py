@@ -289,6 +289,20 @@ class ChannelZeros:
     def has_cnmp(self) -> bool:
         return self.classes["CNMP"] > 0
 
+    @property
+    def discriminant_sign(self) -> int:
+        """Sign of the polynomial discriminant of the numerator N(u), any number of modes.
+
+        Disc N = lead^(2d-2) Πᵢ<ⱼ (uᵢ - uⱼ)²: each complex-conjugate pair of roots
+        contributes a negative factor (uᵢ - ūᵢ)² = -4 (Im uᵢ)², every other
+        factor pairs up positive, so sign(Disc N) = (-1)^(CNMP quartets).  For
+        the 4-DOF cubic this is the sign of D in eq. (8).  0 when a root is
+        indeterminate (a numerically double root: Disc N ≈ 0).
+        """
+        if self.classes["indeterminate"]:
+            return 0
+        return -1 if (self.classes["CNMP"] // 2) % 2 else 1
+
 
 def _clusters(w2: np.ndarray) -> list[list[int]]:
     """Group indices of (sorted) eigenvalues that coincide to CLUSTER_TOLERANCE."""

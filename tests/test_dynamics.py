@@ -485,3 +485,23 @@ def test_bad_input_exits_2_naming_file_and_input(run_cli, tmp_path, command):
 def test_bad_output_exits_2(run_cli):
     code, out, err = run_cli("zeros", SR4DOF, "--input", "P", "--output", "Y9")
     assert code == 2 and "`Y9`" in err and str(SR4DOF) in err
+
+
+@pytest.mark.parametrize("Y1o, dm23", [(0.05, 0.05), (0.05, 0.0), (0.08, 0.03), (0.02, -0.04)])
+def test_general_discriminant_sign_matches_eq8_on_the_cubic(Y1o, dm23):
+    """The n-mode statement sign(Disc N) = (-1)^quartets reduces to eq. (8)'s D for SR4DOF."""
+    z = zeros(flexnet.load(SR4DOF, Y1o=Y1o, dm23=dm23).linearize(), "P", "X1")
+    assert z.discriminant_reliable
+    # with a cancelled mode N(u) loses that root; its factor (u - u_k)² is positive so the sign survives
+    assert z.discriminant_sign == (1 if z.discriminant > 0 else -1)
+
+
+def test_general_discriminant_sign_on_the_xy_stage():
+    """Ten modes: one CNMP quartet (Table 2 row 2, this project's labelling) gives a negative discriminant."""
+    from flexnet import paper
+
+    row = paper.TABLE2[1]
+    z = zeros(flexnet.load(XY_STAGE, **row.parameters()).linearize(), "Fx", "Xms")
+    assert z.classes["CNMP"] == 2
+    assert z.discriminant is None  # eq. (8) applies to 4 DOF only
+    assert z.discriminant_sign == -1

@@ -69,6 +69,7 @@ def zeros_record(model, z: analysis.ChannelZeros, measured: float | None = None)
         "cancellations": z.cancellations,  # zero_hz: the cancelling zero, {"re", "im"} in Hz
         "discriminant": z.discriminant,
         "discriminant_reliable": z.discriminant_reliable,
+        "discriminant_sign": z.discriminant_sign,
         "phase_drop_deg": z.phase_drop_deg,
         "phase_drop_measured_deg": measured,
         "poles_hz": z.frequencies_hz,
