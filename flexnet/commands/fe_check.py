@@ -1,0 +1,97 @@
+"""``fe-check``: the lumped model's frequencies against corotational beam
+finite elements (OpenSeesPy), for any mechanism of parallelograms."""
+
+from __future__ import annotations
+
+import atexit
+import os
+
+from ..cli import add_common, command, emit, load_from_args, parse_assignments
+
+
+def _positive_int(text: str) -> int:
+    import argparse
+
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _silence_exit_banner() -> None:
+    """OpenSees prints "Process 0 Terminating" on stderr when the process ends."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 2)
+
+
+_BANNER = {"silenced": False}
+
+
+def _text(result, overrides) -> str:
+    settings = ", ".join(f"{k}={v}" for k, v in overrides.items())
+    lines = [
+        f"{result.mechanism}{f' ({settings})' if settings else ''}: lumped model vs corotational beam finite elements",
+        f"(OpenSeesPy; {result.elements_per_beam} elements per beam, EA/L = {result.axial_stiffness_ratio:g} x 12EI/L^3, "
+        f"{result.steps} steps to the operating point)",
+        f"{'mode':>4} {'lumped [Hz]':>12} {'FE [Hz]':>12} {'FE-lumped':>10} {'MAC':>9}",
+    ]
+    rows = zip(result.lumped_hz, result.fe_hz, result.relative_difference, result.mac)
+    for k, (f_l, f_fe, rel, mac) in enumerate(rows, start=1):
+        lines.append(f"{k:>4} {f_l:>12.4f} {f_fe:>12.4f} {rel:>+10.4%} {mac:>9.6f}")
+    worst = int(abs(result.relative_difference).argmax())
+    lines.append(f"largest difference: {result.relative_difference[worst]:+.4%} (mode {worst + 1})")
+    lines.append(
+        f"operating point: largest |FE - lumped| stage displacement {result.displacement_difference:.3g} m"
+    )
+    for c, force in result.lumped_holding.items():
+        lines.append(f"holding force on {c}: lumped {force:.6g} N, FE {result.fe_holding[c]:.6g} N")
+    lines.append(f"next FE mode: {result.next_fe_hz:.6g} Hz (axial; outside the lumped model)")
+    return "\n".join(lines)
+
+
+@command(
+    "fe-check", "compare the lumped frequencies with a corotational beam finite-element model (OpenSeesPy)"
+)
+def _fe_check(parser):
+    from ..fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
+
+    add_common(parser)
+    parser.add_argument(
+        "--elements-per-beam",
+        type=_positive_int,
+        default=ELEMENTS_PER_BEAM,
+        metavar="N",
+        help=f"corotational elements per beam (default {ELEMENTS_PER_BEAM})",
+    )
+    parser.add_argument(
+        "--steps",
+        type=_positive_int,
+        default=LOAD_STEPS,
+        metavar="N",
+        help=f"displacement-control steps to the operating point (default {LOAD_STEPS})",
+    )
+    parser.add_argument(
+        "--axial-stiffness-ratio",
+        type=float,
+        default=AXIAL_STIFFNESS_RATIO,
+        metavar="R",
+        help=f"beam EA/L over its transverse stiffness 12EI/L^3 (default {AXIAL_STIFFNESS_RATIO:g})",
+    )
+
+    def run(args):
+        from ..fe import compare_frequencies, opensees
+
+        mech = load_from_args(args)
+        opensees()  # a clear error (exit 2) before any work if OpenSeesPy is missing
+        if not _BANNER["silenced"]:
+            atexit.register(_silence_exit_banner)
+            _BANNER["silenced"] = True
+        result = compare_frequencies(
+            mech,
+            elements_per_beam=args.elements_per_beam,
+            axial_stiffness_ratio=args.axial_stiffness_ratio,
+            steps=args.steps,
+        )
+        emit(args, result.as_dict(), lambda: _text(result, parse_assignments(args.set)))
+
+    return run

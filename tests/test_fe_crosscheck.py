@@ -1,0 +1,361 @@
+"""Beam finite elements against the lumped model (issue 6, "Beam finite
+elements (OpenSeesPy)").
+
+The FE model (flexnet.fe) is massless corotational elastic beams, stages as
+lumped masses with rotation held, pushed to the operating point by
+displacement control; its tangent eigenvalues are compared with flexnet's
+lumped frequencies.  Reference numbers marked "measured" were produced by
+this code (32 elements per beam, EA/L = 10⁶ · 12EI/L³, 20 steps) and are
+recorded in docs/validation-fe.md; they guard against silent changes.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import flexnet
+from flexnet.elements import Element
+from flexnet.errors import FlexnetError
+
+from .conftest import SR4DOF, XY_STAGE
+
+
+def _opensees_problem() -> str | None:
+    try:
+        from flexnet.fe import opensees
+
+        opensees()
+    except FlexnetError as exc:
+        return str(exc)
+    return None
+
+
+_PROBLEM = _opensees_problem()
+needs_opensees = pytest.mark.skipif(_PROBLEM is not None, reason=f"OpenSeesPy cannot be imported: {_PROBLEM}")
+pytestmark = pytest.mark.fe
+
+#: The issue's acceptance bound on |f_FE / f_lumped - 1| (issue 6).
+FREQUENCY_TOLERANCE = 0.005
+#: Tolerance on the measured regression values of f_FE / f_lumped - 1 [-]:
+#: the FE and lumped solutions are deterministic to ~1e-9; refining the mesh
+#: from 32 to 64 elements moves them by up to 7.5e-5, so 5e-6 catches any
+#: change of model, mesh or linearization while ignoring round-off.
+REGRESSION_TOLERANCE = 5e-6
+
+Y1O = (0.0, 0.025, 0.05, 0.075, 0.10)
+DM23 = (0.0, 0.05)
+
+#: Measured f_FE / f_lumped - 1 for the four SR4DOF modes, by (Y1o, dm23).
+SR4DOF_MEASURED = {
+    (0.0, 0.0): (0.0, 0.0, 0.0, 0.0),
+    (0.025, 0.0): (-2.6451e-07, 2.4084e-04, 2.4345e-04, 2.4653e-04),
+    (0.05, 0.0): (-9.8683e-07, 9.6390e-04, 9.6811e-04, 9.6855e-04),
+    (0.075, 0.0): (-1.7279e-06, 2.1707e-03, 2.1190e-03, 2.1576e-03),
+    (0.10, 0.0): (-2.2658e-06, 3.8639e-03, 3.6353e-03, 3.7869e-03),
+    (0.0, 0.05): (0.0, 0.0, 0.0, 0.0),
+    (0.025, 0.05): (-2.6520e-07, 2.4084e-04, 2.4406e-04, 2.4574e-04),
+    (0.05, 0.05): (-9.8755e-07, 9.6390e-04, 9.6824e-04, 9.6840e-04),
+    (0.075, 0.05): (-1.7281e-06, 2.1707e-03, 2.1362e-03, 2.1425e-03),
+    (0.10, 0.05): (-2.2658e-06, 3.8639e-03, 3.6677e-03, 3.7629e-03),
+}
+
+#: MODEL.md §5, an independent implementation: largest |f_FE/f_lumped - 1| at
+#: Y1o = 2.5, 5, 10 %.  Its mesh is not recorded and its figures are rounded;
+#: ours agree to 0.034 percentage points at worst (0.386 % against 0.42 % at
+#: 10 %), so 0.05 points is the tolerance.
+MODEL_MD_LARGEST = {0.025: 0.0003, 0.05: 0.0011, 0.10: 0.0042}
+MODEL_MD_TOLERANCE = 0.0005
+
+
+@pytest.fixture(scope="module")
+def sr4dof_comparisons():
+    """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
+    if _PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    from flexnet.fe import compare_frequencies
+
+    return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
+
+
+# --- SR4DOF frequencies ---------------------------------------------------------
+
+
+@needs_opensees
+@pytest.mark.parametrize("dm23", DM23)
+@pytest.mark.parametrize("y1o", Y1O)
+def test_every_sr4dof_frequency_within_half_a_percent_of_beam_elements(sr4dof_comparisons, y1o, dm23):
+    result = sr4dof_comparisons[(y1o, dm23)]
+    assert result.fe_hz.shape == (4,)
+    assert np.all(np.abs(result.relative_difference) < FREQUENCY_TOLERANCE), result.relative_difference
+
+
+@needs_opensees
+@pytest.mark.parametrize("key", sorted(SR4DOF_MEASURED))
+def test_sr4dof_fe_differences_match_measured_references(sr4dof_comparisons, key):
+    measured = np.array(SR4DOF_MEASURED[key])
+    np.testing.assert_allclose(
+        sr4dof_comparisons[key].relative_difference, measured, atol=REGRESSION_TOLERANCE
+    )
+
+
+@needs_opensees
+@pytest.mark.parametrize("y1o", sorted(MODEL_MD_LARGEST))
+def test_lumped_error_agrees_with_the_independent_fe_of_model_md(sr4dof_comparisons, y1o):
+    for dm23 in DM23:
+        largest = np.abs(sr4dof_comparisons[(y1o, dm23)].relative_difference).max()
+        assert largest == pytest.approx(MODEL_MD_LARGEST[y1o], abs=MODEL_MD_TOLERANCE)
+
+
+@needs_opensees
+def test_lumped_error_grows_with_the_operating_point(sr4dof_comparisons):
+    # The lumped model drops the beams' large-deflection stiffening (a t⁴ term
+    # of the energy), so its error should grow roughly as Y1o².
+    largest = [np.abs(sr4dof_comparisons[(y, 0.0)].relative_difference).max() for y in Y1O]
+    assert largest[0] < 1e-7  # at the undeformed state both are the same linear model
+    assert np.all(np.diff(largest) > 0)
+    assert largest[4] / largest[2] == pytest.approx(4.0, rel=0.05)
+
+
+@needs_opensees
+def test_sr4dof_mode_shapes_agree_with_beam_elements(sr4dof_comparisons):
+    # Mass-weighted MAC; the lowest measured is 0.999996 (Y1o = 10 %, dm23 = 5 %).
+    for result in sr4dof_comparisons.values():
+        assert np.all(result.mac > 0.9999), result.mac
+
+
+@needs_opensees
+def test_sr4dof_operating_point_agrees_with_beam_elements(sr4dof_comparisons):
+    # Measured: at most 1.4e-8 m (1.3e-5 of the 1.06 mm secondary-stage shift
+    # at Y1o = 10 %); the holding force differs by the beams' stiffening
+    # (+0.26 % at Y1o = 10 %).
+    for result in sr4dof_comparisons.values():
+        assert result.displacement_difference < 2e-8
+        fe, lumped = result.fe_holding["1.y"], result.lumped_holding["1.y"]
+        assert fe == pytest.approx(lumped, rel=0.005, abs=1e-9)
+        assert result.next_fe_hz > 20 * result.fe_hz.max()  # axial modes stay out of the way
+
+
+@needs_opensees
+def test_condensed_tangent_matches_opensees_eigen():
+    from flexnet.fe import build_fe_model, fe_frequencies, opensees, solve_operating_point
+
+    mech = flexnet.load(SR4DOF, Y1o=0.10)
+    fe = build_fe_model(mech)
+    try:
+        solve_operating_point(fe)
+        condensed, shapes = fe_frequencies(fe, "condensed")
+        own, own_shapes = fe_frequencies(fe, "opensees")
+    finally:
+        opensees().wipe()
+    # Same tangent, two eigen-solvers.  OpenSees's dense QZ works on the full
+    # matrix with a singular mass matrix and condition ~1e10, so it is good
+    # to ~1e-6 only (repeated calls scatter by 3e-6; measured up to 5e-6
+    # here); the condensed solution is deterministic.
+    np.testing.assert_allclose(condensed[:4], own[:4], rtol=2e-5)
+    masses = np.array([mech.stages[c.split(".")[0]].mass for c in mech.coordinates])
+    for k in range(4):
+        assert abs(shapes[:, k] @ (masses * own_shapes[:, k])) == pytest.approx(1.0, abs=1e-4)
+
+
+# --- other operating points: axial loads and several prescriptions ---------------
+
+
+@needs_opensees
+def test_xy_stage_confirms_the_load_stiffening_term():
+    # Held by the Y actuator, the beams between ms and yb carry up to 63 N
+    # (λ ≠ 0): the lumped model needs its geometric stiffness Σλ∇²g to match.
+    from flexnet.fe import compare_frequencies
+
+    mech = flexnet.load(XY_STAGE, Ymso=0.10)
+    result = compare_frequencies(mech)
+    assert np.all(np.abs(result.relative_difference) < FREQUENCY_TOLERANCE), result.relative_difference
+    assert np.all(result.mac > 0.998), result.mac  # measured 0.99885 at worst
+    plain = mech.linearize(geometric_stiffness=False)
+    import scipy.linalg
+
+    without = np.sqrt(scipy.linalg.eigh(plain.K, plain.M, eigvals_only=True)) / (2 * np.pi)
+    # Mode 1 (X of the motion stage): measured -0.009 % with the term, +0.40 % without.
+    assert abs(result.relative_difference[0]) < 2e-4
+    assert abs(result.fe_hz[0] / without[0] - 1) > 3e-3
+    measured = [-8.9003e-05, 3.8637e-03, 3.0422e-03, 3.1273e-03, 2.9892e-03]
+    measured += [3.2863e-03, 4.0023e-04, 5.0160e-04, 5.5642e-04, 4.6809e-04]
+    np.testing.assert_allclose(result.relative_difference, measured, atol=REGRESSION_TOLERANCE)
+
+
+def _sr4dof_variant(old: str, new: str, **params) -> flexnet.Mechanism:
+    text = SR4DOF.read_text()
+    assert old in text
+    return flexnet.loads(text.replace(old, new), name="sr4dof-variant", **params)
+
+
+_PRESCRIPTION = '    - {coordinate: 1.y, value: "Y1o*L"}'
+
+
+@needs_opensees
+def test_sr4dof_under_an_axial_load_matches_beam_elements():
+    # A constant 5 N on 4.x loads every parallelogram axially (±4.4 N).
+    from flexnet.fe import compare_frequencies
+
+    mech = _sr4dof_variant(
+        "  prescribed:", '  loads:\n    - {stage: "4", direction: +x, force: 5.0}\n  prescribed:', Y1o=0.08
+    )
+    assert max(abs(f) for f in mech.operating_point().axial_forces.values()) > 1.0
+    result = compare_frequencies(mech)
+    assert np.all(np.abs(result.relative_difference) < FREQUENCY_TOLERANCE)
+    assert result.displacement_difference < 1e-7  # measured 6.3e-8 m
+
+
+@needs_opensees
+def test_several_prescriptions_are_pushed_together():
+    # 1.y and 4.x prescribed, each held on itself: the FE Newton iteration on
+    # the holding forces must land on both values and agree with the lumped
+    # holding forces to the beams' stiffening (measured 0.16 % and 0.002 %).
+    from flexnet.fe import compare_frequencies
+
+    mech = _sr4dof_variant(_PRESCRIPTION, _PRESCRIPTION + "\n    - {coordinate: 4.x, value: 0.001}", Y1o=0.08)
+    result = compare_frequencies(mech)
+    assert result.fe_state["1.y"] == pytest.approx(0.08 * 0.0475, abs=1e-11)
+    assert result.fe_state["4.x"] == pytest.approx(0.001, abs=1e-11)
+    for c in ("1.y", "4.x"):
+        assert result.fe_holding[c] == pytest.approx(result.lumped_holding[c], rel=0.005)
+    assert np.all(np.abs(result.relative_difference) < FREQUENCY_TOLERANCE)
+
+
+# --- the 3/5 arc-length law in a single DPFM ------------------------------------------
+
+PUSHES = (0.02, 0.04, 0.06, 0.08, 0.10)
+#: Measured FE X_S / (-(3/5) t²/L) - 1 at the pushes above and at 0.20 L.
+SHIFT_MEASURED = (-7.8062e-04, -6.7795e-04, -5.0675e-04, -2.6689e-04, 4.1828e-05, 2.6284e-03)
+
+
+def _elastica_shortening_ratio(t_over_L: float) -> float:
+    """Exact inextensible elastica of a guided beam (ends clamped, no axial
+    force): shortening / ((3/5) t²/L).
+
+    By symmetry the midpoint is an inflection point; integrating
+    θ'' = -cos θ (unit tip force and EI, arc length s) from there with slope
+    θm until θ = 0 gives the half beam (length s*, rise y*, run x*); θm is
+    chosen so that y*/s* = t/L.
+    """
+
+    def half_beam(theta_mid):
+        def clamp(s, z):
+            return z[0]
+
+        clamp.terminal, clamp.direction = True, -1
+        sol = solve_ivp(
+            lambda s, z: [z[1], -np.cos(z[0]), np.cos(z[0]), np.sin(z[0])],
+            [0, 10],
+            [theta_mid, 0.0, 0.0, 0.0],
+            events=clamp,
+            rtol=1e-12,
+            atol=1e-14,
+        )
+        s = sol.t_events[0][0]
+        _, _, x, y = sol.y_events[0][0]
+        return s, x, y
+
+    theta = brentq(lambda a: (lambda s, x, y: y / s)(*half_beam(a)) - t_over_L, 1e-6, 1.0, xtol=1e-15)
+    s, x, y = half_beam(theta)
+    return (s - x) * s / (0.6 * y * y)
+
+
+@pytest.fixture(scope="module")
+def dpfm_shifts():
+    if _PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    from flexnet.fe import dpfm_axial_shift
+
+    return dpfm_axial_shift([*PUSHES, 0.20])
+
+
+@needs_opensees
+def test_secondary_stage_shift_follows_the_three_fifths_law(dpfm_shifts):
+    for point in dpfm_shifts[: len(PUSHES)]:
+        assert point.transverse == pytest.approx(point.push / 2, rel=1e-9)  # equal legs share the push
+        assert abs(point.relative_error) < 0.02  # issue 6: within 2 % up to 10 % of L
+        assert point.fe_shift == pytest.approx(point.lumped_shift, rel=0.02)
+    errors = [p.relative_error for p in dpfm_shifts]
+    np.testing.assert_allclose(errors, SHIFT_MEASURED, atol=REGRESSION_TOLERANCE)
+
+
+@needs_opensees
+def test_beam_elements_reproduce_the_exact_elastica(dpfm_shifts):
+    # The departure from the 3/5 law is real beam mechanics: against the exact
+    # elastica the FE shortening is off only by its discretization error,
+    # about -(1/1.2)/n² = -0.081 % at n = 32 (measured -0.082 % throughout).
+    for point in dpfm_shifts:
+        exact = _elastica_shortening_ratio(point.transverse / 0.0475)
+        fe = point.fe_shift / point.law_shift
+        assert fe / exact - 1 == pytest.approx(-0.00081, abs=0.0002)
+    # At t = 0.1 L the elastica shortens 0.345 % more than the 3/5 law.
+    assert _elastica_shortening_ratio(0.1) - 1 == pytest.approx(0.00345, abs=1e-5)
+
+
+@needs_opensees
+def test_one_element_per_beam_gives_the_rigid_link_law():
+    # A single corotational element keeps its chord: shortening t²/(2L),
+    # 5/6 of the 3/5 law.  This is why each beam is subdivided.
+    from flexnet.fe import dpfm_axial_shift
+
+    (point,) = dpfm_axial_shift([0.02], elements_per_beam=1)
+    assert point.relative_error == pytest.approx(-1 / 6, abs=1e-3)
+
+
+# --- errors and the command line ---------------------------------------------------
+
+
+@needs_opensees
+def test_unsupported_elements_are_refused():
+    from flexnet.fe import FEUnsupportedError, build_fe_model
+
+    mech = flexnet.load(SR4DOF)
+    mech.data.elements.append(Element("hinge", "1", "2"))
+    with pytest.raises(FEUnsupportedError, match="hinge"):
+        build_fe_model(mech)
+
+
+def test_missing_opensees_is_a_clear_error(monkeypatch, run_cli):
+    from flexnet.fe import FEUnavailableError, opensees
+
+    monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
+    with pytest.raises(FEUnavailableError, match="OpenSeesPy") as info:
+        opensees()
+    assert isinstance(info.value, ImportError)
+    code, out, err = run_cli("fe-check", SR4DOF)
+    assert code == 2
+    assert "needs OpenSeesPy" in err and "apt-get install libblas3" in err
+    assert out == ""
+
+
+@needs_opensees
+def test_fe_check_command_prints_the_table(run_cli):
+    code, out, err = run_cli("fe-check", SR4DOF, "--set", "Y1o=0.05")
+    assert code == 0, err
+    assert "lumped [Hz]" in out and "FE [Hz]" in out
+    assert "+0.0969%" in out  # mode 4 (measured, above)
+    assert "holding force on 1.y" in out
+
+
+@needs_opensees
+def test_fe_check_json(run_cli):
+    code, out, err = run_cli("fe-check", SR4DOF, "--set", "Y1o=0.05", "--set", "dm23=0.05", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["elements_per_beam"] == 32
+    np.testing.assert_allclose(
+        data["relative_difference"], SR4DOF_MEASURED[(0.05, 0.05)], atol=REGRESSION_TOLERANCE
+    )
+    assert len(data["fe_hz"]) == len(data["lumped_hz"]) == 4
+
+
+def test_fe_check_rejects_a_bad_step_count(run_cli):
+    code, _, err = run_cli("fe-check", SR4DOF, "--steps", "0")
+    assert code == 2
+    assert "at least 1" in err
