@@ -105,8 +105,15 @@ class _Refused(Exception):
         self.line = line
 
 
+#: Explicit tags accepted; others (``!!float``, ``!!binary``, ``!custom``) have
+#: no use in a mechanism file, and PyYAML's constructors for them fail on
+#: malformed values with arbitrary exceptions.
+_ALLOWED_TAGS = {"tag:yaml.org,2002:str", "tag:yaml.org,2002:seq", "tag:yaml.org,2002:map"}
+
+
 class _Loader(yaml.SafeLoader):
-    """The safe loader, refusing anchors, aliases and deep nesting while composing.
+    """The safe loader, refusing anchors, aliases, explicit tags and deep
+    nesting while composing, and reading dates as plain text.
 
     Rejecting anchors and aliases outright bounds time and memory against
     alias bombs ("billion laughs"); a mechanism file has no use for them.
@@ -121,6 +128,12 @@ class _Loader(yaml.SafeLoader):
         line = event.start_mark.line + 1
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             raise _Refused("YAML anchors and aliases (&, *) are not supported in mechanism files", line)
+        tag = getattr(event, "tag", None)
+        if tag is not None and tag not in _ALLOWED_TAGS:
+            written = tag.replace("tag:yaml.org,2002:", "!!")
+            raise _Refused(
+                f"the YAML tag `{written}` is not supported in mechanism files (write plain values)", line
+            )
         if self._depth >= MAX_DEPTH:
             raise _Refused(f"lists and mappings nested deeper than {MAX_DEPTH} levels", line)
         self._depth += 1
@@ -128,6 +141,10 @@ class _Loader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
+
+
+# A mechanism file holds no dates: `2001-13-45` stays text (and is then not a number).
+_Loader.add_constructor("tag:yaml.org,2002:timestamp", yaml.SafeLoader.construct_yaml_str)
 
 
 def _reason(exc: yaml.YAMLError) -> str:

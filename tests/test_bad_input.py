@@ -261,6 +261,18 @@ TEXT_CASES = {
         "&m",
         [r"anchors and aliases"],
     ),
+    "explicit YAML tag": (
+        _replace("mass: 0.284", 'mass: !!float ""'),
+        None,
+        "!!float",
+        [r"the YAML tag `!!float` is not supported"],
+    ),
+    "a date where a number is expected": (
+        _replace("mass: 0.284", "mass: 2024-01-05 10:00:00"),
+        "stages.1.mass",
+        "2024-01-05 10:00:00",
+        [r"cannot parse|expected a number"],
+    ),
     "nesting too deep": ("a: " + "[" * 5000 + "]" * 5000 + "\n", None, "a:", [r"nested deeper than"]),
 }
 
