@@ -68,6 +68,54 @@ class Element:
         """∂²V/∂r² [N/m], shape ``(2, 2)``."""
         return np.zeros((2, 2))
 
+    # --- batched evaluation over many elements of one class ----------------
+    # R has shape (E, 2): one relative displacement per element.  The defaults
+    # loop over the scalar methods above, so a new element class needs only
+    # those; a class may override these with array code for speed.
+    @classmethod
+    def bank(cls, elements: list[Element]):
+        """Whatever the batched methods need about ``elements`` (default: the list)."""
+        return list(elements)
+
+    @classmethod
+    def constraint_batch(cls, bank, R: np.ndarray) -> np.ndarray:
+        """g for every element, shape (E, n_constraints)."""
+        return np.array([e.constraint(r) for e, r in zip(bank, R)]).reshape(len(R), cls.n_constraints)
+
+    @classmethod
+    def constraint_jacobian_batch(cls, bank, R: np.ndarray) -> np.ndarray:
+        """∂g/∂r for every element, shape (E, n_constraints, 2)."""
+        return np.array([e.constraint_jacobian(r) for e, r in zip(bank, R)]).reshape(
+            len(R), cls.n_constraints, 2
+        )
+
+    @classmethod
+    def constraint_hessians_batch(cls, bank, R: np.ndarray) -> np.ndarray:
+        """∂²g/∂r² for every element, shape (E, n_constraints, 2, 2)."""
+        return np.array([e.constraint_hessians(r) for e, r in zip(bank, R)]).reshape(
+            len(R), cls.n_constraints, 2, 2
+        )
+
+    @classmethod
+    def energy_gradient_batch(cls, bank, R: np.ndarray) -> np.ndarray:
+        """∂V/∂r for every element, shape (E, 2)."""
+        return np.array([e.energy_gradient(r) for e, r in zip(bank, R)]).reshape(len(R), 2)
+
+    @classmethod
+    def energy_hessian_batch(cls, bank, R: np.ndarray) -> np.ndarray:
+        """∂²V/∂r² for every element, shape (E, 2, 2)."""
+        return np.array([e.energy_hessian(r) for e, r in zip(bank, R)]).reshape(len(R), 2, 2)
+
+
+@dataclass(frozen=True)
+class _ParallelogramBank:
+    """Directions d, normals n (E × 2), lengths L and stiffnesses k (E) of many parallelograms."""
+
+    d: np.ndarray
+    n: np.ndarray
+    length: np.ndarray
+    stiffness: np.ndarray
+
 
 @dataclass(frozen=True)
 class Parallelogram(Element):
@@ -133,6 +181,41 @@ class Parallelogram(Element):
 
     def energy_hessian(self, r: np.ndarray) -> np.ndarray:
         return self.stiffness * np.outer(self.normal, self.normal)
+
+    # --- the same equations for many parallelograms at once -----------------
+    @classmethod
+    def bank(cls, elements: list[Parallelogram]) -> _ParallelogramBank:
+        d = np.array([e.direction for e in elements], float).reshape(-1, 2)
+        return _ParallelogramBank(
+            d,
+            np.column_stack([-d[:, 1], d[:, 0]]),
+            np.array([e.length for e in elements], float),
+            np.array([e.stiffness for e in elements], float),
+        )
+
+    @classmethod
+    def constraint_batch(cls, bank: _ParallelogramBank, R: np.ndarray) -> np.ndarray:
+        t = np.einsum("ek,ek->e", bank.n, R)
+        return (np.einsum("ek,ek->e", bank.d, R) + ARC_LENGTH_COEFFICIENT * t * t / bank.length)[:, None]
+
+    @classmethod
+    def constraint_jacobian_batch(cls, bank: _ParallelogramBank, R: np.ndarray) -> np.ndarray:
+        t = np.einsum("ek,ek->e", bank.n, R)
+        return (bank.d + (2 * ARC_LENGTH_COEFFICIENT * t / bank.length)[:, None] * bank.n)[:, None, :]
+
+    @classmethod
+    def constraint_hessians_batch(cls, bank: _ParallelogramBank, R: np.ndarray) -> np.ndarray:
+        nn = np.einsum("ei,ej->eij", bank.n, bank.n)
+        return ((2 * ARC_LENGTH_COEFFICIENT / bank.length)[:, None, None] * nn)[:, None, :, :]
+
+    @classmethod
+    def energy_gradient_batch(cls, bank: _ParallelogramBank, R: np.ndarray) -> np.ndarray:
+        t = np.einsum("ek,ek->e", bank.n, R)
+        return (bank.stiffness * t)[:, None] * bank.n
+
+    @classmethod
+    def energy_hessian_batch(cls, bank: _ParallelogramBank, R: np.ndarray) -> np.ndarray:
+        return bank.stiffness[:, None, None] * np.einsum("ei,ej->eij", bank.n, bank.n)
 
 
 @dataclass(frozen=True)

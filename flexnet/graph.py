@@ -425,3 +425,31 @@ def build(
         damping=damping,
         file=file,
     )
+
+
+def operating_values(
+    spec: MechanismSpec, overrides: Mapping[str, Any], file: str | None = None
+) -> tuple[np.ndarray, list[Channel]]:
+    """Prescribed displacements [m] and static loads (direction × force [N])
+    for parameter ``overrides``.
+
+    Evaluates only the parameters and the ``operating_point`` fields, in
+    the order :func:`build` puts them in ``MechanismData.prescribed`` and
+    ``.loads``, so a study can move the operating point without rebuilding
+    the mechanism.
+    """
+    res = _Resolver({}, file)
+    _resolve_parameters(spec, overrides, res)
+    op = spec.operating_point
+    targets = [
+        res.number(p.value, f"operating_point.prescribed.{i}.value", "m") for i, p in enumerate(op.prescribed)
+    ]
+    loads = []
+    for i, load in enumerate(op.loads):
+        path = f"operating_point.loads.{i}"
+        force = res.number(load.force, f"{path}.force", "N")
+        loads.append(
+            Channel(f"load{i + 1}", load.stage, res.direction(load.direction, f"{path}.direction") * force)
+        )
+    res.raise_if_any()
+    return np.array(targets), loads

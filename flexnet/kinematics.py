@@ -11,11 +11,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 
 from .elements import Element
 from .graph import AXES, Channel, MechanismData, coordinate_name
 
-__all__ = ["Assembly"]
+__all__ = ["Assembly", "SPARSE_FROM"]
+
+#: Coordinates above which the incidence operator is stored sparse.
+SPARSE_FROM = 120
 
 
 _SIGNS = np.array([1.0, 1.0, -1.0, -1.0])  # ∂r/∂(u_b, u_a) = [I, -I]
@@ -49,6 +53,17 @@ class _Ends:
         )
 
 
+@dataclass(frozen=True)
+class _Group:
+    """Elements of one class: their batched data, positions in the element
+    list and constraint rows (E × n_constraints)."""
+
+    cls: type
+    bank: object
+    positions: np.ndarray
+    rows: np.ndarray
+
+
 class Assembly:
     """Coordinates of a mechanism and the element-to-coordinate maps.
 
@@ -78,6 +93,8 @@ class Assembly:
             start += e.n_constraints
         self.constraint_rows = rows
         self.n_constraints = start
+        self._incidence = self._incidence_operator()
+        self._groups = self._element_groups()
 
     @property
     def n(self) -> int:
@@ -112,29 +129,88 @@ class Assembly:
         ends = self._ends[element.name]
         out[ends.rows] += h[ends.h_index] * ends.signs
 
+    # --- all elements at once -------------------------------------------
+    def _incidence_operator(self):
+        """S (2E × n): R = (S q) reshaped (E, 2) is every element's r = u_b - u_a.
+
+        Dense for small mechanisms, scipy.sparse CSR for large ones (where
+        the n × n products below pay for its overhead)."""
+        rows, cols, vals = [], [], []
+        for p, e in enumerate(self.elements):
+            ends = self._ends[e.name]
+            for k in range(2):
+                if ends.b[k] >= 0:
+                    rows.append(2 * p + k), cols.append(ends.b[k]), vals.append(1.0)
+                if ends.a[k] >= 0:
+                    rows.append(2 * p + k), cols.append(ends.a[k]), vals.append(-1.0)
+        shape = (2 * len(self.elements), self.n)
+        if self.n <= SPARSE_FROM:
+            S = np.zeros(shape)
+            np.add.at(S, (np.array(rows, int), np.array(cols, int)), vals)
+            return S
+        return sparse.csr_matrix((vals, (rows, cols)), shape=shape)
+
+    def _element_groups(self) -> list[_Group]:
+        """Elements grouped by class, with their positions and constraint rows."""
+        by_class: dict[type, list[int]] = {}
+        for p, e in enumerate(self.elements):
+            by_class.setdefault(type(e), []).append(p)
+        groups = []
+        for cls, positions in by_class.items():
+            elements = [self.elements[p] for p in positions]
+            spans = [self.constraint_rows.get(e.name, slice(0, 0)) for e in elements]
+            rows = np.array([list(range(sp.start, sp.stop)) for sp in spans], int)
+            rows = rows.reshape(len(elements), cls.n_constraints)
+            groups.append(_Group(cls, cls.bank(elements), np.array(positions, int), rows))
+        return groups
+
+    def _relative_all(self, q: np.ndarray) -> np.ndarray:
+        return np.asarray(self._incidence @ q).reshape(-1, 2)
+
+    def _project(self, blocks: np.ndarray) -> np.ndarray:
+        """Sᵀ H S for H block-diagonal with 2 × 2 ``blocks`` (E × 2 × 2, element order)."""
+        E = len(self.elements)
+        S = self._incidence
+        if isinstance(S, np.ndarray):
+            H = np.zeros((2 * E, 2 * E))
+            idx = 2 * np.arange(E)[:, None] + np.arange(2)
+            H[idx[:, :, None], idx[:, None, :]] = blocks
+            return S.T @ H @ S
+        i = np.repeat(2 * np.arange(E), 4) + np.tile([0, 0, 1, 1], E)
+        j = np.repeat(2 * np.arange(E), 4) + np.tile([0, 1, 0, 1], E)
+        H = sparse.csr_matrix((blocks.reshape(-1), (i, j)), shape=(2 * E, 2 * E))
+        return (S.T @ H @ S).toarray()
+
     def constraints(self, q: np.ndarray) -> np.ndarray:
         """g(q), one entry per scalar constraint [m]."""
-        if not self.constrained:
-            return np.zeros(0)
-        return np.concatenate([e.constraint(self.relative(q, e)) for e in self.constrained])
+        R = self._relative_all(q)
+        g = np.zeros(self.n_constraints)
+        for grp in self._groups:
+            if grp.cls.n_constraints:
+                g[grp.rows] = grp.cls.constraint_batch(grp.bank, R[grp.positions])
+        return g
 
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
         """G = ∂g/∂q, shape (constraints, coordinates)."""
-        G = np.zeros((self.n_constraints, self.n))
-        for e in self.constrained:
-            self._scatter_vector(
-                G[self.constraint_rows[e.name]], e, e.constraint_jacobian(self.relative(q, e))
-            )
-        return G
+        R = self._relative_all(q)
+        G_r = np.zeros((self.n_constraints, 2 * len(self.elements)))  # ∂g/∂R
+        for grp in self._groups:
+            if grp.cls.n_constraints:
+                cols = 2 * grp.positions[:, None] + np.arange(2)
+                G_r[grp.rows[:, :, None], cols[:, None, :]] = grp.cls.constraint_jacobian_batch(
+                    grp.bank, R[grp.positions]
+                )
+        return np.asarray(G_r @ self._incidence)
 
     def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
         """Σᵢ λᵢ ∇²gᵢ(q) [N/m]: the geometric (load) stiffness."""
-        H = np.zeros((self.n, self.n))
-        for e in self.constrained:
-            lam = multipliers[self.constraint_rows[e.name]]
-            hess = np.tensordot(lam, e.constraint_hessians(self.relative(q, e)), axes=1)
-            self._scatter_matrix(H, e, hess)
-        return H
+        R = self._relative_all(q)
+        blocks = np.zeros((len(self.elements), 2, 2))
+        for grp in self._groups:
+            if grp.cls.n_constraints:
+                hess = grp.cls.constraint_hessians_batch(grp.bank, R[grp.positions])
+                blocks[grp.positions] = np.einsum("ec,ecij->eij", multipliers[grp.rows], hess)
+        return self._project(blocks)
 
     def energy(self, q: np.ndarray) -> float:
         """Elastic energy V(q) [J]."""
@@ -142,17 +218,19 @@ class Assembly:
 
     def energy_gradient(self, q: np.ndarray) -> np.ndarray:
         """∇V(q) [N]."""
-        out = np.zeros(self.n)
-        for e in self.elements:
-            self._scatter_vector(out, e, e.energy_gradient(self.relative(q, e)))
-        return out
+        R = self._relative_all(q)
+        grad = np.zeros((len(self.elements), 2))
+        for grp in self._groups:
+            grad[grp.positions] = grp.cls.energy_gradient_batch(grp.bank, R[grp.positions])
+        return np.asarray(self._incidence.T @ grad.reshape(-1))
 
     def elastic_stiffness(self, q: np.ndarray) -> np.ndarray:
         """∇²V(q) [N/m]."""
-        out = np.zeros((self.n, self.n))
-        for e in self.elements:
-            self._scatter_matrix(out, e, e.energy_hessian(self.relative(q, e)))
-        return out
+        R = self._relative_all(q)
+        blocks = np.zeros((len(self.elements), 2, 2))
+        for grp in self._groups:
+            blocks[grp.positions] = grp.cls.energy_hessian_batch(grp.bank, R[grp.positions])
+        return self._project(blocks)
 
     def masses(self) -> np.ndarray:
         """Mass [kg] attached to each coordinate (the diagonal of the mass matrix)."""

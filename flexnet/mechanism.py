@@ -9,7 +9,7 @@ from typing import Any
 import networkx as nx
 
 from .elimination import Elimination, select_independent, velocity_map
-from .graph import MechanismData, build
+from .graph import MechanismData, build, operating_values
 from .kinematics import Assembly
 from .linear import LinearModel
 from .schema import MechanismSpec, validate
@@ -94,15 +94,31 @@ class Mechanism:
         """The static equilibrium (see :mod:`flexnet.statics`)."""
         return self._operating_point
 
-    def linearize(self, geometric_stiffness: bool | None = None) -> LinearModel:
+    def operating_point_at(self, initial: OperatingPoint | None = None, **parameters: Any) -> OperatingPoint:
+        """The equilibrium for other values of parameters that only the
+        ``operating_point`` section uses (prescribed displacements, loads),
+        without rebuilding the mechanism; ``initial`` warm-starts Newton.
+
+        The caller guarantees that ``parameters`` change nothing else
+        (:func:`flexnet.sweep.operating_only_parameters` tells which do).
+        """
+        targets, loads = operating_values(self.spec, {**self.overrides, **parameters}, self.data.file)
+        return solve_operating_point(self.assembly, targets, loads, initial)
+
+    def linearize(
+        self, geometric_stiffness: bool | None = None, operating_point: OperatingPoint | None = None
+    ) -> LinearModel:
         """The linear model about the operating point (see :mod:`flexnet.linear`).
 
         Parameters
         ----------
         geometric_stiffness
             Include Σλ∇²g; default from the file (``geometric_stiffness``, true).
+        operating_point
+            Linearize about this equilibrium instead of the file's (see
+            :meth:`operating_point_at`).
         """
-        op = self.operating_point()
+        op = operating_point or self.operating_point()
         use_lambda = self.data.geometric_stiffness if geometric_stiffness is None else geometric_stiffness
         C = velocity_map(self.assembly, self.elimination, op.q)
         stiffness = self.assembly.elastic_stiffness(op.q)

@@ -101,8 +101,24 @@ def _system(assembly: Assembly, targets, patterns, loads, selector):
     return fun
 
 
-def solve_operating_point(assembly: Assembly) -> OperatingPoint:
+def solve_operating_point(
+    assembly: Assembly,
+    targets: np.ndarray | None = None,
+    loads: list | None = None,
+    initial: OperatingPoint | None = None,
+) -> OperatingPoint:
     """Solve the static equilibrium of the mechanism's operating point.
+
+    Parameters
+    ----------
+    targets, loads
+        Prescribed displacements [m] and loads (channels whose direction is
+        scaled by the force [N]) replacing the file's (same order as
+        ``data.prescribed``; see :func:`flexnet.graph.operating_values`), for
+        studies that move the operating point.
+    initial
+        A nearby equilibrium to start Newton from (continuation along a
+        path); the solve falls back to load stepping from zero.
 
     Raises
     ------
@@ -116,9 +132,10 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
     selector = np.zeros((len(data.prescribed), n))
     for k, p in enumerate(data.prescribed):
         selector[k, assembly.index[p.coordinate]] = 1.0
-    targets = np.array([p.value for p in data.prescribed])
+    if targets is None:
+        targets = np.array([p.value for p in data.prescribed])
     patterns = np.array([assembly.force_vector(p.holder) for p in data.prescribed]).reshape(-1, n)
-    loads = sum((assembly.force_vector(c) for c in data.loads), np.zeros(n))
+    loads = sum((assembly.force_vector(c) for c in (data.loads if loads is None else loads)), np.zeros(n))
     fun = _system(assembly, targets, patterns, loads, selector)
     lengths = [e.length for e in assembly.constrained if isinstance(e, Parallelogram)] or [1.0]
     force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
@@ -131,6 +148,12 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
 
     z = np.zeros(n + m + len(targets))
     iterations = 0
+    if initial is not None:
+        start = np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
+        sol = root(lambda v: fun(v, 1.0), start, jac=True, method="hybr", options={"xtol": 1e-13})
+        iterations += int(sol.nfev)
+        if np.all(np.isfinite(sol.x)) and scaled_residual(sol.x) < RESIDUAL_TOLERANCE:
+            return _operating_point(assembly, sol.x, scaled_residual(sol.x), iterations)
     for steps in (1, 4, 16, 64):
         z = np.zeros_like(z)
         ok = True
@@ -151,6 +174,13 @@ def solve_operating_point(assembly: Assembly) -> OperatingPoint:
             "unreachable, or a coordinate is not held by any stiffness",
             file=data.file,
         )
+    return _operating_point(assembly, z, residual, iterations)
+
+
+def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterations: int) -> OperatingPoint:
+    """Package a solved z = [q, λ, F]: deflections, axial forces, validity checks."""
+    data = assembly.data
+    n, m = assembly.n, assembly.n_constraints
     q, lam, F = z[:n], z[n : n + m], z[n + m :]
     deflections, axial = {}, {}
     warnings: list[str] = []

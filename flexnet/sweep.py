@@ -37,6 +37,7 @@ __all__ = [
     "sweep",
     "analyze_chunk",
     "mass_only_parameters",
+    "operating_only_parameters",
     "grid_points",
     "stage_masses",
     "analyze_stage_masses",
@@ -89,24 +90,41 @@ def _names(value: str) -> set[str]:
         return set()
 
 
-def mass_only_parameters(mech: Mechanism) -> set[str]:
-    """Parameters that only stage masses depend on (directly or through other parameters)."""
+def _parameter_roles(mech: Mechanism) -> dict[str, set[str]]:
+    """For each parameter, which kinds of field depend on it (directly or
+    through other parameters): ``mass`` (stage masses), ``operating``
+    (the ``operating_point`` section) or ``structure`` (everything else)."""
     spec = mech.spec.model_dump(by_alias=True)
     params = spec.pop("parameters", {})
     uses = {p: _names(v) if isinstance(v, str) else set() for p, v in params.items()}
-    structural: set[str] = set()
-    massive: set[str] = set()
+    roles: dict[str, set[str]] = {p: set() for p in params}
     for path, value in _numeric_leaves(spec):
-        target = massive if path.startswith("stages.") and path.endswith(".mass") else structural
-        target |= _names(value)
-    for seed in (structural, massive):
-        stack = list(seed)
+        if path.startswith("stages.") and path.endswith(".mass"):
+            role = "mass"
+        elif path.startswith("operating_point."):
+            role = "operating"
+        else:
+            role = "structure"
+        stack = list(_names(value))
+        seen: set[str] = set()
         while stack:
-            for dep in uses.get(stack.pop(), ()):
-                if dep not in seed:
-                    seed.add(dep)
-                    stack.append(dep)
-    return set(params) - structural
+            name = stack.pop()
+            if name in seen or name not in roles:
+                continue
+            seen.add(name)
+            roles[name].add(role)
+            stack.extend(uses.get(name, ()))
+    return roles
+
+
+def mass_only_parameters(mech: Mechanism) -> set[str]:
+    """Parameters that only stage masses depend on (directly or through other parameters)."""
+    return {p for p, r in _parameter_roles(mech).items() if r <= {"mass"}}
+
+
+def operating_only_parameters(mech: Mechanism) -> set[str]:
+    """Parameters that only the operating point (prescribed displacements, loads) depends on."""
+    return {p for p, r in _parameter_roles(mech).items() if r == {"operating"}}
 
 
 def grid_points(grid: Mapping[str, Iterable[float]]) -> dict[str, np.ndarray]:
@@ -130,8 +148,8 @@ class ChannelGroup:
     mass_fields: list[Any]
 
 
-def _group(mech: Mechanism, input: str, output: str) -> ChannelGroup:
-    model = mech.linearize()
+def _group(mech: Mechanism, input: str, output: str, model=None) -> ChannelGroup:
+    model = model or mech.linearize()
     names = list(mech.stages)
     coord_stage = np.array([names.index(c.rpartition(".")[0]) for c in mech.coordinates])
     fields = [mech.spec.stages[n].mass for n in names]
@@ -511,12 +529,19 @@ def sweep(
     bar = _progress(total, progress)
     pieces: list[tuple[np.ndarray, Any]] = []
     try:
+        moves_operating_point_only = bool(structural) and set(structural) <= operating_only_parameters(mech)
+        previous = None
         for g, key in enumerate(unique):
             index = np.flatnonzero(inverse == g)
-            group_mech = (
-                mech.with_parameters(**dict(zip(structural, map(float, key)))) if structural else mech
-            )
-            group = _group(group_mech, input, output)
+            values = dict(zip(structural, map(float, key)))
+            if moves_operating_point_only:
+                # same mechanism, new equilibrium: continue Newton from the previous point
+                previous = mech.operating_point_at(previous, **values)
+                group_mech = mech
+                group = _group(mech, input, output, mech.linearize(operating_point=previous))
+            else:
+                group_mech = mech.with_parameters(**values) if structural else mech
+                group = _group(group_mech, input, output)
             for start in range(0, index.size, chunk):
                 idx = index[start : start + chunk]
                 values = {k: points[k][idx] for k in mass_only}
