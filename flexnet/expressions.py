@@ -113,11 +113,20 @@ def parse(text: str) -> ast.Expression:
 
 def names_in(text: str | float | int) -> set[str]:
     """Parameter names an expression refers to (empty for numbers and quantities)."""
-    if not isinstance(text, str) or match_quantity(text):
+    if not isinstance(text, str):
         return set()
+    return set(_names_in_text(text))
+
+
+@lru_cache(maxsize=4096)
+def _names_in_text(text: str) -> frozenset[str]:
+    if match_quantity(text):
+        return frozenset()
     tree = parse(text)
     called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
-    return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called} - set(_CONSTANTS)
+    return frozenset(
+        {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called} - set(_CONSTANTS)
+    )
 
 
 def _as_float(value: int | float) -> float:

@@ -101,6 +101,23 @@ def _system(assembly: Assembly, targets, patterns, loads, selector):
     return fun
 
 
+def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8):
+    """Plain Newton steps with the analytic Jacobian from a nearby solution
+    (continuation); returns (z, scaled residual at z, iterations)."""
+    for k in range(max_iterations + 1):
+        r, J = fun(z, 1.0)
+        residual = scaled(r)
+        if residual < RESIDUAL_TOLERANCE or k == max_iterations:
+            return z, residual, k
+        try:
+            z = z - np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            return z, np.inf, k
+        if not np.all(np.isfinite(z)):
+            return z, np.inf, k
+    return z, residual, max_iterations
+
+
 def solve_operating_point(
     assembly: Assembly,
     targets: np.ndarray | None = None,
@@ -140,20 +157,22 @@ def solve_operating_point(
     lengths = [e.length for e in assembly.constrained if isinstance(e, Parallelogram)] or [1.0]
     force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
 
-    def scaled_residual(z):
-        r, _ = fun(z, 1.0)
+    def scaled(r):
         force = np.abs(r[:n]).max(initial=0) / force_scale
         geometric = np.abs(r[n:]).max(initial=0) / min(lengths)
         return max(force, geometric)
+
+    def scaled_residual(z):
+        return scaled(fun(z, 1.0)[0])
 
     z = np.zeros(n + m + len(targets))
     iterations = 0
     if initial is not None:
         start = np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
-        sol = root(lambda v: fun(v, 1.0), start, jac=True, method="hybr", options={"xtol": 1e-13})
-        iterations += int(sol.nfev)
-        if np.all(np.isfinite(sol.x)) and scaled_residual(sol.x) < RESIDUAL_TOLERANCE:
-            return _operating_point(assembly, sol.x, scaled_residual(sol.x), iterations)
+        z, residual, used = _newton(fun, scaled, start)
+        iterations += used
+        if residual < RESIDUAL_TOLERANCE:
+            return _operating_point(assembly, z, residual, iterations)
     for steps in (1, 4, 16, 64):
         z = np.zeros_like(z)
         ok = True

@@ -180,7 +180,8 @@ def _stage_masses(
 def analyze_chunk(
     K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray, shapes: bool = False
 ) -> dict[str, np.ndarray]:
-    """Dynamics of a batch of models sharing K, Q, c, with masses M (P × n × n).
+    """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
+    P × n × n), input vectors Q and output rows c (n, or P × n).
 
     Eigenproblems: M = LLᵀ, L⁻¹KL⁻ᵀψ = ω²ψ, φ = L⁻ᵀψ (batched Cholesky and
     eigh).  Zeros in u = s²: the deflated pencil of
@@ -196,15 +197,22 @@ def analyze_chunk(
         unless n = 4), ``discriminant_reliable`` (bool), ``phase_drop_deg``,
         and ``shapes`` (P × n × n, unit-norm) on request.
     """
-    L = np.linalg.cholesky(M)
-    A = np.linalg.solve(L, np.linalg.solve(L, K).swapaxes(-1, -2))
+    # one batched inverse of the Cholesky factor instead of three triangular solves; the
+    # per-point check against scipy eigh (tests/test_sweep.py, 1e-9) covers its accuracy
+    Linv = np.linalg.inv(np.linalg.cholesky(M))
+    A = Linv @ K @ Linv.swapaxes(-1, -2)
     w2, psi = np.linalg.eigh(0.5 * (A + A.swapaxes(-1, -2)))
-    phi = np.linalg.solve(L.swapaxes(-1, -2), psi)
+    phi = Linv.swapaxes(-1, -2) @ psi
     w2 = np.clip(w2, 0.0, None)
     out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
-    Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
-    Kr = Nb.T @ K @ Nc
-    Mr = Nb.T @ M @ Nc  # broadcast matmul: far faster than a three-operand einsum
+    if Q.ndim == 1 and c.ndim == 1:
+        Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
+        NbT = Nb.T
+    else:
+        Nb, Nc = _complements(np.broadcast_to(Q, M.shape[:2])), _complements(np.broadcast_to(c, M.shape[:2]))
+        NbT = Nb.swapaxes(-1, -2)
+    Kr = NbT @ K @ Nc
+    Mr = NbT @ M @ Nc  # broadcast matmul: far faster than a three-operand einsum
     u = np.linalg.eigvals(-np.linalg.solve(Mr, np.broadcast_to(Kr, Mr.shape)))
     size = np.abs(u)
     real = np.abs(u.imag) <= REAL_TOLERANCE * size
@@ -222,11 +230,23 @@ def analyze_chunk(
     out["mmp"] = 2 * ((exactly_real & (u.real < 0)) | origin).sum(axis=1)
     out["indeterminate"] = indeterminate
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
-    residue = np.einsum("i,pij->pj", c, phi) * np.einsum("pij,i->pj", phi, Q)
+    c_rows, Q_rows = np.broadcast_to(c, phi.shape[:2]), np.broadcast_to(Q, phi.shape[:2])
+    residue = np.einsum("pi,pij->pj", c_rows, phi) * np.einsum("pij,pi->pj", phi, Q_rows)
     out["discriminant"], out["discriminant_reliable"] = _batched_discriminant(residue, w2)
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     return out
+
+
+def _complements(v: np.ndarray) -> np.ndarray:
+    """Orthonormal bases (P × n × n-1) of the spaces orthogonal to each row of
+    ``v`` (P × n): the trailing columns of the Householder reflector that maps
+    v to a multiple of e₀."""
+    u = np.array(v, float)
+    norm = np.linalg.norm(u, axis=1)
+    u[:, 0] += np.where(u[:, 0] >= 0, 1.0, -1.0) * norm
+    H = np.eye(u.shape[1]) - 2 * u[:, :, None] * u[:, None, :] / np.einsum("pi,pi->p", u, u)[:, None, None]
+    return H[:, :, 1:]
 
 
 def _batched_discriminant(residue: np.ndarray, w2: np.ndarray):
@@ -528,6 +548,7 @@ def sweep(
     runner = _Runner(backend, scheduler, client)
     bar = _progress(total, progress)
     pieces: list[tuple[np.ndarray, Any]] = []
+    batch = _Batch()
     try:
         moves_operating_point_only = bool(structural) and set(structural) <= operating_only_parameters(mech)
         previous = None
@@ -548,9 +569,11 @@ def sweep(
                 stage_m = _stage_masses(group_mech, group, values, idx.size)
                 coord_m = stage_m[:, group.coordinate_stage]
                 M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
-                pieces.append((idx, runner.submit(group.K, M, group.Q, group.c, shapes)))
-                if bar is not None and runner.local:
-                    bar.update(idx.size)
+                batch.add(idx, group, M)
+                if batch.size >= chunk:
+                    pieces.append(batch.submit(runner, shapes, bar))
+        if batch.size:
+            pieces.append(batch.submit(runner, shapes, bar))
         data = _assemble(pieces, runner, total, bar)
     finally:
         runner.close()
@@ -566,6 +589,42 @@ def sweep(
             f"{int(np.count_nonzero(data['indeterminate']))} points have zeros too close to a double real root to classify"
         )
     return result
+
+
+class _Batch:
+    """Points of one or more structural groups gathered into one chunk task,
+    so that small groups (one operating point each) share batched LAPACK calls."""
+
+    def __init__(self):
+        self.parts: list[tuple[np.ndarray, ChannelGroup, np.ndarray]] = []
+        self.size = 0
+
+    def add(self, idx: np.ndarray, group: ChannelGroup, M: np.ndarray) -> None:
+        self.parts.append((idx, group, M))
+        self.size += idx.size
+
+    def submit(self, runner, shapes: bool, bar):
+        idx = np.concatenate([p[0] for p in self.parts])
+        M = np.concatenate([p[2] for p in self.parts])
+        if len(self.parts) == 1:
+            _, group, _ = self.parts[0]
+            K, Q, c = group.K, group.Q, group.c
+        else:
+
+            def per_point(attr):
+                return np.concatenate(
+                    [
+                        np.broadcast_to(getattr(g, attr), (i.size, *getattr(g, attr).shape))
+                        for i, g, _ in self.parts
+                    ]
+                )
+
+            K, Q, c = per_point("K"), per_point("Q"), per_point("c")
+        handle = runner.submit(K, M, Q, c, shapes)
+        if bar is not None and runner.local:
+            bar.update(idx.size)
+        self.parts, self.size = [], 0
+        return idx, handle
 
 
 def _assemble(pieces, runner, total, bar) -> dict[str, np.ndarray]:
