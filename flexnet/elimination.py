@@ -15,6 +15,11 @@ With G = [G_D  G_I] at an operating point the velocity map is
     q̇ = C ż,   C = P [ I ; -G_D⁻¹ G_I ]
 
 (the coordinate-partition formula of sympy.physics.mechanics' Linearizer).
+
+Both steps are sparse where it pays: the elimination keeps G₀'s rows sparse
+(a flexure's row has at most four entries), and for mechanisms above
+:data:`~flexnet.kinematics.SPARSE_FROM` coordinates G_D is factored by sparse
+LU, so a chain of hundreds of modules eliminates in about linear time.
 """
 
 from __future__ import annotations
@@ -22,9 +27,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import LinearOperator, onenormest, splu
 
 from .errors import ModelError
-from .kinematics import Assembly
+from .kinematics import SPARSE_FROM, Assembly
 
 __all__ = ["Elimination", "select_independent", "velocity_map", "PIVOT_TOLERANCE", "SINGULAR_CONDITION"]
 
@@ -88,6 +95,59 @@ def _independence_priority(assembly: Assembly) -> list[str]:
     return list(dict.fromkeys([*wanted, *by_mass]))
 
 
+def _eliminate(G0: np.ndarray, order: list[int], tolerance: float):
+    """Gauss-Jordan elimination of G₀ with the pivot column taken in ``order``.
+
+    For each column j in turn, the free row with the largest |entry| (the
+    first such row on ties) becomes the pivot if that entry exceeds
+    ``tolerance``, and column j is eliminated from every other row.  Rows are
+    kept sparse (column → value): a flexure's row starts with at most four
+    entries and, for chains and trees, fills in little, so the work grows
+    about linearly with the mechanism instead of as rows² × columns.  The
+    arithmetic on every stored entry is the dense algorithm's, so the choice
+    is the same.
+
+    Returns
+    -------
+    dependent
+        Pivot columns, in pivoting order.
+    free_rows
+        Rows left without a pivot (redundant or conflicting constraints).
+    combination
+        Each row of the reduced matrix as a combination of the rows of G₀
+        (sparse: row → coefficient).
+    """
+    m = G0.shape[0]
+    rows: list[dict[int, float]] = [{} for _ in range(m)]
+    in_column: dict[int, set[int]] = {}
+    for i, j in zip(*np.nonzero(G0)):
+        rows[i][int(j)] = float(G0[i, j])
+        in_column.setdefault(int(j), set()).add(int(i))
+    combination: list[dict[int, float]] = [{i: 1.0} for i in range(m)]
+    free = set(range(m))
+    dependent: list[int] = []
+    for j in order:
+        if not free:
+            break
+        best, size = -1, -1.0
+        for r in sorted(in_column.get(j, set()) & free):
+            if abs(rows[r][j]) > size:
+                best, size = r, abs(rows[r][j])
+        if size <= tolerance:
+            continue
+        free.discard(best)
+        pivot, pivot_combination = rows[best], combination[best]
+        for r in in_column[j] - {best}:
+            factor = rows[r][j] / pivot[j]
+            for k, v in pivot.items():
+                rows[r][k] = rows[r].get(k, 0.0) - factor * v
+                in_column.setdefault(k, set()).add(r)
+            for k, v in pivot_combination.items():
+                combination[r][k] = combination[r].get(k, 0.0) - factor * v
+        dependent.append(j)
+    return dependent, sorted(free), combination
+
+
 def select_independent(assembly: Assembly) -> Elimination:
     """Choose dependent and independent coordinates from G₀.
 
@@ -98,39 +158,21 @@ def select_independent(assembly: Assembly) -> Elimination:
         naming the elements involved, or if no DOF remain.
     """
     G0 = assembly.constraint_jacobian(np.zeros(assembly.n))
-    m, n = G0.shape
     priority = _independence_priority(assembly)
     order = [assembly.index[c] for c in reversed(priority)]  # least wanted independent first
-    reduced = G0.copy()
-    combination = np.eye(m)  # rows of `reduced` as combinations of the rows of G0
-    free_rows = list(range(m))
-    dependent: list[int] = []
     scale = max(float(np.abs(G0).max(initial=0.0)), 1.0)
-    for j in order:
-        if not free_rows:
-            break
-        column = np.abs(reduced[free_rows, j])
-        best = int(np.argmax(column))
-        if column[best] <= PIVOT_TOLERANCE * scale:
-            continue
-        row = free_rows.pop(best)
-        factors = reduced[:, j] / reduced[row, j]
-        factors[row] = 0.0
-        reduced -= np.outer(factors, reduced[row])
-        combination -= np.outer(factors, combination[row])
-        dependent.append(j)
+    dependent, free_rows, combination = _eliminate(G0, order, PIVOT_TOLERANCE * scale)
     names = assembly.constraint_names()
     if free_rows:
-        involved = sorted(
-            {names[k] for r in free_rows for k in np.flatnonzero(np.abs(combination[r]) > 1e-9)}
-        )
+        involved = sorted({names[k] for r in free_rows for k, v in combination[r].items() if abs(v) > 1e-9})
         raise ModelError(
             "redundant or conflicting constraints: the arc-length relations of "
             f"{', '.join(involved)} are not independent (a stage is over-constrained)",
             file=assembly.data.file,
         )
     dependent_names = [assembly.coordinates[j] for j in sorted(dependent)]
-    independent = [c for c in assembly.coordinates if c not in set(dependent_names)]
+    chosen = set(dependent_names)
+    independent = [c for c in assembly.coordinates if c not in chosen]
     if not independent:
         raise ModelError(
             "the mechanism has no degree of freedom: every coordinate is constrained", file=assembly.data.file
@@ -161,13 +203,33 @@ def velocity_map(assembly: Assembly, elimination: Elimination, q: np.ndarray) ->
     C = np.zeros((assembly.n, len(ind)))
     C[ind, np.arange(len(ind))] = 1.0
     if dep:
-        G_D = G[:, dep]
-        condition = np.linalg.cond(G_D)
+        solve, condition = (_sparse_solver if assembly.n > SPARSE_FROM else _dense_solver)(G[:, dep])
         if not condition < SINGULAR_CONDITION:
             raise ModelError(
                 f"the dependent coordinates {', '.join(elimination.dependent)} cannot be solved for at this "
                 f"operating point (cond(G_D) = {condition:.2g}); the deflection is outside the model's range",
                 file=assembly.data.file,
             )
-        C[dep] = -np.linalg.solve(G_D, G[:, ind])
+        C[dep] = -solve(G[:, ind])
     return C
+
+
+def _dense_solver(G_D: np.ndarray):
+    """Solve with G_D and its 2-norm condition number (small mechanisms)."""
+    return (lambda rhs: np.linalg.solve(G_D, rhs)), np.linalg.cond(G_D)
+
+
+def _sparse_solver(G_D: np.ndarray):
+    """Solve with a sparse LU of G_D and its estimated 1-norm condition number
+    (large mechanisms: G_D has a few entries per row, and the SVD behind the
+    2-norm condition number would cost O(m³))."""
+    matrix = sparse.csc_matrix(G_D)
+    try:
+        lu = splu(matrix)
+    except RuntimeError:  # exactly singular
+        return None, np.inf
+    inverse = LinearOperator(
+        matrix.shape, matvec=lu.solve, rmatvec=lambda b: lu.solve(b, trans="T"), dtype=float
+    )
+    condition = abs(matrix).sum(axis=0).max() * onenormest(inverse)
+    return lu.solve, float(condition)
