@@ -167,8 +167,9 @@ class Assembly:
     def _relative_all(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self._incidence @ q).reshape(-1, 2)
 
-    def _project(self, blocks: np.ndarray) -> np.ndarray:
-        """Sᵀ H S for H block-diagonal with 2 × 2 ``blocks`` (E × 2 × 2, element order)."""
+    def _project(self, blocks: np.ndarray, keep_sparse: bool = False):
+        """Sᵀ H S for H block-diagonal with 2 × 2 ``blocks`` (E × 2 × 2, element order);
+        a scipy.sparse matrix with ``keep_sparse`` when S is sparse."""
         E = len(self.elements)
         S = self._incidence
         if isinstance(S, np.ndarray):
@@ -179,7 +180,8 @@ class Assembly:
         i = np.repeat(2 * np.arange(E), 4) + np.tile([0, 0, 1, 1], E)
         j = np.repeat(2 * np.arange(E), 4) + np.tile([0, 1, 0, 1], E)
         H = sparse.csr_matrix((blocks.reshape(-1), (i, j)), shape=(2 * E, 2 * E))
-        return (S.T @ H @ S).toarray()
+        product = S.T @ H @ S
+        return product if keep_sparse else product.toarray()
 
     def constraints(self, q: np.ndarray) -> np.ndarray:
         """g(q), one entry per scalar constraint [m]."""
@@ -190,9 +192,29 @@ class Assembly:
                 g[grp.rows] = grp.cls.constraint_batch(grp.bank, R[grp.positions])
         return g
 
-    def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """G = ∂g/∂q, shape (constraints, coordinates)."""
+    def constraint_jacobian(self, q: np.ndarray, keep_sparse: bool = False):
+        """G = ∂g/∂q, shape (constraints, coordinates); a scipy.sparse matrix
+        with ``keep_sparse`` when the incidence operator is sparse."""
         R = self._relative_all(q)
+        if keep_sparse and sparse.issparse(self._incidence):
+            rows, cols, values = [], [], []
+            for grp in self._groups:
+                if grp.cls.n_constraints:
+                    jac = grp.cls.constraint_jacobian_batch(grp.bank, R[grp.positions])
+                    rows.append(np.broadcast_to(grp.rows[:, :, None], jac.shape).ravel())
+                    cols.append(
+                        np.broadcast_to(
+                            (2 * grp.positions[:, None] + np.arange(2))[:, None, :], jac.shape
+                        ).ravel()
+                    )
+                    values.append(jac.ravel())
+            shape = (self.n_constraints, 2 * len(self.elements))
+            if not rows:
+                return sparse.csr_matrix((self.n_constraints, self.n))
+            G_r = sparse.csr_matrix(
+                (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=shape
+            )
+            return G_r @ self._incidence
         G_r = np.zeros((self.n_constraints, 2 * len(self.elements)))  # ∂g/∂R
         for grp in self._groups:
             if grp.cls.n_constraints:
@@ -202,15 +224,16 @@ class Assembly:
                 )
         return np.asarray(G_r @ self._incidence)
 
-    def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
-        """Σᵢ λᵢ ∇²gᵢ(q) [N/m]: the geometric (load) stiffness."""
+    def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray, keep_sparse: bool = False):
+        """Σᵢ λᵢ ∇²gᵢ(q) [N/m]: the geometric (load) stiffness; a scipy.sparse
+        matrix with ``keep_sparse`` when the incidence operator is sparse."""
         R = self._relative_all(q)
         blocks = np.zeros((len(self.elements), 2, 2))
         for grp in self._groups:
             if grp.cls.n_constraints:
                 hess = grp.cls.constraint_hessians_batch(grp.bank, R[grp.positions])
                 blocks[grp.positions] = np.einsum("ec,ecij->eij", multipliers[grp.rows], hess)
-        return self._project(blocks)
+        return self._project(blocks, keep_sparse)
 
     def energy(self, q: np.ndarray) -> float:
         """Elastic energy V(q) [J]."""
@@ -224,13 +247,14 @@ class Assembly:
             grad[grp.positions] = grp.cls.energy_gradient_batch(grp.bank, R[grp.positions])
         return np.asarray(self._incidence.T @ grad.reshape(-1))
 
-    def elastic_stiffness(self, q: np.ndarray) -> np.ndarray:
-        """∇²V(q) [N/m]."""
+    def elastic_stiffness(self, q: np.ndarray, keep_sparse: bool = False):
+        """∇²V(q) [N/m]; a scipy.sparse matrix with ``keep_sparse`` when the
+        incidence operator is sparse."""
         R = self._relative_all(q)
         blocks = np.zeros((len(self.elements), 2, 2))
         for grp in self._groups:
             blocks[grp.positions] = grp.cls.energy_hessian_batch(grp.bank, R[grp.positions])
-        return self._project(blocks)
+        return self._project(blocks, keep_sparse)
 
     def masses(self) -> np.ndarray:
         """Mass [kg] attached to each coordinate (the diagonal of the mass matrix)."""

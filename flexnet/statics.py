@@ -18,6 +18,9 @@ with h_p the unit force pattern holding prescription p.  Solved by
      [E_pᵀ,           0,    0]],
 
 stepping the prescriptions and loads up from zero when a direct solve fails.
+Mechanisms above :data:`~flexnet.kinematics.SPARSE_FROM` coordinates first
+try Newton's method from rest with the Jacobian sparse (factored by sparse
+LU), which keeps the solve about linear in the size of a chain.
 """
 
 from __future__ import annotations
@@ -25,11 +28,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
 from scipy.optimize import root
+from scipy.sparse.linalg import splu
 
 from .elements import Parallelogram
 from .errors import ConvergenceError
-from .kinematics import Assembly
+from .kinematics import SPARSE_FROM, Assembly
 
 __all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "REACH_LIMIT", "RESIDUAL_TOLERANCE"]
 
@@ -84,6 +89,8 @@ class OperatingPoint:
 
 def _system(assembly: Assembly, targets, patterns, loads, selector):
     n, m, p = assembly.n, assembly.n_constraints, len(targets)
+    if assembly.n > SPARSE_FROM:
+        return _sparse_system(assembly, targets, patterns, loads, selector)
 
     def fun(z, scale):
         q, lam, F = z[:n], z[n : n + m], z[n + m :]
@@ -101,7 +108,34 @@ def _system(assembly: Assembly, targets, patterns, loads, selector):
     return fun
 
 
-def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8):
+def _sparse_system(assembly: Assembly, targets, patterns, loads, selector):
+    """:func:`_system` with the Jacobian as a scipy.sparse matrix (large
+    mechanisms: a few entries per row, where the dense one is (n+m+p)²)."""
+    n, m = assembly.n, assembly.n_constraints
+    H, E = sparse.csr_matrix(patterns), sparse.csr_matrix(selector)
+
+    def fun(z, scale):
+        q, lam, F = z[:n], z[n : n + m], z[n + m :]
+        G = assembly.constraint_jacobian(q, keep_sparse=True)
+        force = assembly.energy_gradient(q) - scale * loads - H.T @ F + G.T @ lam
+        residual = np.concatenate([force, assembly.constraints(q), E @ q - scale * targets])
+        tangent = assembly.elastic_stiffness(q, keep_sparse=True) + assembly.constraint_hessian_sum(
+            q, lam, keep_sparse=True
+        )
+        J = sparse.bmat([[tangent, G.T, -H.T], [G, None, None], [E, None, None]], format="csc")
+        return residual, J
+
+    return fun
+
+
+def _sparse_solve(J, r: np.ndarray) -> np.ndarray:
+    try:
+        return splu(sparse.csc_matrix(J)).solve(r)
+    except RuntimeError:  # exactly singular
+        raise np.linalg.LinAlgError("singular Jacobian") from None
+
+
+def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg.solve):
     """Plain Newton steps with the analytic Jacobian from a nearby solution
     (continuation); returns (z, scaled residual at z, iterations)."""
     for k in range(max_iterations + 1):
@@ -110,7 +144,7 @@ def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8):
         if residual < RESIDUAL_TOLERANCE or k == max_iterations:
             return z, residual, k
         try:
-            z = z - np.linalg.solve(J, r)
+            z = z - solve(J, r)
         except np.linalg.LinAlgError:
             return z, np.inf, k
         if not np.all(np.isfinite(z)):
@@ -167,17 +201,30 @@ def solve_operating_point(
 
     z = np.zeros(n + m + len(targets))
     iterations = 0
-    if initial is not None:
-        start = np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
-        z, residual, used = _newton(fun, scaled, start)
+    large = assembly.n > SPARSE_FROM
+    solve = _sparse_solve if large else np.linalg.solve
+    if initial is not None or large:
+        # continuation from a nearby point; for large mechanisms Newton from
+        # rest with sparse LU first (MINPACK's dense QR costs (n+m+p)³ per step)
+        start = (
+            z
+            if initial is None
+            else np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
+        )
+        z, residual, used = _newton(fun, scaled, start, 8 if initial is not None else 20, solve)
         iterations += used
         if residual < RESIDUAL_TOLERANCE:
             return _operating_point(assembly, z, residual, iterations)
+
+    def dense(v, s):
+        r, J = fun(v, s)
+        return r, (J.toarray() if sparse.issparse(J) else J)
+
     for steps in (1, 4, 16, 64):
         z = np.zeros_like(z)
         ok = True
         for s in np.linspace(0, 1, steps + 1)[1:]:
-            sol = root(lambda v, s=s: fun(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            sol = root(lambda v, s=s: dense(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
             iterations += int(sol.nfev)
             if not np.all(np.isfinite(sol.x)):
                 ok = False
