@@ -95,7 +95,7 @@ def _independence_priority(assembly: Assembly) -> list[str]:
     return list(dict.fromkeys([*wanted, *by_mass]))
 
 
-def _eliminate(G0: np.ndarray, order: list[int], tolerance: float):
+def _eliminate(G0: sparse.spmatrix, order: list[int], tolerance: float):
     """Gauss-Jordan elimination of G₀ with the pivot column taken in ``order``.
 
     For each column j in turn, the free row with the largest |entry| (the
@@ -120,9 +120,11 @@ def _eliminate(G0: np.ndarray, order: list[int], tolerance: float):
     m = G0.shape[0]
     rows: list[dict[int, float]] = [{} for _ in range(m)]
     in_column: dict[int, set[int]] = {}
-    for i, j in zip(*np.nonzero(G0)):
-        rows[i][int(j)] = float(G0[i, j])
-        in_column.setdefault(int(j), set()).add(int(i))
+    entries = sparse.coo_matrix(G0)
+    for i, j, value in zip(entries.row.tolist(), entries.col.tolist(), entries.data.tolist()):
+        if value != 0.0:
+            rows[i][j] = value
+            in_column.setdefault(j, set()).add(i)
     combination: list[dict[int, float]] = [{i: 1.0} for i in range(m)]
     free = set(range(m))
     dependent: list[int] = []
@@ -157,10 +159,10 @@ def select_independent(assembly: Assembly) -> Elimination:
         If the constraints are redundant or conflicting (G₀ rank-deficient),
         naming the elements involved, or if no DOF remain.
     """
-    G0 = assembly.constraint_jacobian(np.zeros(assembly.n))
+    G0 = sparse.csr_matrix(assembly.constraint_jacobian(np.zeros(assembly.n), keep_sparse=True))
     priority = _independence_priority(assembly)
     order = [assembly.index[c] for c in reversed(priority)]  # least wanted independent first
-    scale = max(float(np.abs(G0).max(initial=0.0)), 1.0)
+    scale = max(float(abs(G0).max()) if G0.nnz else 0.0, 1.0)
     dependent, free_rows, combination = _eliminate(G0, order, PIVOT_TOLERANCE * scale)
     names = assembly.constraint_names()
     if free_rows:
@@ -197,20 +199,24 @@ def velocity_map(assembly: Assembly, elimination: Elimination, q: np.ndarray) ->
         If G_D is singular or ill-conditioned at ``q`` (the chosen split is not
         valid there).
     """
-    G = assembly.constraint_jacobian(q)
+    large = assembly.n > SPARSE_FROM
+    G = assembly.constraint_jacobian(q, keep_sparse=large)
     dep = [assembly.index[c] for c in elimination.dependent]
     ind = [assembly.index[c] for c in elimination.independent]
     C = np.zeros((assembly.n, len(ind)))
     C[ind, np.arange(len(ind))] = 1.0
     if dep:
-        solve, condition = (_sparse_solver if assembly.n > SPARSE_FROM else _dense_solver)(G[:, dep])
+        if large:
+            G = sparse.csc_matrix(G)
+        solve, condition = (_sparse_solver if large else _dense_solver)(G[:, dep])
         if not condition < SINGULAR_CONDITION:
             raise ModelError(
                 f"the dependent coordinates {', '.join(elimination.dependent)} cannot be solved for at this "
                 f"operating point (cond(G_D) = {condition:.2g}); the deflection is outside the model's range",
                 file=assembly.data.file,
             )
-        C[dep] = -solve(G[:, ind])
+        G_I = G[:, ind]
+        C[dep] = -solve(G_I.toarray() if sparse.issparse(G_I) else G_I)
     return C
 
 
@@ -219,7 +225,7 @@ def _dense_solver(G_D: np.ndarray):
     return (lambda rhs: np.linalg.solve(G_D, rhs)), np.linalg.cond(G_D)
 
 
-def _sparse_solver(G_D: np.ndarray):
+def _sparse_solver(G_D: sparse.spmatrix):
     """Solve with a sparse LU of G_D and its estimated 1-norm condition number
     (large mechanisms: G_D has a few entries per row, and the SVD behind the
     2-norm condition number would cost O(m³))."""

@@ -7,10 +7,11 @@ from pathlib import Path
 from typing import Any
 
 import networkx as nx
+from scipy import sparse
 
 from .elimination import Elimination, select_independent, velocity_map
 from .graph import MechanismData, build, operating_values
-from .kinematics import Assembly
+from .kinematics import SPARSE_FROM, Assembly
 from .linear import LinearModel
 from .schema import MechanismSpec, validate
 from .source import parse_yaml, read_yaml
@@ -121,12 +122,20 @@ class Mechanism:
         op = operating_point or self.operating_point()
         use_lambda = self.data.geometric_stiffness if geometric_stiffness is None else geometric_stiffness
         C = velocity_map(self.assembly, self.elimination, op.q)
-        stiffness = self.assembly.elastic_stiffness(op.q)
+        large = self.assembly.n > SPARSE_FROM
+        stiffness = self.assembly.elastic_stiffness(op.q, keep_sparse=large)
         if use_lambda:
-            stiffness = stiffness + self.assembly.constraint_hessian_sum(op.q, op.multipliers)
+            stiffness = stiffness + self.assembly.constraint_hessian_sum(
+                op.q, op.multipliers, keep_sparse=large
+            )
         masses = self.assembly.masses()
-        M = C.T @ (masses[:, None] * C)
-        K = C.T @ stiffness @ C
+        if large:  # C couples only through deflected flexures: its products are sparse
+            sparse_C = sparse.csr_matrix(C)
+            M = (sparse_C.T @ sparse.diags(masses) @ sparse_C).toarray()
+            K = (sparse_C.T @ stiffness @ sparse_C).toarray()
+        else:
+            M = C.T @ (masses[:, None] * C)
+            K = C.T @ stiffness @ C
         K = 0.5 * (K + K.T)
         inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
         outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}

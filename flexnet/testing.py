@@ -634,9 +634,25 @@ def mechanisms(
 
 def dpfm_chain(modules: int, seed: int = 0) -> str:
     """The file of a chain of ``modules`` DPFMs (4 coordinates each) with
-    random directions, masses and stiffnesses and a prescribed operating
-    point: the benchmark mechanism of ``benchmarks/bench_scale.py``."""
+    random directions, masses and stiffnesses, whose last free coordinate is
+    prescribed to 2 % of the base beam length: the benchmark mechanism of
+    ``benchmarks/bench_scale.py``.
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> flexnet.loads(dpfm_chain(200)).dof
+    400
+    """
     generated = random_mechanism(
-        seed, modules=modules, topology="chain", kinds=("dpfm",), bearings=False, springs=False
+        seed,
+        modules=modules,
+        topology="chain",
+        kinds=("dpfm",),
+        bearings=False,
+        springs=False,
+        operating_point=False,
     )
+    value = 0.02 * generated.data["parameters"]["L0"]
+    generated.data["operating_point"] = {"prescribed": [{"coordinate": generated.free[-1], "value": value}]}
     return generated.text
