@@ -218,7 +218,10 @@ def run(sizes: dict[str, int]) -> int:
     ]
     for label, value, target, ok in rows:
         verdict = "" if ok is None else ("met" if ok else "MISSED")
-        print(f"  {label:28s} {value:>18s}   target {target:14s} {verdict}")
+        if ok is None:
+            print(f"  {label:28s} {value:>18s}   {target}")
+        else:
+            print(f"  {label:28s} {value:>18s}   target {target:14s} {verdict}")
     if sizes is SMOKE:
         print("  (smoke sizes: the targets apply to the full sizes only)")
     return 0
