@@ -57,6 +57,9 @@ REAL_TOLERANCE = 10 * math.sqrt(np.finfo(float).eps)
 #: modes come out at roundoff (~1e-15); physical couplings stay above 1e-9
 #: down to operating points of ~1e-5 L.
 CANCELLATION_TOLERANCE = 1e-9
+#: Residue, relative to ‖c·Φ‖‖ΦᵀQ‖ (the largest a mode's could be), below
+#: which it is roundoff: exactly decoupled channels come out near 1e-16.
+ZERO_RESIDUE = 1e-12
 #: Relative eigenvalue gap below which modes form one repeated eigenvalue.
 CLUSTER_TOLERANCE = 1e-8
 #: |β|/|α| of a pencil eigenvalue below this (scaled) means an infinite one.
@@ -321,7 +324,13 @@ def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
     combined residue is meaningful (its eigenvectors are arbitrary)."""
     w2 = m.omega**2
     r = obs * ctrl
-    rmax = max(np.abs(r).max(initial=0.0), np.finfo(float).tiny)
+    # Relative to the largest residue, and absolutely against the largest any
+    # mode could have (|φᵢ| ≤ 1/√λmin(M) for mass-normalized shapes), so that
+    # a channel whose residues are all roundoff is seen as identically zero.
+    bound = np.linalg.norm(obs) * np.linalg.norm(ctrl)
+    rmax = max(
+        np.abs(r).max(initial=0.0), ZERO_RESIDUE * bound / CANCELLATION_TOLERANCE, np.finfo(float).tiny
+    )
     omax = max(np.abs(obs).max(initial=0.0), np.finfo(float).tiny)
     cmax = max(np.abs(ctrl).max(initial=0.0), np.finfo(float).tiny)
     kept_w2, kept_r, cancelled = [], [], []
@@ -379,11 +388,13 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
     w2, r, cancelled = _minimal_modal_channel(m, obs, ctrl)
     if r.size == 0:
         raise ModelError(f"the channel {input} → {output} has no observable and controllable mode")
-    u = (
-        pencil_zeros(np.diag(w2), -np.eye(w2.size), r, np.ones(w2.size))
-        if w2.size > 1
-        else np.zeros(0, complex)
-    )
+    if w2.size > 1:
+        # G(u) = Σ rⱼ/(u + ωⱼ²) = c(uI + Λ)⁻¹r with c = 1: n - ρ finite zeros
+        scale_u = float(w2.max())
+        rho = _relative_degree(-np.diag(w2) / scale_u, r, np.ones(w2.size))
+        u = _smallest(pencil_zeros(np.diag(w2), -np.eye(w2.size), r, np.ones(w2.size)), w2.size - rho)
+    else:
+        u = np.zeros(0, complex)
     scale = float((m.omega**2).max(initial=1.0))
     classes, labels = classify_u(u, scale)
     residue = obs * ctrl
@@ -420,10 +431,17 @@ def damped_zeros(model: LinearModel, input: str, output: str, ratio: float | Non
     Q, c = model.input_vector(input), model.output_row(output)
     if not np.any(Q) or not np.any(c):
         raise ModelError(f"the channel {input} → {output} is empty")
+    m = modes(model)
+    if _minimal_modal_channel(m, c @ m.shapes, m.shapes.T @ Q)[1].size == 0:
+        raise ModelError(
+            f"the channel {input} → {output} is identically zero (no mode is both excited and observed): "
+            "it has no zeros"
+        )
     Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
-    scale = math.sqrt(np.linalg.norm(model.K, 2) / np.linalg.norm(model.M, 2))
+    scale = float(max(m.omega.max(initial=0.0), 1e-300))
+    D = model.damping_matrix(ratio)
     Kr = Nb.T @ model.K @ Nc / scale**2
-    Dr = Nb.T @ model.damping_matrix(ratio) @ Nc / scale
+    Dr = Nb.T @ D @ Nc / scale
     Mr = Nb.T @ model.M @ Nc
     k = Kr.shape[0]
     if k == 0:
@@ -433,8 +451,43 @@ def damped_zeros(model: LinearModel, input: str, output: str, ratio: float | Non
     E = np.block([[eye, zero], [zero, Mr]])
     alpha, beta = linalg.eigvals(A, E, homogeneous_eigvals=True)
     finite = np.abs(beta) > INFINITE_TOLERANCE * np.abs(alpha)
-    s = scale * alpha[finite] / beta[finite]
+    sigma = alpha[finite] / beta[finite]
+    # the exported state space (velocities scaled by ω_s) divided by ω_s has O(1) norm
+    A_s, B_s, C_s, _ = model.state_matrices(input, output, ratio)
+    s = scale * _smallest(sigma, A_s.shape[0] - _relative_degree(A_s / scale, B_s[:, 0], C_s[0]))
     return s[np.lexsort((s.imag, s.real))]
+
+
+def _relative_degree(A: np.ndarray, b: np.ndarray, c: np.ndarray, tolerance: float = 1e-12) -> int:
+    """ρ: the first k ≥ 1 with a Markov parameter c A^(k-1) b clear of roundoff.
+
+    A SISO system of order n has exactly n - ρ finite invariant zeros
+    (det [[sI - A, b], [c, 0]] has degree n - ρ), so ρ tells how many of a
+    pencil's eigenvalues are finite.  ``A`` should be scaled to O(1) norm.
+    Roundoff in c A^k b is ~k n ε |c||A|^k|b| ≈ 1e-14 here; ``tolerance``
+    keeps a 100× margin, and couplings weaker than it put their zeros
+    beyond 1e4 ω_s, outside any lumped model.
+    """
+    v = b.astype(float)
+    norm_a = max(np.linalg.norm(A, 2), 1e-300)
+    size = np.linalg.norm(c) * np.linalg.norm(b)
+    for k in range(1, A.shape[0] + 1):
+        if abs(c @ v) > tolerance * size * norm_a ** (k - 1):
+            return k
+        v = A @ v
+    return A.shape[0]
+
+
+def _smallest(z: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` eigenvalues of smallest magnitude.
+
+    Infinite eigenvalues in Jordan chains of length k are perturbed by
+    roundoff to finite values of size ~ε^(-1/k), so whatever exceeds the
+    known number of finite zeros is the largest of them.
+    """
+    if count >= z.size:
+        return z
+    return z[np.argsort(np.abs(z))[: max(count, 0)]]
 
 
 # ------------------------------------------------------------- discriminant

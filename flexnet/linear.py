@@ -84,49 +84,59 @@ class LinearModel:
         MP = self.M @ phi
         return MP @ np.diag(2 * zeta * omega) @ MP.T
 
-    def state_matrices(self, inputs=None, outputs=None, ratio: float | None = None):
-        """(A, B, C, D) of x = [z, ż]: A = [[0, I], [-M⁻¹K, -M⁻¹D]], B = [0; M⁻¹Q], C = [c, 0]."""
-        inputs = (
-            list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
-        )
-        outputs = (
-            list(self.outputs)
-            if outputs is None
-            else [outputs]
-            if isinstance(outputs, str)
-            else list(outputs)
-        )
+    def velocity_scale(self) -> float:
+        """ω_s [rad/s]: the highest natural frequency, which scales the velocity states."""
+        from scipy.linalg import eigh
+
+        return float(np.sqrt(max(eigh(self.K, self.M, eigvals_only=True).max(initial=0.0), 1e-300)))
+
+    def state_matrices(self, inputs=None, outputs=None, ratio: float | None = None, physical: bool = False):
+        """(A, B, C, D) of the damped model.
+
+        The state is x = [z, ż/ω_s] [m, m] with ω_s = :meth:`velocity_scale`:
+
+            A = [[0, ω_s I], [-M⁻¹K/ω_s, -M⁻¹D]],  B = [0; M⁻¹Q/ω_s],  C = [c, 0],
+
+        which keeps both blocks of A of the size of ω_s, so that zero and
+        eigenvalue solvers (SLICOT's among them) stay accurate when masses
+        and stiffnesses span decades.  ``physical=True`` gives x = [z, ż]
+        [m, m/s] instead (same transfer functions).
+        """
+        inputs, outputs = self._names(inputs, self.inputs), self._names(outputs, self.outputs)
         n = self.dof
+        w = 1.0 if physical else self.velocity_scale()
         Minv = np.linalg.inv(self.M)
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ self.K, -Minv @ self.damping_matrix(ratio)]])
+        A = np.block(
+            [[np.zeros((n, n)), w * np.eye(n)], [-Minv @ self.K / w, -Minv @ self.damping_matrix(ratio)]]
+        )
         Q = np.column_stack([self.input_vector(i) for i in inputs]) if inputs else np.zeros((n, 0))
         c = np.vstack([self.output_row(o) for o in outputs]) if outputs else np.zeros((0, n))
-        B = np.vstack([np.zeros((n, Q.shape[1])), Minv @ Q])
+        B = np.vstack([np.zeros((n, Q.shape[1])), Minv @ Q / w])
         Cm = np.hstack([c, np.zeros((c.shape[0], n))])
         return A, B, Cm, np.zeros((Cm.shape[0], B.shape[1]))
 
-    def to_statespace(self, inputs=None, outputs=None, ratio: float | None = None):
-        """scipy.signal.StateSpace of the damped model (state [z, ż] in m, m/s; input N; output m)."""
+    @staticmethod
+    def _names(names, declared) -> list[str]:
+        if names is None:
+            return list(declared)
+        return [names] if isinstance(names, str) else list(names)
+
+    def to_statespace(self, inputs=None, outputs=None, ratio: float | None = None, physical: bool = False):
+        """scipy.signal.StateSpace of the damped model (input N, output m; states as in
+        :meth:`state_matrices`)."""
         from scipy.signal import StateSpace
 
-        return StateSpace(*self.state_matrices(inputs, outputs, ratio))
+        return StateSpace(*self.state_matrices(inputs, outputs, ratio, physical))
 
-    def to_control(self, inputs=None, outputs=None, ratio: float | None = None):
-        """python-control StateSpace (needs the ``control`` extra), with named signals."""
+    def to_control(self, inputs=None, outputs=None, ratio: float | None = None, physical: bool = False):
+        """python-control StateSpace (needs the ``control`` extra), with named signals and
+        states (``1.x``, and ``1.x.dot/ws`` or ``1.x.dot`` for the velocities)."""
         try:
             import control
         except ImportError:
             raise ImportError("python-control is not installed: pip install 'flexnet[control]'") from None
-        inputs = (
-            list(self.inputs) if inputs is None else [inputs] if isinstance(inputs, str) else list(inputs)
-        )
-        outputs = (
-            list(self.outputs)
-            if outputs is None
-            else [outputs]
-            if isinstance(outputs, str)
-            else list(outputs)
-        )
-        A, B, C, D = self.state_matrices(inputs, outputs, ratio)
-        states = [f"{c}" for c in self.independent] + [f"{c}.dot" for c in self.independent]
+        inputs, outputs = self._names(inputs, self.inputs), self._names(outputs, self.outputs)
+        A, B, C, D = self.state_matrices(inputs, outputs, ratio, physical)
+        suffix = ".dot" if physical else ".dot/ws"
+        states = [f"{c}" for c in self.independent] + [f"{c}{suffix}" for c in self.independent]
         return control.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=states, name=self.name)
