@@ -17,6 +17,7 @@ unit of work of the backends (in-process, or Dask).
 
 from __future__ import annotations
 
+import copy
 import os
 import sys
 import time
@@ -551,22 +552,31 @@ def sweep(
     batch = _Batch()
     try:
         moves_operating_point_only = bool(structural) and set(structural) <= operating_only_parameters(mech)
-        previous = None
+        path: list = []  # the last two operating points, for continuation
+        masses_for: dict[bytes, np.ndarray] = {}  # stage masses by mass-only values (shared across groups)
         for g, key in enumerate(unique):
             index = np.flatnonzero(inverse == g)
             values = dict(zip(structural, map(float, key)))
             if moves_operating_point_only:
                 # same mechanism, new equilibrium: continue Newton from the previous point
-                previous = mech.operating_point_at(previous, **values)
+                path = [*path[-1:], mech.operating_point_at(_predict(path), **values)]
                 group_mech = mech
-                group = _group(mech, input, output, mech.linearize(operating_point=previous))
+                group = _group(mech, input, output, mech.linearize(operating_point=path[-1]))
             else:
                 group_mech = mech.with_parameters(**values) if structural else mech
                 group = _group(group_mech, input, output)
             for start in range(0, index.size, chunk):
                 idx = index[start : start + chunk]
                 values = {k: points[k][idx] for k in mass_only}
-                stage_m = _stage_masses(group_mech, group, values, idx.size)
+                if moves_operating_point_only:
+                    tag = b"".join(values[k].tobytes() for k in sorted(values)) + idx.size.to_bytes(
+                        8, "little"
+                    )
+                    if tag not in masses_for:
+                        masses_for[tag] = _stage_masses(group_mech, group, values, idx.size)
+                    stage_m = masses_for[tag]
+                else:
+                    stage_m = _stage_masses(group_mech, group, values, idx.size)
                 coord_m = stage_m[:, group.coordinate_stage]
                 M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
                 batch.add(idx, group, M)
@@ -589,6 +599,21 @@ def sweep(
             f"{int(np.count_nonzero(data['indeterminate']))} points have zeros too close to a double real root to classify"
         )
     return result
+
+
+def _predict(path: list):
+    """Initial guess for the next operating point: the last one, or the secant
+    through the last two (the grid's structural values are sorted)."""
+    if not path:
+        return None
+    if len(path) == 1:
+        return path[-1]
+    last, before = path[-1], path[-2]
+    guess = copy.copy(last)
+    guess.q = 2 * last.q - before.q
+    guess.multipliers = 2 * last.multipliers - before.multipliers
+    guess.holding_forces = {k: 2 * v - before.holding_forces[k] for k, v in last.holding_forces.items()}
+    return guess
 
 
 class _Batch:
