@@ -144,22 +144,26 @@ def _finite(value: float) -> float:
     return value
 
 
-def _eval(node: ast.AST, names: Mapping[str, float]) -> float:
+def _eval(node: ast.AST, names: Mapping[str, float], array: bool = False):
+    """Evaluate a whitelisted tree.  With ``array`` the names hold numpy arrays
+    and the operators broadcast; finiteness is then checked on the result."""
     if isinstance(node, ast.Expression):
-        return _eval(node.body, names)
+        return _eval(node.body, names, array)
     if isinstance(node, ast.Constant):
         return _finite(_as_float(node.value))
     if isinstance(node, ast.Name):
         if node.id in names:
-            return float(names[node.id])
+            return names[node.id] if array else float(names[node.id])
         if node.id in _CONSTANTS:
             return _CONSTANTS[node.id]
         known = ", ".join(sorted(names)) or "none declared"
         raise ExpressionError(f"unknown name `{node.id}` (parameters: {known})")
     if isinstance(node, ast.UnaryOp):
-        return _UNARY[type(node.op)](_eval(node.operand, names))
+        return _UNARY[type(node.op)](_eval(node.operand, names, array))
     if isinstance(node, ast.BinOp):
-        left, right = _eval(node.left, names), _eval(node.right, names)
+        left, right = _eval(node.left, names, array), _eval(node.right, names, array)
+        if array:
+            return _BINARY[type(node.op)](left, right)
         try:
             return _finite(_BINARY[type(node.op)](left, right))
         except ZeroDivisionError:
@@ -169,7 +173,9 @@ def _eval(node: ast.AST, names: Mapping[str, float]) -> float:
         except TypeError:  # complex result of a negative base to a fractional power
             raise ExpressionError("the value is not a real number") from None
     if isinstance(node, ast.Call):
-        arg = _eval(node.args[0], names)
+        arg = _eval(node.args[0], names, array)
+        if array:
+            return np.sqrt(arg)
         try:
             return _FUNCTIONS[node.func.id](arg)
         except ValueError:
@@ -255,27 +261,6 @@ def _is_plain_expression(text: str) -> bool:
     return True
 
 
-def _eval_array(node: ast.AST, names: Mapping[str, np.ndarray]):
-    """Vectorized twin of :func:`_eval` over numpy arrays (already whitelisted tree)."""
-    if isinstance(node, ast.Expression):
-        return _eval_array(node.body, names)
-    if isinstance(node, ast.Constant):
-        return _finite(_as_float(node.value))
-    if isinstance(node, ast.Name):
-        if node.id in names:
-            return names[node.id]
-        if node.id in _CONSTANTS:
-            return _CONSTANTS[node.id]
-        raise ExpressionError(f"unknown name `{node.id}`")
-    if isinstance(node, ast.UnaryOp):
-        return _UNARY[type(node.op)](_eval_array(node.operand, names))
-    if isinstance(node, ast.BinOp):
-        return _BINARY[type(node.op)](_eval_array(node.left, names), _eval_array(node.right, names))
-    if isinstance(node, ast.Call):
-        return np.sqrt(_eval_array(node.args[0], names))
-    raise ExpressionError(f"unsupported expression node {type(node).__name__}")
-
-
 def evaluate_array(
     value: str | float | int, names: Mapping[str, np.ndarray], unit: str | None = None
 ) -> np.ndarray:
@@ -288,7 +273,7 @@ def evaluate_array(
     """
     if isinstance(value, str) and not (match_quantity(value) and not _is_plain_expression(value)):
         with np.errstate(all="ignore"):
-            result = np.asarray(_eval_array(parse(value), names), float)
+            result = np.asarray(_eval(parse(value), names, array=True), float)
         if not np.all(np.isfinite(result)) or np.any(np.abs(result) > MAX_MAGNITUDE):
             raise ExpressionError(f"`{value}` is not finite or too large for some parameter values")
         return result
