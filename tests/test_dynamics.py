@@ -208,7 +208,7 @@ def _channels():
     yield pytest.param(XY_STAGE, {"Ymso": 0.05}, "Fx", "Xms", id="xy_stage-0.05")
 
 
-@pytest.mark.parametrize("path, params, input, output", _channels())
+@pytest.mark.parametrize("path, params, input, output", list(_channels()))
 def test_damped_zeros_match_slicot(path, params, input, output):
     model = flexnet.load(path, **params).linearize()
     expected = control.zeros(model.to_control(input, output))  # SLICOT ab08nd
@@ -216,7 +216,7 @@ def test_damped_zeros_match_slicot(path, params, input, output):
     assert_same_roots(damped_zeros(model, input, output), expected, 1e-6)
 
 
-@pytest.mark.parametrize("path, params, input, output", _channels())
+@pytest.mark.parametrize("path, params, input, output", list(_channels()))
 def test_undamped_invariant_zeros_match_slicot(path, params, input, output):
     """The undamped state space's invariant zeros are the transfer function's
     zeros plus ±jω of every cancelled (uncontrollable/unobservable) mode."""
