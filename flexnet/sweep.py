@@ -410,10 +410,14 @@ class SweepResult:
     def _save_csv(self, path: str) -> None:
         import csv
 
-        flat = grid_points(self.axes)
+        flat = {**grid_points(self.axes), **{f"sample_{k}": v for k, v in self.samples.items()}}
         columns = list(flat) + [k for k, v in self.data.items() if v.ndim == len(self.axes)]
         modes = self.data["frequencies_hz"].shape[-1]
         with open(path, "w", newline="") as fh:
+            fh.write(
+                f"# flexnet sweep; mechanism={self.mechanism}; input={self.input}; output={self.output}; "
+                f"axes={','.join(self.axes)}; elapsed_s={self.elapsed_s!r}\n"
+            )
             writer = csv.writer(fh)
             writer.writerow(columns + [f"f{i + 1}_hz" for i in range(modes)])
             freq = self.data["frequencies_hz"].reshape(-1, modes)
@@ -422,9 +426,54 @@ class SweepResult:
                 writer.writerow(row + list(freq[k]))
 
     @classmethod
+    def _load_csv(cls, path: str) -> SweepResult:
+        import csv
+
+        with open(path, newline="") as fh:
+            header = dict(part.strip().split("=", 1) for part in fh.readline().lstrip("# ").split(";")[1:])
+            rows = list(csv.DictReader(fh))
+        names = header["axes"].split(",")
+        axes = {n: np.unique(np.array([float(r[n]) for r in rows])) for n in names}
+        if names == ["sample"]:
+            axes = {"sample": np.arange(len(rows))}
+        shape = tuple(len(v) for v in axes.values())
+        freq_columns = [c for c in rows[0] if c.startswith("f") and c.endswith("_hz") and c[1:-3].isdigit()]
+        data: dict[str, np.ndarray] = {}
+        samples = {
+            c.removeprefix("sample_"): np.array([float(r[c]) for r in rows])
+            for c in rows[0]
+            if c.startswith("sample_")
+        }
+        for column in rows[0]:
+            if column in names or column in freq_columns or column.startswith("sample_"):
+                continue
+            raw = [r[column] for r in rows]
+            if raw[0] in ("True", "False"):
+                data[column] = np.array([v == "True" for v in raw]).reshape(shape)
+            elif column in ("cnmp", "rnmp", "mmp", "indeterminate"):
+                data[column] = np.array([int(float(v)) for v in raw]).reshape(shape)
+            else:
+                data[column] = np.array([float(v) for v in raw]).reshape(shape)
+        data["frequencies_hz"] = np.array([[float(r[c]) for c in freq_columns] for r in rows]).reshape(
+            shape + (len(freq_columns),)
+        )
+        return cls(
+            header["mechanism"],
+            header["input"],
+            header["output"],
+            axes,
+            data,
+            samples,
+            float(header["elapsed_s"]),
+        )
+
+    @classmethod
     def load(cls, path: str) -> SweepResult:
-        """Reload a result saved as ``.nc`` or ``.json``."""
+        """Reload a result saved as ``.nc``, ``.json`` or ``.csv``."""
         import json
+
+        if path.endswith(".csv"):
+            return cls._load_csv(path)
 
         if path.endswith(".nc"):
             import xarray as xr

@@ -266,6 +266,9 @@ def test_csv_has_one_row_per_point_with_equal_values(tmp_path, sr4dof_map):
     path = tmp_path / "map.csv"
     sr4dof_map.save(str(path))
     with open(path, newline="") as fh:
+        assert fh.readline().startswith(
+            "# flexnet sweep; mechanism=sr4dof; input=P; output=X1; axes=Y1o,dm23"
+        )
         rows = list(csv.DictReader(fh))
     assert len(rows) == sr4dof_map.points
     freq = sr4dof_map.data["frequencies_hz"].reshape(-1, 4)
@@ -279,6 +282,26 @@ def test_csv_has_one_row_per_point_with_equal_values(tmp_path, sr4dof_map):
             assert float(row["phase_drop_deg"]) == sr4dof_map.data["phase_drop_deg"][i, j]
             assert [float(row[f"f{m + 1}_hz"]) for m in range(4)] == freq[k].tolist()
             k += 1
+
+
+def test_csv_reloads_a_grid_and_samples(tmp_path, sr4dof_map, xy_samples):
+    loaded = SweepResult.load(str(_saved(sr4dof_map, tmp_path / "map.csv")))
+    assert list(loaded.axes) == ["Y1o", "dm23"]
+    for name, values in sr4dof_map.axes.items():
+        np.testing.assert_array_equal(loaded.axes[name], values)
+    for name, values in sr4dof_map.data.items():
+        np.testing.assert_array_equal(loaded.data[name], values, err_msg=name)
+    xy = flexnet.load(XY_STAGE, Ymso=0.05)
+    result = sweep(xy, "Fx", "Xms", samples=xy_samples, progress=False)
+    again = SweepResult.load(str(_saved(result, tmp_path / "xy.csv")))
+    for name, values in xy_samples.items():
+        np.testing.assert_array_equal(again.samples[name], values)
+    np.testing.assert_array_equal(again.data["cnmp"], result.data["cnmp"])
+
+
+def _saved(result, path):
+    result.save(str(path))
+    return path
 
 
 def test_json_contract(sr4dof_map):
