@@ -132,6 +132,28 @@ def matrix_text(name: str, matrix: np.ndarray, labels: Sequence[str], unit: str)
     return "\n".join([head, *rows])
 
 
+#: Order of the commands in ``flexnet --help``: the main job, structure, dynamics, studies, checks.
+_ORDER = [
+    "reproduce",
+    "report",
+    "info",
+    "matrices",
+    "check",
+    "schema",
+    "new",
+    "draw",
+    "modes",
+    "zeros",
+    "bode",
+    "sweep",
+    "veering",
+    "tolerance",
+    "design-asymmetry",
+    "symbolic",
+    "fe-check",
+]
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import commands  # noqa: F401  (registers the subcommands)
 
@@ -144,7 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
     verbosity.add_argument("-q", "--quiet", action="store_true", help="print only results and errors")
     verbosity.add_argument("-v", "--verbose", action="store_true", help="print progress and remarks")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, (configure, _, help_text) in _COMMANDS.items():
+    for name in sorted(_COMMANDS, key=lambda n: (_ORDER.index(n) if n in _ORDER else len(_ORDER), n)):
+        configure, _, help_text = _COMMANDS[name]
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_run=configure(p))
     return parser
