@@ -169,7 +169,8 @@ def select_independent(assembly: Assembly) -> Elimination:
         involved = sorted({names[k] for r in free_rows for k, v in combination[r].items() if abs(v) > 1e-9})
         raise ModelError(
             "redundant or conflicting constraints: the arc-length relations of "
-            f"{', '.join(involved)} are not independent (a stage is over-constrained)",
+            f"{', '.join(assembly.data.where(n) for n in involved)} are not independent "
+            "(a stage is over-constrained)",
             file=assembly.data.file,
         )
     dependent_names = [assembly.coordinates[j] for j in sorted(dependent)]

@@ -90,6 +90,13 @@ class MechanismData:
     damping: dict[str, Any]
     file: str | None = None
     warnings: list[str] = field(default_factory=list)
+    #: Element name → where it is defined in the file (``elements.3, line 41``).
+    sources: dict[str, str] = field(default_factory=dict)
+
+    def where(self, element: str) -> str:
+        """``name (elements.3, line 41)`` for messages."""
+        place = self.sources.get(element)
+        return f"{element} ({place})" if place else element
 
 
 class _Resolver:
@@ -220,7 +227,8 @@ def _parallelogram(name, a, b, direction, length, stiffness, section) -> Paralle
     return Parallelogram(name, a, b, direction=direction, length=length, stiffness=stiffness, section=section)
 
 
-def _elements(spec: MechanismSpec, res: _Resolver) -> list[Element]:
+def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[str, str]]:
+    """The elements, and where each comes from in the file (``elements.3, line 41``)."""
     elements: list[Element] = []
     names: dict[str, str] = {}
     for i, e in enumerate(spec.elements):
@@ -257,7 +265,12 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> list[Element]:
             elements.append(_parallelogram(f"{name}.sr", s, r, -d, length, k, section))
         if elements[-1].a == elements[-1].b:
             res.problem(path, f"element `{name}` joins stage `{elements[-1].a}` to itself")
-    return elements
+    sources = {}
+    for e in elements:  # a DPFM's two parallelograms come from its entry
+        path = names.get(e.name) or names[e.name.rpartition(".")[0]]
+        line = line_of(dict(res.lines), path)
+        sources[e.name] = f"{path}, line {line}" if line is not None else path
+    return elements, sources
 
 
 def _channel(
@@ -386,7 +399,7 @@ def build(
     res = _Resolver(lines or {}, file)
     _resolve_parameters(spec, overrides or {}, res)
     stages = _stages(spec, res)
-    elements = _elements(spec, res)
+    elements, sources = _elements(spec, res)
     inputs = {
         n: _channel(n, c.stage, c.direction, f"inputs.{n}", spec, res, "input")
         for n, c in spec.inputs.items()
@@ -424,6 +437,7 @@ def build(
         geometric_stiffness=spec.geometric_stiffness,
         damping=damping,
         file=file,
+        sources=sources,
     )
 
 

@@ -266,7 +266,7 @@ def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterati
     worst = max(ratio, key=ratio.get, default=None)
     if worst is not None and ratio[worst] >= REACH_LIMIT:
         raise ConvergenceError(
-            f"field `operating_point`: flexure {worst} would deflect {ratio[worst]:.0%} of its length, "
+            f"field `operating_point`: flexure {data.where(worst)} would deflect {ratio[worst]:.0%} of its length, "
             "which a guided beam "
             "cannot reach; the operating point is beyond the model (are fractions of L written as "
             "fractions, e.g. 0.05 for 5 %?)",

@@ -374,7 +374,8 @@ def test_mechanism_without_dof(tmp_path, run_cli):
 def test_stage_held_by_two_opposed_parallelograms(tmp_path, run_cli):
     path = _write(tmp_path, CONFLICTING)
     message = _assert_one_clear_error(*run_cli("info", path), path, says=[r"redundant or conflicting"])
-    assert "left" in message and "right" in message
+    # each flexure involved is named with the entry and line that define it
+    assert "right (elements.0, line 4)" in message and "left (elements.1, line 5)" in message
 
 
 def test_unreachable_operating_point(tmp_path, run_cli):
