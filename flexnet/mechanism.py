@@ -10,14 +10,15 @@ import networkx as nx
 from scipy import sparse
 
 from .elimination import Elimination, select_independent, velocity_map
+from .errors import Problem, SchemaError
 from .graph import MechanismData, build, operating_values
 from .kinematics import SPARSE_FROM, Assembly
 from .linear import LinearModel
-from .schema import MechanismSpec, validate
+from .schema import MechanismSpec, validate, validate_ignoring_unknown_keys
 from .source import parse_yaml, read_yaml
 from .statics import OperatingPoint, solve_operating_point
 
-__all__ = ["Mechanism", "load", "loads"]
+__all__ = ["Mechanism", "load", "loads", "check"]
 
 
 class Mechanism:
@@ -189,6 +190,40 @@ def load(path: str | Path, **parameters: Any) -> Mechanism:
     data, lines = read_yaml(path)
     spec = validate(data, lines, str(path))
     return _from_spec(spec, parameters, lines, str(path))
+
+
+def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[Problem]]:
+    """Every problem of a mechanism file at once (``flexnet check``).
+
+    Schema problems come first; when they are only unknown keys, the rest of
+    the file is still evaluated so that its value problems (masses, names,
+    expressions) are listed too.  Returns the mechanism when there is none.
+
+    Raises
+    ------
+    flexnet.ModelError
+        For a valid file describing a mechanism that cannot be analysed.
+    """
+    name = str(path)
+    try:
+        data, lines = read_yaml(path)
+    except SchemaError as exc:
+        return None, list(exc.problems)
+    try:
+        spec = validate(data, lines, name)
+    except SchemaError as exc:
+        problems = list(exc.problems)
+        rest = validate_ignoring_unknown_keys(data, problems, lines, name)
+        if rest is not None:
+            try:
+                build(rest, parameters, lines, name)
+            except SchemaError as more:
+                problems += more.problems
+        return None, problems
+    try:
+        return _from_spec(spec, parameters, lines, name), []
+    except SchemaError as exc:
+        return None, list(exc.problems)
 
 
 def loads(text: str, name: str | None = None, **parameters: Any) -> Mechanism:

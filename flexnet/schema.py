@@ -26,6 +26,7 @@ A minimal file::
 
 from __future__ import annotations
 
+import copy
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -55,6 +56,7 @@ __all__ = [
     "OperatingPointSpec",
     "DampingSpec",
     "validate",
+    "validate_ignoring_unknown_keys",
     "json_schema",
     "GROUND",
 ]
@@ -298,6 +300,40 @@ def validate(
             problems.append(Problem(path, message, line_of(lines or {}, path)))
         # A Number that is neither float nor str yields two messages; keep the clearest.
         raise SchemaError(_merge_union_messages(problems), file=file) from None
+
+
+def validate_ignoring_unknown_keys(
+    data: dict[str, Any],
+    problems: list[Problem],
+    lines: dict[str, int] | None = None,
+    file: str | None = None,
+) -> MechanismSpec | None:
+    """Validate again with the unknown keys among ``problems`` removed, so that
+    ``flexnet check`` can go on to report the value problems of the rest of
+    the file; None if other problems remain.  ``data`` is not changed."""
+    unknown = [p.path for p in problems if p.message.startswith("unknown key")]
+    if len(unknown) != len(problems):
+        return None
+    trimmed = copy.deepcopy(data)
+    for path in unknown:
+        *parents, key = path.split(".")
+        node: Any = trimmed
+        for part in parents:
+            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                node = node[int(part)]
+            elif isinstance(node, dict) and part in node:
+                node = node[part]
+            elif isinstance(node, dict) and part.isdigit() and int(part) in node:
+                node = node[int(part)]  # a stage written as a bare number
+            else:
+                return None
+        if not isinstance(node, dict) or key not in node:
+            return None
+        del node[key]
+    try:
+        return validate(trimmed, lines, file)
+    except SchemaError:
+        return None
 
 
 def _merge_union_messages(problems: list[Problem]) -> list[Problem]:

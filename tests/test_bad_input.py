@@ -321,6 +321,21 @@ def test_check_lists_every_problem_while_info_gives_the_first(tmp_path, run_cli)
     assert "and 1 more problem; run `flexnet check`" in message
 
 
+def test_check_goes_past_unknown_keys_to_the_value_problems(tmp_path, run_cli):
+    text = _replace("mass: 0.284", "mass: -1, colour: red").replace('to: "2"', 'to: "9"', 1)
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    code, out, err = run_cli("check", path)
+    assert code == 2 and out == ""
+    listed = err.strip().splitlines()
+    assert listed[-1] == f"flexnet: 3 problems in {path}"
+    line = _line(text, "colour: red")
+    assert f"{path}:{line}: field `stages.1.colour`: unknown key" in listed[0]
+    assert f"{path}:{line}: field `stages.1.mass`: must be positive" in listed[1]
+    target_line = _line(text, 'to: "9"')
+    assert f"{path}:{target_line}: field `elements.0.to`" in listed[2]
+
+
 def test_a_negative_parameter_is_reported_where_it_is_used(tmp_path, run_cli):
     path = tmp_path / "bad.yaml"
     path.write_text(_replace('  k: "24*E/(1-nu**2)*I/L**3"', '  k: "-24*E/(1-nu**2)*I/L**3"'))

@@ -138,9 +138,11 @@ def _check(parser):
     add_common(parser)
 
     def run(args):
-        try:
-            mech = load_from_args(args)
-        except SchemaError as exc:
+        from ..mechanism import check
+
+        mech, found = check(args.file, **parse_assignments(args.set))
+        if found:
+            exc = SchemaError(found, file=args.file)
             problems = exc.describe_all()
             if args.json:
                 emit(args, {"valid": False, "problems": [vars(p) for p in exc.problems]}, str)
