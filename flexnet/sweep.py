@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import REAL_TOLERANCE, _orthogonal_complement
+from .analysis import REAL_TOLERANCE, ZERO_RESIDUE, _orthogonal_complement
 from .errors import ModelError
 from .expressions import ExpressionError, evaluate_array, names_in
 from .mechanism import Mechanism
@@ -214,13 +214,25 @@ def analyze_chunk(
         NbT = Nb.swapaxes(-1, -2)
     Kr = NbT @ K @ Nc
     Mr = NbT @ M @ Nc  # broadcast matmul: far faster than a three-operand einsum
-    u = np.linalg.eigvals(-np.linalg.solve(Mr, np.broadcast_to(Kr, Mr.shape)))
+    c_rows, Q_rows = np.broadcast_to(c, phi.shape[:2]), np.broadcast_to(Q, phi.shape[:2])
+    observed, excited = np.einsum("pi,pij->pj", c_rows, phi), np.einsum("pij,pi->pj", phi, Q_rows)
+    residue = observed * excited
+    # G ≡ 0 where every residue is roundoff (the rule of flexnet.analysis): set aside, like
+    # points whose deflated mass pencil is singular, for the per-point path
+    silent = np.abs(residue).max(axis=1) <= ZERO_RESIDUE * np.linalg.norm(observed, axis=1) * np.linalg.norm(
+        excited, axis=1
+    )
+    regular = _regular(Mr) & ~silent
+    u = np.full(Mr.shape[:2], np.nan, complex)
+    if regular.any():
+        u[regular] = np.linalg.eigvals(-np.linalg.solve(Mr[regular], np.broadcast_to(Kr, Mr.shape)[regular]))
+    valid = np.isfinite(u)
     size = np.abs(u)
-    real = np.abs(u.imag) <= REAL_TOLERANCE * size
-    exactly_real = u.imag == 0
+    real = valid & (np.abs(u.imag) <= REAL_TOLERANCE * size)
+    exactly_real = valid & (u.imag == 0)
     scale = w2.max(axis=1, keepdims=True)
-    origin = size <= 1e-12 * scale
-    complex_pair = ~real & ~origin
+    origin = valid & (size <= 1e-12 * scale)
+    complex_pair = valid & ~real & ~origin
     ordered = np.sort(np.where(exactly_real, u.real, np.inf), axis=1)
     with np.errstate(invalid="ignore"):
         gaps = np.diff(ordered, axis=1)
@@ -230,13 +242,56 @@ def analyze_chunk(
     out["rnmp"] = (exactly_real & ~origin & (u.real > 0)).sum(axis=1)
     out["mmp"] = 2 * ((exactly_real & (u.real < 0)) | origin).sum(axis=1)
     out["indeterminate"] = indeterminate
-    out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
-    c_rows, Q_rows = np.broadcast_to(c, phi.shape[:2]), np.broadcast_to(Q, phi.shape[:2])
-    residue = np.einsum("pi,pij->pj", c_rows, phi) * np.einsum("pij,pi->pj", phi, Q_rows)
+    out["zero_channel"] = np.zeros(u.shape[0], bool)
     out["discriminant"], out["discriminant_reliable"] = _batched_discriminant(residue, w2)
+    for p in np.flatnonzero(~regular):
+        _classify_singular_point(out, p, np.broadcast_to(K, M.shape)[p], M[p], Q_rows[p], c_rows[p])
+    out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     return out
+
+
+#: Hadamard ratio |det A| / Πᵢ‖aᵢ‖ ∈ [0, 1] of the deflated mass pencil below
+#: which it counts as singular: the channel then has fewer finite zeros
+#: (c M⁻¹ Q ≈ 0, relative degree above one in u) or none (G ≡ 0).
+SINGULAR_RATIO = 1e-10
+
+
+def _regular(Mr: np.ndarray) -> np.ndarray:
+    """Points whose deflated mass pencil N_QᵀMN_c is safely invertible."""
+    if Mr.shape[-1] == 0:
+        return np.zeros(Mr.shape[0], bool)
+    rows = np.prod(np.linalg.norm(Mr, axis=-1), axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.abs(np.linalg.det(Mr)) / rows
+    return np.isfinite(ratio) & (ratio > SINGULAR_RATIO)
+
+
+def _classify_singular_point(out: dict, p: int, K, M, Q, c) -> None:
+    """Zero classes of one point the batched pencil cannot take, through the
+    minimal modal form of :func:`flexnet.analysis.zeros` (which counts only
+    finite zeros); cancelled modes are added back as MMP pairs to match the
+    invariant-zero counts of the batch.  An identically zero channel has no
+    zeros: its counts are 0, ``zero_channel`` is set and D is undefined."""
+    from .analysis import zeros
+    from .linear import LinearModel
+
+    n = K.shape[0]
+    model = LinearModel(M, K, np.eye(n), [], [f"z{i}" for i in range(n)], {"in": Q}, {"out": c})
+    try:
+        z = zeros(model, "in", "out")
+    except ModelError:
+        for key in ("cnmp", "rnmp", "mmp", "indeterminate"):
+            out[key][p] = 0
+        out["zero_channel"][p] = True
+        out["discriminant"][p] = np.nan
+        out["discriminant_reliable"][p] = False
+        return
+    out["cnmp"][p] = z.classes["CNMP"]
+    out["rnmp"][p] = z.classes["RNMP"]
+    out["mmp"][p] = z.classes["MMP"] + 2 * len(z.cancellations)
+    out["indeterminate"][p] = z.classes["indeterminate"]
 
 
 def _complements(v: np.ndarray) -> np.ndarray:
@@ -245,7 +300,8 @@ def _complements(v: np.ndarray) -> np.ndarray:
     v to a multiple of e₀."""
     u = np.array(v, float)
     norm = np.linalg.norm(u, axis=1)
-    u[:, 0] += np.where(u[:, 0] >= 0, 1.0, -1.0) * norm
+    u[norm == 0, 0] = 1.0  # a zero row (an empty channel) gets any basis; such points are set aside
+    u[:, 0] += np.where(u[:, 0] >= 0, 1.0, -1.0) * np.linalg.norm(u, axis=1)
     H = np.eye(u.shape[1]) - 2 * u[:, :, None] * u[:, None, :] / np.einsum("pi,pi->p", u, u)[:, None, None]
     return H[:, :, 1:]
 
@@ -255,8 +311,9 @@ def _batched_discriminant(residue: np.ndarray, w2: np.ndarray):
     P, n = residue.shape
     if n != 4:
         return np.full(P, np.nan), np.zeros(P, bool)
-    b = residue / np.abs(residue).max(axis=1, keepdims=True)
-    w = w2 / w2.max(axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a silent channel: D undefined (NaN)
+        b = residue / np.abs(residue).max(axis=1, keepdims=True)
+        w = w2 / w2.max(axis=1, keepdims=True)
     others = np.stack([np.delete(w, i, axis=1) for i in range(4)], axis=1)  # P × 4 × 3
     e1 = others.sum(axis=2)
     e2 = others[..., 0] * others[..., 1] + others[..., 0] * others[..., 2] + others[..., 1] * others[..., 2]
@@ -643,6 +700,11 @@ def sweep(
     result = SweepResult(
         mech.name, input, output, axes, data, points if samples is not None else {}, time.perf_counter() - t0
     )
+    if np.any(data["zero_channel"]):
+        result.notes.append(
+            f"{int(np.count_nonzero(data['zero_channel']))} points where {input} → {output} is identically zero "
+            "(no mode both excited and observed): no zeros there"
+        )
     if np.any(data["indeterminate"]):
         result.notes.append(
             f"{int(np.count_nonzero(data['indeterminate']))} points have zeros too close to a double real root to classify"

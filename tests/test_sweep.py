@@ -32,7 +32,7 @@ from flexnet.sweep import (
     sweep,
 )
 
-from .conftest import SR4DOF, XY_STAGE
+from .conftest import MECHANISMS, SR4DOF, XY_STAGE
 
 FREQUENCY_RTOL = 1e-9
 
@@ -341,3 +341,42 @@ def test_dask_backend_equals_in_process_bit_for_bit(sr4dof):
     assert len(workers) == 2
     _assert_identical(local, distributed)
     assert local.data["cnmp"].any()  # the compared sweep crosses the CNMP region
+
+
+def test_identically_zero_channel_points_are_flagged_not_given_zeros():
+    """At Yo = 0 the DPFM's parasitic X output does not respond to the Y drive at all."""
+    mech = flexnet.load(MECHANISMS / "dpfm.yaml")
+    result = sweep(mech, "Fy", "Xp", grid={"Yo": np.linspace(0.0, 0.08, 5)}, progress=False)
+    assert result.data["zero_channel"].tolist() == [True, False, False, False, False]
+    assert np.isnan(result.data["discriminant"][0])
+    assert any("identically zero" in n for n in result.notes)
+    for k, y in enumerate(result.axes["Yo"][1:], start=1):
+        z = zeros(mech.with_parameters(Yo=float(y)).linearize(), "Fy", "Xp")
+        assert result.data["cnmp"][k] == z.classes["CNMP"]
+        assert result.data["mmp"][k] == z.classes["MMP"] + 2 * len(z.cancellations)
+
+
+def test_sweep_agrees_with_pointwise_zeros_on_random_mechanisms():
+    """Random mechanisms include channels whose deflated mass pencil is singular
+    (c M⁻¹ Q = 0): those go through the per-point fallback; all must agree."""
+    from flexnet.testing import random_mechanism
+
+    checked = 0
+    for seed in range(40):
+        mech = random_mechanism(seed).load()
+        model = mech.linearize()
+        name = next(iter(mech.parameters), None)
+        for i in mech.data.inputs:
+            for o in mech.data.outputs:
+                if name is None:
+                    continue
+                value = mech.parameters[name]
+                result = sweep(mech, i, o, grid={name: [value]}, progress=False)
+                try:
+                    z = zeros(model, i, o)
+                except flexnet.ModelError:
+                    assert result.data["zero_channel"].ravel()[0]
+                    continue
+                assert result.data["cnmp"].ravel()[0] == z.classes["CNMP"], (seed, i, o)
+                checked += 1
+    assert checked >= 30
