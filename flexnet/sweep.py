@@ -702,12 +702,12 @@ def sweep(
     )
     if np.any(data["zero_channel"]):
         result.notes.append(
-            f"{int(np.count_nonzero(data['zero_channel']))} points where {input} → {output} is identically zero "
+            f"{_points(data['zero_channel'])} where {input} → {output} is identically zero "
             "(no mode both excited and observed): no zeros there"
         )
     if np.any(data["indeterminate"]):
         result.notes.append(
-            f"{int(np.count_nonzero(data['indeterminate']))} points have zeros too close to a double real root to classify"
+            f"{_points(data['indeterminate'])} with zeros too close to a double real root to classify"
         )
     return result
 
@@ -761,6 +761,11 @@ class _Batch:
             bar.update(idx.size)
         self.parts, self.size = [], 0
         return idx, handle
+
+
+def _points(flags: np.ndarray) -> str:
+    count = int(np.count_nonzero(flags))
+    return f"{count} point{'' if count == 1 else 's'}"
 
 
 def _assemble(pieces, runner, total, bar) -> dict[str, np.ndarray]:
