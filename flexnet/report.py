@@ -397,7 +397,8 @@ def veering_section(
 
 def table2_section(path: Path) -> Section:
     """Table 2: XY-stage phase drops for the paper's mass deviations, this project's labelling."""
-    from .paper import SECONDARY_STAGES, table2_phase_drops
+    from .paper import SECONDARY_STAGES
+    from .studies import table2_phase_drops
 
     results = table2_phase_drops(path)
     rows, data = [], []

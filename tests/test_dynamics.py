@@ -29,6 +29,7 @@ from flexnet.analysis import (
     pencil_zeros,
     zeros,
 )
+from flexnet.studies import table2_phase_drops
 
 from .conftest import SR4DOF, XY_STAGE
 
@@ -244,7 +245,7 @@ def test_phase_drop_from_zeros_equals_frequency_response(Y1o, dm23):
 
 
 def test_table2_rows_phase_drop_from_zeros_equals_frequency_response():
-    results = paper.table2_phase_drops(XY_STAGE)
+    results = table2_phase_drops(XY_STAGE)
     assert [r.row for r in results] == list(paper.TABLE2)
     for r in results:
         assert r.measured_deg == pytest.approx(r.predicted_deg, abs=1.0), r.row
