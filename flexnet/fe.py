@@ -354,7 +354,7 @@ class _Builder:
     def stage(self, stage) -> int:
         """A node with the stage's mass in X and Y, rotation held, bearings fixed."""
         tag = self.node(0.0, 0.0)
-        fixed = [int(axis in stage.fixed) for axis in AXES]
+        fixed = [int(axis in stage.fixed) for axis in ("x", "y")]
         self.ops.fix(tag, *fixed, 1)
         self.ops.mass(tag, stage.mass, stage.mass, 0.0)
         self.stage_nodes[stage.name] = tag

@@ -1,10 +1,13 @@
 """From a validated file to the mechanism graph.
 
 Evaluates parameters and every numeric field (SI units), checks that the
-values are physical and the names refer to declared stages, expands DPFMs
-into two parallelograms, and builds a :class:`networkx.MultiGraph` whose
-nodes are stages (plus ``ground``) and whose edges carry the
-:mod:`flexnet.elements` objects under the attribute ``element``.
+values are physical and the names refer to declared stages, builds each
+entry under ``elements`` through the element registry
+(:data:`flexnet.elements.REGISTRY`: a DPFM becomes two parallelograms, a
+parallelogram of real beams two beams), and builds a
+:class:`networkx.MultiGraph` whose nodes are stages (plus ``ground``) and
+whose edges carry the :mod:`flexnet.elements` objects under the attribute
+``element``.
 All problems are collected and raised together as one :class:`SchemaError`.
 """
 
@@ -18,15 +21,16 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from .elements import Element, Parallelogram, Spring
+from .elements import REGISTRY, Element
 from .errors import Problem, SchemaError
 from .expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in
-from .schema import GROUND, DPFMSpec, MechanismSpec, ParallelogramSpec, SpringSpec
+from .schema import GROUND, MechanismSpec
 from .source import line_of
 
 __all__ = ["Stage", "Channel", "Prescription", "MechanismData", "build", "AXES", "coordinate_name"]
 
-AXES = ("x", "y")
+#: The components of a stage's pose: x, y [m] and θ [rad] (counterclockwise).
+AXES = ("x", "y", "theta")
 _NAMED_DIRECTIONS = {
     "+x": (1.0, 0.0),
     "x": (1.0, 0.0),
@@ -44,18 +48,30 @@ def coordinate_name(stage: str, axis: str) -> str:
 
 @dataclass(frozen=True)
 class Stage:
-    """A rigid stage: mass [kg], fixed coordinates, drawing position [m]."""
+    """A rigid stage: mass [kg], moment of inertia about ``position`` [kg m²]
+    (None: its rotation is held), fixed coordinates, position at rest [m]."""
 
     name: str
     mass: float
     fixed: tuple[str, ...] = ()
     position: tuple[float, float] | None = None
     label: str | None = None
+    inertia: float | None = None
+
+    @property
+    def rotates(self) -> bool:
+        """True when the stage has a rotation coordinate ``NAME.theta``."""
+        return self.inertia is not None and "theta" not in self.fixed
+
+    def free_axes(self) -> tuple[str, ...]:
+        """The pose components that are coordinates, in :data:`AXES` order."""
+        return tuple(a for a in AXES if a not in self.fixed and (a != "theta" or self.rotates))
 
 
 @dataclass(frozen=True)
 class Channel:
-    """A force input or displacement output: stage and unit direction."""
+    """A force (or moment) input or a displacement (or rotation) output: the
+    stage and a unit direction over its pose (x, y, θ)."""
 
     name: str
     stage: str
@@ -100,9 +116,12 @@ class MechanismData:
 
 
 class _Resolver:
-    """Evaluates fields with their paths, collecting every problem."""
+    """Evaluates fields with their paths, collecting every problem; also the
+    context the element builders of :data:`flexnet.elements.REGISTRY` see."""
 
-    def __init__(self, lines: Mapping[str, int], file: str | None):
+    max_magnitude = MAX_MAGNITUDE
+
+    def __init__(self, lines: Mapping[str, int], file: str | None, declared: Mapping[str, Any] | None = None):
         self.lines = lines
         self.file = file
         self.names: dict[str, float] = {}
@@ -110,6 +129,8 @@ class _Resolver:
         #: Parameters that could not be evaluated; fields using them are not
         #: reported again (the parameter's own problem says it all).
         self.failed: set[str] = set()
+        self.declared = declared or {}
+        self.stages: dict[str, Stage] = {}
 
     def problem(self, path: str, message: str) -> None:
         self.problems.append(Problem(path, message, line_of(dict(self.lines), path)))
@@ -125,8 +146,18 @@ class _Resolver:
             self.problem(path, f"must be positive, got {result:g}")
         return result
 
+    def point(self, value: Any, path: str) -> np.ndarray:
+        """A point [m] given as ``[x, y]``."""
+        return np.array([self.number(v, f"{path}.{i}", "m") for i, v in enumerate(value)])
+
     def direction(self, value: Any, path: str) -> np.ndarray:
+        """A unit vector in the plane (named axis or ``[dx, dy]``)."""
         if isinstance(value, str):
+            if value == "theta":
+                self.problem(
+                    path, "`theta` is not a direction in the plane here; use +x, -x, +y, -y or [dx, dy]"
+                )
+                return np.array([1.0, 0.0])
             return np.array(_NAMED_DIRECTIONS[value])
         vec = np.array([self.number(v, f"{path}.{i}") for i, v in enumerate(value)])
         norm = float(np.hypot(*vec))
@@ -137,13 +168,39 @@ class _Resolver:
             return np.array([1.0, 0.0])
         return vec / norm
 
-    def stage(self, name: str, path: str, stages: Mapping[str, Any], allow_ground: bool = True) -> str:
+    def pose_direction(self, value: Any, path: str) -> np.ndarray:
+        """A unit direction over a pose (x, y, θ): ``theta`` or a planar direction."""
+        if value == "theta":
+            return np.array([0.0, 0.0, 1.0])
+        return np.array([*self.direction(value, path), 0.0])
+
+    def stage(self, name: str, path: str, allow_ground: bool = True) -> str:
         if name == GROUND and allow_ground:
             return name
-        if name not in stages:
-            known = ", ".join(sorted(stages)) or "none"
+        if name not in self.declared:
+            known = ", ".join(sorted(self.declared)) or "none"
             self.problem(path, f"stage `{name}` is not declared under `stages` (declared: {known})")
         return name
+
+    def position(self, name: str) -> np.ndarray | None:
+        """Position at rest [m] of a stage, or None (ground, unknown or not given)."""
+        stage = self.stages.get(name)
+        if stage is None or stage.position is None:
+            return None
+        return np.asarray(stage.position, float)
+
+    def rotates(self, name: str) -> bool:
+        stage = self.stages.get(name)
+        return bool(stage and stage.rotates)
+
+    def acts_only_on_fixed(self, pose_direction: np.ndarray, name: str) -> bool:
+        """True when ``pose_direction`` has no component along a coordinate of stage ``name``."""
+        if not np.all(np.isfinite(pose_direction)):
+            return False
+        if name != GROUND and name not in self.stages:
+            return False
+        free = () if name == GROUND else self.stages[name].free_axes()
+        return all(pose_direction[k] == 0 for k, axis in enumerate(AXES) if axis in free)
 
     def raise_if_any(self) -> None:
         if self.problems:
@@ -199,87 +256,47 @@ def _names(value: Any) -> set[str]:
         return set()
 
 
-def _stiffness(spec: ParallelogramSpec | DPFMSpec, length: float, path: str, res: _Resolver):
-    """Transverse stiffness [N/m]: given, or count·12·E'·I/L³ from the beam."""
-    if spec.stiffness is not None:
-        return res.number(spec.stiffness, f"{path}.stiffness", "N/m", positive=True), None
-    beam = spec.beam
-    b = f"{path}.beam"
-    thickness = res.number(beam.thickness, f"{b}.thickness", "m", positive=True)
-    height = res.number(beam.height, f"{b}.height", "m", positive=True)
-    modulus = res.number(beam.E, f"{b}.E", "Pa", positive=True)
-    nu = res.number(beam.nu, f"{b}.nu", "")
-    if math.isfinite(nu) and not (-1.0 < nu < 0.5):
-        res.problem(f"{b}.nu", f"Poisson's ratio must lie in (-1, 0.5), got {nu:g}")
-    if not (
-        all(v > 0 and math.isfinite(v) for v in (thickness, height, modulus, length)) and -1.0 < nu < 0.5
-    ):
-        return math.nan, None  # already reported
-    bending = modulus / (1 - nu**2) if beam.modulus == "plate" else modulus
-    inertia = height * thickness**3 / 12
-    stiffness = beam.count * 12 * bending * inertia / length**3
-    if not 0 < stiffness <= MAX_MAGNITUDE:
-        res.problem(b, f"the beams give a transverse stiffness of {stiffness:.3g} N/m, which is not physical")
-    return stiffness, (bending, inertia, beam.count)
-
-
-def _parallelogram(name, a, b, direction, length, stiffness, section) -> Parallelogram:
-    return Parallelogram(name, a, b, direction=direction, length=length, stiffness=stiffness, section=section)
-
-
 def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[str, str]]:
-    """The elements, and where each comes from in the file (``elements.3, line 41``)."""
+    """The elements, through the registry, and where each comes from in the
+    file (``elements.3, line 41``)."""
     elements: list[Element] = []
     names: dict[str, str] = {}
+    origin: dict[str, str] = {}
     for i, e in enumerate(spec.elements):
         path = f"elements.{i}"
-        default = {ParallelogramSpec: "p", DPFMSpec: "dpfm", SpringSpec: "k"}[type(e)] + str(i + 1)
-        name = e.name or default
+        name = e.name or f"{_DEFAULT_PREFIX.get(e.type, e.type)}{i + 1}"
         if name in names:
             res.problem(f"{path}.name", f"duplicate element name `{name}` (also {names[name]})")
         names[name] = path
-        if isinstance(e, SpringSpec):
-            a = res.stage(e.from_, f"{path}.from", spec.stages)
-            b = res.stage(e.to, f"{path}.to", spec.stages)
-            axis = res.direction(e.axis, f"{path}.axis")
-            k = res.number(e.stiffness, f"{path}.stiffness", "N/m", positive=True)
-            ends = [x for x in (a, b) if x == GROUND or x in spec.stages]
-            if len(ends) == 2 and all(_only_fixed(axis, x, spec) for x in ends):
-                res.problem(
-                    f"{path}.axis", f"spring `{name}` acts only along fixed coordinates; it would do nothing"
-                )
-            elements.append(Spring(name, a, b, axis=axis, stiffness=k))
-            continue
-        length = res.number(e.length, f"{path}.length", "m", positive=True)
-        k, section = _stiffness(e, length, path, res)
-        d = res.direction(e.direction, f"{path}.direction")
-        if isinstance(e, ParallelogramSpec):
-            a = res.stage(e.from_, f"{path}.from", spec.stages)
-            b = res.stage(e.to, f"{path}.to", spec.stages)
-            elements.append(_parallelogram(name, a, b, d, length, k, section))
-        else:
-            p = res.stage(e.primary, f"{path}.primary", spec.stages)
-            s = res.stage(e.secondary, f"{path}.secondary", spec.stages, allow_ground=False)
-            r = res.stage(e.reference, f"{path}.reference", spec.stages)
-            elements.append(_parallelogram(f"{name}.ps", p, s, d, length, k, section))
-            elements.append(_parallelogram(f"{name}.sr", s, r, -d, length, k, section))
-        if elements[-1].a == elements[-1].b:
-            res.problem(path, f"element `{name}` joins stage `{elements[-1].a}` to itself")
+        built = REGISTRY[e.type](e, name, path, res)
+        for element in built:
+            if element.a == element.b:
+                res.problem(path, f"element `{name}` joins stage `{element.a}` to itself")
+                break
+        for element in built:
+            origin[element.name] = path
+        elements += built
     sources = {}
-    for e in elements:  # a DPFM's two parallelograms come from its entry
-        path = names.get(e.name) or names[e.name.rpartition(".")[0]]
-        line = line_of(dict(res.lines), path)
-        sources[e.name] = f"{path}, line {line}" if line is not None else path
+    for e in elements:  # a module's elements come from its entry
+        line = line_of(dict(res.lines), origin[e.name])
+        sources[e.name] = f"{origin[e.name]}, line {line}" if line is not None else origin[e.name]
     return elements, sources
 
 
-def _channel(
-    name: str, stage: str, direction: Any, path: str, spec: MechanismSpec, res: _Resolver, what: str
-) -> Channel:
-    res.stage(stage, f"{path}.stage", spec.stages, allow_ground=False)
-    channel = Channel(name, stage, res.direction(direction, f"{path}.direction"))
-    if stage in spec.stages and _only_fixed(channel.direction, stage, spec):
-        fixed = ", ".join(coordinate_name(stage, a) for a in spec.stages[stage].fixed)
+_DEFAULT_PREFIX = {"parallelogram": "p", "dpfm": "dpfm", "spring": "k", "beam": "b"}
+
+
+def _channel(name: str, stage: str, direction: Any, path: str, res: _Resolver, what: str) -> Channel:
+    res.stage(stage, f"{path}.stage", allow_ground=False)
+    channel = Channel(name, stage, res.pose_direction(direction, f"{path}.direction"))
+    if stage in res.stages and direction == "theta" and not res.stages[stage].rotates:
+        res.problem(
+            f"{path}.direction",
+            f"{what} `{name}` acts on the rotation of stage `{stage}`, which does not rotate "
+            f"(give it an `inertia`, and do not fix `theta`)",
+        )
+    elif stage in res.stages and res.acts_only_on_fixed(channel.direction, stage):
+        fixed = ", ".join(coordinate_name(stage, a) for a in res.stages[stage].fixed)
         effect = "read zero" if what == "output" else "do nothing"
         res.problem(
             f"{path}.direction",
@@ -288,34 +305,32 @@ def _channel(
     return channel
 
 
-def _only_fixed(direction: np.ndarray, stage: str, spec: MechanismSpec) -> bool:
-    """True when ``direction`` has no component along a free coordinate of ``stage``."""
-    if not np.all(np.isfinite(direction)):
-        return False
-    fixed = AXES if stage == GROUND else spec.stages[stage].fixed
-    return all(direction[k] == 0 for k, axis in enumerate(AXES) if axis not in fixed)
-
-
-def _coordinate_channel(text: str, path: str, spec: MechanismSpec, res: _Resolver) -> Channel | None:
+def _coordinate_channel(text: str, path: str, res: _Resolver) -> Channel | None:
     stage, _, axis = text.rpartition(".")
     if axis not in AXES or not stage:
-        res.problem(path, f"`{text}` is not a coordinate; write STAGE.x or STAGE.y")
+        res.problem(path, f"`{text}` is not a coordinate; write STAGE.x, STAGE.y or STAGE.theta")
         return None
-    if stage not in spec.stages:
+    if stage not in res.stages:
         res.problem(path, f"stage `{stage}` is not declared under `stages`")
         return None
-    if axis in spec.stages[stage].fixed:
+    if axis == "theta" and res.stages[stage].inertia is None:
+        res.problem(
+            path, f"stage `{stage}` does not rotate (give it an `inertia`), so `{text}` is not a coordinate"
+        )
+        return None
+    if axis in res.stages[stage].fixed:
         res.problem(path, f"coordinate `{text}` is fixed by a bearing")
         return None
-    return Channel(text, stage, np.array(_NAMED_DIRECTIONS[axis]))
+    return Channel(text, stage, np.eye(3)[AXES.index(axis)])
 
 
 def _operating_point(spec, inputs, res):
     prescribed = []
     for i, p in enumerate(spec.operating_point.prescribed):
         path = f"operating_point.prescribed.{i}"
-        target = _coordinate_channel(p.coordinate, f"{path}.coordinate", spec, res)
-        value = res.number(p.value, f"{path}.value", "m")
+        target = _coordinate_channel(p.coordinate, f"{path}.coordinate", res)
+        unit = "rad" if p.coordinate.endswith(".theta") else "m"
+        value = res.number(p.value, f"{path}.value", unit)
         if target is None:
             continue
         if p.held_by is None:
@@ -330,20 +345,28 @@ def _operating_point(spec, inputs, res):
                     f"`{p.held_by}` is neither an input (declared: {declared}) nor a coordinate STAGE.x / STAGE.y",
                 )
                 continue
-            holder = _coordinate_channel(p.held_by, f"{path}.held_by", spec, res)
+            holder = _coordinate_channel(p.held_by, f"{path}.held_by", res)
             if holder is None:
                 continue
         prescribed.append(Prescription(p.coordinate, value, holder))
     seen = [p.coordinate for p in prescribed]
     for c in {c for c in seen if seen.count(c) > 1}:
         res.problem("operating_point.prescribed", f"coordinate `{c}` is prescribed twice")
-    loads = []
-    for i, load in enumerate(spec.operating_point.loads):
-        path = f"operating_point.loads.{i}"
-        ch = _channel(f"load{i + 1}", load.stage, load.direction, path, spec, res, "load")
-        force = res.number(load.force, f"{path}.force", "N")
-        loads.append(Channel(ch.name, ch.stage, ch.direction * force))
+    loads = [_load(i, load, res) for i, load in enumerate(spec.operating_point.loads)]
     return prescribed, loads
+
+
+def _load(i: int, load, res: _Resolver, check: bool = True) -> Channel:
+    """A static load: direction × force [N] (or moment [N m] about θ)."""
+    path = f"operating_point.loads.{i}"
+    if check:
+        ch = _channel(f"load{i + 1}", load.stage, load.direction, path, res, "load")
+        direction = ch.direction
+    else:
+        direction = res.pose_direction(load.direction, f"{path}.direction")
+    unit = "N*m" if load.direction == "theta" else "N"
+    force = res.number(load.force, f"{path}.force", unit)
+    return Channel(f"load{i + 1}", load.stage, direction * force)
 
 
 def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
@@ -355,10 +378,19 @@ def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
         if "." in name:
             res.problem(path, f"stage name `{name}` may not contain a dot")
         mass = res.number(s.mass, f"{path}.mass", "kg", positive=True)
+        inertia = None
+        if s.inertia is not None:
+            inertia = res.number(s.inertia, f"{path}.inertia", "kg*m^2", positive=True)
+            if s.position is None:
+                res.problem(
+                    f"{path}.position",
+                    f"stage `{name}` has an `inertia`, so it needs a `position`: its reference point and "
+                    "centre of mass [m]",
+                )
         position = None
         if s.position is not None:
             position = tuple(res.number(v, f"{path}.position.{j}", "m") for j, v in enumerate(s.position))
-        stages[name] = Stage(name, mass, tuple(dict.fromkeys(s.fixed)), position, s.label)
+        stages[name] = Stage(name, mass, tuple(dict.fromkeys(s.fixed)), position, s.label, inertia)
     return stages
 
 
@@ -377,6 +409,7 @@ def build(
     overrides: Mapping[str, Any] | None = None,
     lines: Mapping[str, int] | None = None,
     file: str | None = None,
+    allow_free: bool = False,
 ) -> MechanismData:
     """Evaluate a validated :class:`MechanismSpec` into :class:`MechanismData`.
 
@@ -390,27 +423,29 @@ def build(
         Field path → line map, for messages.
     file
         File name, for messages.
+    allow_free
+        Accept groups of stages with no path to ground (free-floating
+        assemblies, whose rigid-body modes are at 0 Hz); by default they are
+        an error.
 
     Raises
     ------
     SchemaError
         Listing every problem found.
     """
-    res = _Resolver(lines or {}, file)
+    res = _Resolver(lines or {}, file, spec.stages)
     _resolve_parameters(spec, overrides or {}, res)
-    stages = _stages(spec, res)
+    stages = res.stages = _stages(spec, res)
     elements, sources = _elements(spec, res)
     inputs = {
-        n: _channel(n, c.stage, c.direction, f"inputs.{n}", spec, res, "input")
-        for n, c in spec.inputs.items()
+        n: _channel(n, c.stage, c.direction, f"inputs.{n}", res, "input") for n, c in spec.inputs.items()
     }
     outputs = {
-        n: _channel(n, c.stage, c.direction, f"outputs.{n}", spec, res, "output")
-        for n, c in spec.outputs.items()
+        n: _channel(n, c.stage, c.direction, f"outputs.{n}", res, "output") for n, c in spec.outputs.items()
     }
     prescribed, loads = _operating_point(spec, inputs, res)
     for i, c in enumerate(spec.independent):
-        _coordinate_channel(c, f"independent.{i}", spec, res)
+        _coordinate_channel(c, f"independent.{i}", res)
     damping = {
         "model": spec.damping.model,
         "ratio": res.number(spec.damping.ratio, "damping.ratio", ""),
@@ -422,6 +457,8 @@ def build(
     for name in stages:
         if graph.degree(name) == 0:
             res.problem(f"stages.{name}", f"stage `{name}` is not connected to anything by an element")
+    if not allow_free:
+        _check_grounded(graph, stages, res)
     res.raise_if_any()
     return MechanismData(
         name=spec.name or (file and file.rsplit("/", 1)[-1].removesuffix(".yaml")) or "mechanism",
@@ -441,6 +478,24 @@ def build(
     )
 
 
+def _check_grounded(graph: nx.MultiGraph, stages: Mapping[str, Stage], res: _Resolver) -> None:
+    """Every group of stages needs a path to ground: an element to ground or a bearing."""
+    others = graph.subgraph([n for n in graph if n != GROUND])
+    for group in nx.connected_components(others):
+        if graph.has_node(GROUND) and any(graph.has_edge(n, GROUND) for n in group):
+            continue
+        if any(stages[n].fixed for n in group):
+            continue
+        names = ", ".join(f"`{n}`" for n in sorted(group))
+        first = sorted(group)[0]
+        res.problem(
+            f"stages.{first}",
+            f"stage{'s' if len(group) > 1 else ''} {names} {'have' if len(group) > 1 else 'has'} no path to "
+            "ground (no element to ground and no bearing): the mechanism would float freely with 0 Hz "
+            "rigid-body modes",
+        )
+
+
 def operating_values(
     spec: MechanismSpec, overrides: Mapping[str, Any], file: str | None = None
 ) -> tuple[np.ndarray, list[Channel]]:
@@ -452,18 +507,17 @@ def operating_values(
     ``.loads``, so a study can move the operating point without rebuilding
     the mechanism.
     """
-    res = _Resolver({}, file)
+    res = _Resolver({}, file, spec.stages)
     _resolve_parameters(spec, overrides, res)
     op = spec.operating_point
     targets = [
-        res.number(p.value, f"operating_point.prescribed.{i}.value", "m") for i, p in enumerate(op.prescribed)
-    ]
-    loads = []
-    for i, load in enumerate(op.loads):
-        path = f"operating_point.loads.{i}"
-        force = res.number(load.force, f"{path}.force", "N")
-        loads.append(
-            Channel(f"load{i + 1}", load.stage, res.direction(load.direction, f"{path}.direction") * force)
+        res.number(
+            p.value,
+            f"operating_point.prescribed.{i}.value",
+            "rad" if p.coordinate.endswith(".theta") else "m",
         )
+        for i, p in enumerate(op.prescribed)
+    ]
+    loads = [_load(i, load, res, check=False) for i, load in enumerate(op.loads)]
     res.raise_if_any()
     return np.array(targets), loads

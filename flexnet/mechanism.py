@@ -37,11 +37,16 @@ class Mechanism:
     """
 
     def __init__(
-        self, data: MechanismData, spec: MechanismSpec | None = None, overrides: dict[str, Any] | None = None
+        self,
+        data: MechanismData,
+        spec: MechanismSpec | None = None,
+        overrides: dict[str, Any] | None = None,
+        allow_free: bool = False,
     ):
         self.data = data
         self.spec = spec
         self.overrides = dict(overrides or {})
+        self.allow_free = allow_free
         self.assembly = Assembly(data)
         self.elimination: Elimination = select_independent(self.assembly)
 
@@ -132,11 +137,14 @@ class Mechanism:
         masses = self.assembly.masses()
         if large:  # C couples only through deflected flexures: its products are sparse
             sparse_C = sparse.csr_matrix(C)
-            M = (sparse_C.T @ sparse.diags(masses) @ sparse_C).toarray()
+            M = (sparse_C.T @ self.assembly.mass_matrix(op.q, keep_sparse=True) @ sparse_C).toarray()
             K = (sparse_C.T @ stiffness @ sparse_C).toarray()
         else:
             M = C.T @ (masses[:, None] * C)
+            if self.assembly.has_element_mass():  # the beams' own inertia
+                M = M + C.T @ self.assembly.element_mass_matrix(op.q) @ C
             K = C.T @ stiffness @ C
+        M = 0.5 * (M + M.T) if self.assembly.has_element_mass() else M
         K = 0.5 * (K + K.T)
         inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
         outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}
@@ -157,7 +165,7 @@ class Mechanism:
         """A new mechanism from the same file with parameters changed."""
         if self.spec is None:
             raise ValueError("this mechanism was not built from a file")
-        return _from_spec(self.spec, {**self.overrides, **overrides}, {}, self.data.file)
+        return _from_spec(self.spec, {**self.overrides, **overrides}, {}, self.data.file, self.allow_free)
 
     def __repr__(self) -> str:
         return (
@@ -166,17 +174,20 @@ class Mechanism:
         )
 
 
-def _from_spec(spec: MechanismSpec, overrides, lines, file) -> Mechanism:
-    return Mechanism(build(spec, overrides, lines, file), spec, overrides)
+def _from_spec(spec: MechanismSpec, overrides, lines, file, allow_free: bool = False) -> Mechanism:
+    return Mechanism(build(spec, overrides, lines, file, allow_free), spec, overrides, allow_free)
 
 
-def load(path: str | Path, **parameters: Any) -> Mechanism:
+def load(path: str | Path, allow_free: bool = False, **parameters: Any) -> Mechanism:
     """Load a mechanism file.
 
     Parameters
     ----------
     path
         YAML mechanism file.
+    allow_free
+        Accept stages with no path to ground (free-floating assemblies with
+        0 Hz rigid-body modes); by default they are an error.
     **parameters
         Values replacing the file's parameter defaults (SI numbers or expressions).
 
@@ -189,7 +200,7 @@ def load(path: str | Path, **parameters: Any) -> Mechanism:
     """
     data, lines = read_yaml(path)
     spec = validate(data, lines, str(path))
-    return _from_spec(spec, parameters, lines, str(path))
+    return _from_spec(spec, parameters, lines, str(path), allow_free)
 
 
 def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[Problem]]:
@@ -226,8 +237,8 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
         return None, list(exc.problems)
 
 
-def loads(text: str, name: str | None = None, **parameters: Any) -> Mechanism:
+def loads(text: str, name: str | None = None, allow_free: bool = False, **parameters: Any) -> Mechanism:
     """Load a mechanism from YAML text (see :func:`load`)."""
     data, lines = parse_yaml(text, file=name)
     spec = validate(data, lines, name)
-    return _from_spec(spec, parameters, lines, name)
+    return _from_spec(spec, parameters, lines, name, allow_free)

@@ -562,7 +562,7 @@ class _Drawing:
         for kind, channels in (("input", self.mech.data.inputs), ("output", self.mech.data.outputs)):
             for name, ch in channels.items():
                 box = self.boxes[ch.stage]
-                u = np.asarray(ch.direction, float)
+                u = np.asarray(ch.direction, float)[:2]
                 faces = [-u, u] if kind == "input" else [u]
                 # Pull (draw ahead of the stage) only when that face is clearly clearer.
                 face = min(faces, key=lambda f: self._crowding(box, f) + (0.0 if f is faces[0] else 0.25))

@@ -10,7 +10,9 @@ Directions (``direction`` of flexures, inputs, outputs and loads, ``axis``
 of springs) are an axis name, ``+x``, ``-x``, ``+y`` or ``-y`` (``x`` and
 ``y`` mean ``+x`` and ``+y``; any other name, such as ``z`` or ``xy``, is an
 error), or a vector ``[dx, dy]`` that is normalized and need not be
-axis-aligned.  A vector that is zero or not finite is an error, and so is a
+axis-aligned.  Inputs, outputs, loads and springs also accept ``theta``: a
+moment [N m] and a rotation [rad] (counterclockwise positive) of a stage
+that rotates, or a torsional spring [N m/rad].  A vector that is zero or not finite is an error, and so is a
 direction that lies only along coordinates a bearing fixes (an input that
 would do nothing, an output that would always read zero, a spring that would
 never stretch).
@@ -49,6 +51,7 @@ __all__ = [
     "ParallelogramSpec",
     "DPFMSpec",
     "SpringSpec",
+    "BeamElementSpec",
     "BeamSpec",
     "ChannelSpec",
     "PrescribedSpec",
@@ -88,6 +91,8 @@ Name = Annotated[str, BeforeValidator(_as_name), Field(min_length=1)]
 #: ``+x``, ``-x``, ``+y``, ``-y`` (``x``, ``y`` mean ``+x``, ``+y``) or a vector ``[dx, dy]``
 #: (normalized; see the module docstring).
 Direction = Union[Literal["+x", "-x", "+y", "-y", "x", "y"], tuple[Number, Number]]
+#: A :data:`Direction`, or ``theta`` (a moment or a rotation, counterclockwise positive).
+PoseDirection = Union[Literal["+x", "-x", "+y", "-y", "x", "y", "theta"], tuple[Number, Number]]
 
 
 class _Spec(BaseModel):
@@ -95,14 +100,21 @@ class _Spec(BaseModel):
 
 
 class StageSpec(_Spec):
-    """A rigid stage that translates in the plane."""
+    """A rigid stage: it translates in the plane, and rotates when it has an ``inertia``."""
 
     mass: Number = Field(description="Mass [kg].")
-    fixed: list[Literal["x", "y"]] = Field(
+    inertia: Number | None = Field(
+        default=None,
+        description="Moment of inertia about `position` [kg m^2]; gives the stage a rotation "
+        "coordinate NAME.theta [rad]. Without it the rotation is held.",
+    )
+    fixed: list[Literal["x", "y", "theta"]] = Field(
         default_factory=list, description="Coordinates held by a bearing or support."
     )
     position: tuple[Number, Number] | None = Field(
-        default=None, description="Drawing position [m]; not used by the physics."
+        default=None,
+        description="Position at rest [m]: the reference point and centre of mass of a stage with "
+        "`inertia` (required then); otherwise used for drawing and for placing beams.",
     )
     label: str | None = Field(default=None, description="Text for drawings and reports.")
 
@@ -122,17 +134,60 @@ class BeamSpec(_Spec):
     count: int = Field(default=2, ge=1, le=1000, description="Number of parallel beams.")
 
 
-class _Flexure(_Spec):
-    length: Number = Field(description="Beam length L [m].")
-    stiffness: Number | None = Field(
-        default=None, description="Transverse stiffness of the whole parallelogram [N/m]."
+class _Section(_Spec):
+    thickness: Number | None = Field(default=None, description="In-plane beam thickness T [m].")
+    height: Number | None = Field(default=None, description="Out-of-plane beam height H [m].")
+    modulus: Number | None = Field(
+        default=None, description="Young's modulus E [Pa], for bending and stretching."
     )
-    beam: BeamSpec | None = Field(default=None, description="Beam geometry, instead of stiffness.")
+    density: Number = Field(default=0.0, description="Beam density [kg/m^3] (0: massless beams).")
+
+
+_IDEAL_ONLY = ("stiffness", "beam", "beam_mass")
+_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments")
+
+
+class _Flexure(_Section):
+    length: Number = Field(description="Beam length L [m].")
+    model: Literal["ideal", "beams"] = Field(
+        default="ideal",
+        description="`ideal`: the paper's parallelogram (3/5 arc-length law, rotation held); "
+        "`beams`: two real beams (flexnet.elements.beam) at `separation`.",
+    )
+    stiffness: Number | None = Field(
+        default=None, description="Transverse stiffness of the whole parallelogram [N/m] (ideal)."
+    )
+    beam: BeamSpec | None = Field(default=None, description="Beam geometry, instead of stiffness (ideal).")
+    beam_mass: Number = Field(
+        default=0.0, description="Mass of one parallelogram's beams [kg] (ideal; 0: massless)."
+    )
+    separation: Number | None = Field(default=None, description="Distance between the two beams [m] (beams).")
+    segments: int = Field(default=8, ge=1, le=64, description="Sub-elements per beam (beams).")
 
     @model_validator(mode="after")
-    def _stiffness_or_beam(self):
-        if (self.stiffness is None) == (self.beam is None):
-            raise ValueError("give exactly one of `stiffness` or `beam`")
+    def _fields_of_the_model(self):
+        given = self.model_fields_set
+        if self.model == "ideal":
+            wrong = [f for f in _BEAMS_ONLY if f in given]
+            if wrong:
+                raise ValueError(
+                    f"`{wrong[0]}` belongs to `model: beams`; an ideal parallelogram takes "
+                    "`stiffness` or `beam` (and `beam_mass`)"
+                )
+            if (self.stiffness is None) == (self.beam is None):
+                raise ValueError("give exactly one of `stiffness` or `beam`")
+        else:
+            wrong = [f for f in _IDEAL_ONLY if f in given]
+            if wrong:
+                raise ValueError(
+                    f"`{wrong[0]}` belongs to `model: ideal`; `model: beams` takes "
+                    "`separation`, `thickness`, `height`, `modulus` and optional `density`"
+                )
+            missing = [
+                f for f in ("separation", "thickness", "height", "modulus") if getattr(self, f) is None
+            ]
+            if missing:
+                raise ValueError(f"`model: beams` needs `{missing[0]}`")
         return self
 
 
@@ -162,31 +217,51 @@ class DPFMSpec(_Flexure):
 
 
 class SpringSpec(_Spec):
-    """A linear spring along ``axis`` between stage ``from`` and stage ``to`` (default ground)."""
+    """A linear spring along ``axis`` between stage ``from`` and stage ``to`` (default ground);
+    ``axis: theta`` makes it torsional, between the stages' rotations."""
 
     type: Literal["spring"]
     name: Name | None = None
     from_: Name = Field(alias="from")
     to: Name = GROUND
-    axis: Direction = Field(description="Direction along which the spring acts.")
-    stiffness: Number = Field(description="Stiffness [N/m].")
+    axis: PoseDirection = Field(description="Direction along which the spring acts, or `theta`.")
+    stiffness: Number = Field(description="Stiffness [N/m], or [N m/rad] with `axis: theta`.")
 
 
-ElementSpec = Annotated[Union[ParallelogramSpec, DPFMSpec, SpringSpec], Field(discriminator="type")]
+class BeamElementSpec(_Section):
+    """A slender beam clamped at ``start`` on stage ``from`` and at ``end`` on stage ``to``
+    (large deflection, stretching; see flexnet.elements.beam)."""
+
+    type: Literal["beam"]
+    name: Name | None = None
+    from_: Name = Field(alias="from", description="Stage the beam is clamped to at `start`.")
+    to: Name = Field(description="Stage the beam is clamped to at `end`.")
+    start: tuple[Number, Number] = Field(description="Attachment point on `from`, global, at rest [m].")
+    end: tuple[Number, Number] = Field(description="Attachment point on `to`, global, at rest [m].")
+    thickness: Number = Field(description="In-plane beam thickness T [m].")
+    height: Number = Field(description="Out-of-plane beam height H [m].")
+    modulus: Number = Field(description="Young's modulus E [Pa], for bending and stretching.")
+    segments: int = Field(default=8, ge=1, le=64, description="Corotational sub-elements.")
+
+
+ElementSpec = Annotated[
+    Union[ParallelogramSpec, DPFMSpec, SpringSpec, BeamElementSpec], Field(discriminator="type")
+]
 
 
 class ChannelSpec(_Spec):
-    """A force input or a displacement output on a stage, along ``direction``."""
+    """A force input or a displacement output on a stage, along ``direction``
+    (``theta``: a moment [N m] or a rotation [rad])."""
 
     stage: Name
-    direction: Direction
+    direction: PoseDirection
 
 
 class PrescribedSpec(_Spec):
-    """A prescribed displacement of one coordinate (``STAGE.x`` or ``STAGE.y``)."""
+    """A prescribed displacement of one coordinate (``STAGE.x``, ``STAGE.y`` or ``STAGE.theta``)."""
 
     coordinate: str
-    value: Number = Field(description="Displacement [m].")
+    value: Number = Field(description="Displacement [m], or rotation [rad] for STAGE.theta.")
     held_by: str | None = Field(
         default=None,
         description="Input name or coordinate whose force holds it (default: the coordinate itself).",
@@ -194,11 +269,11 @@ class PrescribedSpec(_Spec):
 
 
 class LoadSpec(_Spec):
-    """A constant static force on a stage."""
+    """A constant static force (or, with ``direction: theta``, moment) on a stage."""
 
     stage: Name
-    direction: Direction
-    force: Number = Field(description="Force [N].")
+    direction: PoseDirection
+    force: Number = Field(description="Force [N], or moment [N m] with `direction: theta`.")
 
 
 class OperatingPointSpec(_Spec):
@@ -244,7 +319,7 @@ class MechanismSpec(_Spec):
         return data
 
 
-_TAGS = {"parallelogram", "dpfm", "spring"}
+_TAGS = {"parallelogram", "dpfm", "spring", "beam"}
 
 
 def _path(loc: tuple[Any, ...]) -> str:
@@ -271,7 +346,7 @@ def _message(error: dict[str, Any]) -> str:
     if kind == "union_tag_invalid":
         return f"unknown element type {error.get('input', {}).get('type')!r}; expected one of {sorted(_TAGS)}"
     if kind == "union_tag_not_found":
-        return "element needs a `type` (parallelogram, dpfm or spring)"
+        return "element needs a `type` (parallelogram, dpfm, spring or beam)"
     msg = error["msg"]
     return msg.removeprefix("Value error, ")
 

@@ -1,9 +1,10 @@
 """The nonlinear operating point: static equilibrium with the constraints
 kept nonlinear.
 
-Unknowns: all coordinates q [m], the constraint forces λ [N] (one per
-parallelogram: its axial force, tension positive) and the holding forces F [N]
-of the prescribed displacements.  Equations (stationarity of
+Unknowns: all coordinates q [m, rad], the constraint forces λ (one per scalar
+constraint: a parallelogram's axial force [N], tension positive, and the
+moment [N m] that holds its relative rotation) and the holding forces F [N or
+N m] of the prescribed displacements.  Equations (stationarity of
 V(q) - fᵀq + λᵀg(q) with the prescriptions enforced):
 
     ∇V(q) - f_loads - Σ_p F_p h_p + G(q)ᵀ λ = 0      (force balance)
@@ -32,16 +33,17 @@ from scipy import sparse
 from scipy.optimize import root
 from scipy.sparse.linalg import splu
 
-from .elements import Parallelogram
 from .errors import ConvergenceError
 from .kinematics import SPARSE_FROM, Assembly
 
 __all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "REACH_LIMIT", "RESIDUAL_TOLERANCE"]
 
-#: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned).
+#: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned);
+#: each element class states its own (``accurate_deflection``).
 VALIDITY_LIMIT = 0.10
-#: Transverse deflection |t|/L at or above which an operating point is refused:
-#: a guided beam of length L cannot deflect sideways by its own length.
+#: Transverse deflection |t|/L at or above which an operating point is refused
+#: whatever the element (a guided beam cannot deflect sideways by its own
+#: length); each element class states a tighter ``valid_deflection``.
 REACH_LIMIT = 1.0
 #: Accepted residual, relative: forces against the largest force scale, constraints against L.
 RESIDUAL_TOLERANCE = 1e-9
@@ -62,9 +64,10 @@ class OperatingPoint:
     holding_forces
         Force [N] that holds each prescribed coordinate, by coordinate name.
     deflections
-        Transverse deflection t = n·r [m] of each parallelogram.
+        Transverse deflection t [m] of each flexure (parallelograms and beams).
     axial_forces
-        λ [N] by parallelogram name.
+        Axial force [N] by flexure name, tension positive: λ of a
+        parallelogram's arc-length constraint, the mean force of a beam.
     residual
         Largest scaled residual of the solved equations.
     warnings
@@ -188,7 +191,7 @@ def solve_operating_point(
     patterns = np.array([assembly.force_vector(p.holder) for p in data.prescribed]).reshape(-1, n)
     loads = sum((assembly.force_vector(c) for c in (data.loads if loads is None else loads)), np.zeros(n))
     fun = _system(assembly, targets, patterns, loads, selector)
-    lengths = [e.length for e in assembly.constrained if isinstance(e, Parallelogram)] or [1.0]
+    lengths = [e.length_scale for e in assembly.elements if e.length_scale] or [1.0]
     force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
 
     def scaled(r):
@@ -248,31 +251,55 @@ def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterati
     data = assembly.data
     n, m = assembly.n, assembly.n_constraints
     q, lam, F = z[:n], z[n : n + m], z[n + m :]
-    deflections, axial = {}, {}
-    warnings: list[str] = []
-    for e in assembly.constrained:
-        if isinstance(e, Parallelogram):
-            t = e.transverse_deflection(assembly.relative(q, e))
-            deflections[e.name] = t
-            axial[e.name] = float(lam[assembly.constraint_rows[e.name]][0])
-            if abs(t) > VALIDITY_LIMIT * e.length:
-                warnings.append(
-                    f"flexure {e.name} deflects {abs(t) / e.length:.1%} of its length; the 3/5 "
-                    f"arc-length law loses accuracy above {VALIDITY_LIMIT:.0%}"
-                )
-    ratio = {
-        e.name: abs(deflections[e.name]) / e.length for e in assembly.constrained if e.name in deflections
-    }
-    worst = max(ratio, key=ratio.get, default=None)
-    if worst is not None and ratio[worst] >= REACH_LIMIT:
-        raise ConvergenceError(
-            f"field `operating_point`: flexure {data.where(worst)} would deflect {ratio[worst]:.0%} of its length, "
-            "which a guided beam "
-            "cannot reach; the operating point is beyond the model (are fractions of L written as "
-            "fractions, e.g. 0.05 for 5 %?)",
-            file=data.file,
-        )
+    deflections = assembly.deflections(q)
+    axial = _axial_forces(assembly, q, lam)
+    warnings = _check_deflections(assembly, deflections)
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
     return OperatingPoint(
         q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings
     )
+
+
+def _axial_forces(assembly: Assembly, q: np.ndarray, lam: np.ndarray) -> dict[str, float]:
+    """Axial force [N] of each flexure: the arc-length multiplier, or a beam's own."""
+    axial = {}
+    P = assembly.poses(q)
+    for e in assembly.elements:
+        if e.name in assembly.constraint_rows and "deflection" in e.supports:
+            axial[e.name] = float(lam[assembly.constraint_rows[e.name]][0])
+        elif hasattr(type(e), "axial_force_batch"):
+            bank = type(e).bank([e])
+            axial[e.name] = float(type(e).axial_force_batch(bank, P[[assembly._positions[e.name]]])[0])
+    return axial
+
+
+def _check_deflections(assembly: Assembly, deflections: dict[str, float]) -> list[str]:
+    """Warnings between an element's accurate and valid deflection; ConvergenceError beyond."""
+    data = assembly.data
+    warnings: list[str] = []
+    worst, worst_ratio = None, 0.0
+    for e in assembly.elements:
+        if e.name not in deflections:
+            continue
+        ratio = abs(deflections[e.name]) / e.length_scale
+        if ratio > e.valid_deflection or ratio >= REACH_LIMIT:
+            if ratio > worst_ratio:
+                worst, worst_ratio = e, ratio
+        elif ratio > e.accurate_deflection:
+            warnings.append(
+                f"{e.kind} {e.name} deflects {ratio:.1%} of its length; the {e.kind} model is accurate "
+                f"up to {e.accurate_deflection:.0%} and valid up to {e.valid_deflection:.0%} (docs/theory.md)"
+            )
+    if worst is not None:
+        limit = (
+            "the reach of a guided beam"
+            if worst_ratio >= REACH_LIMIT
+            else f"{worst.valid_deflection:.0%}, the validity of the {worst.kind} model (docs/theory.md)"
+        )
+        raise ConvergenceError(
+            f"field `operating_point`: {worst.kind} {data.where(worst.name)} would deflect {worst_ratio:.0%} "
+            f"of its length, beyond {limit}; the operating point is beyond the model (are fractions of L "
+            "written as fractions, e.g. 0.05 for 5 %?)",
+            file=data.file,
+        )
+    return warnings

@@ -201,7 +201,7 @@ class GeneratedMechanism:
         """The mechanism (:func:`flexnet.loads` of :attr:`text`)."""
         from .mechanism import loads
 
-        return loads(self.text, name=self.data.get("name"), **parameters)
+        return loads(self.text, name=self.data.get("name"), allow_free=not self.grounded, **parameters)
 
     def _copy(self, data: dict[str, Any], **changes: Any) -> GeneratedMechanism:
         fields = {

@@ -1,0 +1,531 @@
+"""A slender elastic beam at any orientation, large deflection, axial
+compliance: the ``beam`` element, and parallelograms built of two of them
+(``model: beams``).
+
+The beam is clamped at ``start`` to stage ``a`` and at ``end`` to stage ``b``
+(global points at rest [m]); its ends follow the stages as rigid-body points
+and turn with them.  Inside, it is a chain of :data:`SEGMENTS` corotational
+sub-elements whose interior nodes are condensed out, so the element sees
+only the poses of its two stages.
+
+Sub-element (docs/theory.md, "Beams")
+-------------------------------------
+Between nodes i and j with rest length l₀ and rest direction c₀: chord
+length l and rigid rotation α of the chord (its angle from c₀), local end
+rotations θᵢ = φᵢ - α, θⱼ = φⱼ - α, and the shallow-arch strain of the
+Euler-Bernoulli beam
+
+    ε = (l - l₀)/l₀ + (2θᵢ² - θᵢθⱼ + 2θⱼ²)/30,
+
+    V = ½ EA l₀ ε² + (EI/l₀)(2θᵢ² + 2θᵢθⱼ + 2θⱼ²).
+
+The bowing term of ε is the arc-length shortening of the cubic deflected
+shape, so even one sub-element obeys the 3/5 law of a guided beam; several
+capture load stiffening, the elastokinematic effect (tension stretching the
+bent beam) and large rotations.  Eight sub-elements reproduce a converged
+corotational beam finite-element model to better than 0.1 % in frequency up
+to deflections of 10 % of L (docs/validation-fe.md).
+
+Condensation
+------------
+For the stages' poses the interior nodes are solved for equilibrium
+(Newton from the cubic Hermite shape of the chord, batched over all beams),
+and the beam's energy, end forces and tangent are those of the condensed
+chain: ∂V/∂P at equilibrium (envelope theorem) and
+K = K_ee - K_ei K_ii⁻¹ K_ie.  The beam's own mass (``density``) enters as the
+consistent mass of the sub-elements on the same static shapes (Guyan):
+M = Tᵀ M_chain T with T = [I; -K_ii⁻¹ K_ie], so no beam-internal mode is added.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from .base import ENDS, POSE, Element, attachment_motion, relative_motion
+
+__all__ = ["Beam", "SEGMENTS", "build_beam", "beam_pair", "sub_element"]
+
+#: Corotational sub-elements per beam (docs/validation-fe.md: convergence study).
+SEGMENTS = 8
+#: Newton on the interior nodes stops when the last increment is below this,
+#: relative to the beam length (rotations: absolute, rad); the error after it
+#: is the square of this (quadratic convergence), far below roundoff.
+_INNER_TOLERANCE = 1e-10
+_INNER_ITERATIONS = 30
+#: |t|/L up to which the beam model is validated against beam finite elements,
+#: and beyond which it is refused (docs/theory.md).
+ACCURATE_DEFLECTION = 0.10
+VALID_DEFLECTION = 0.40
+
+
+def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
+    """Energy [J], gradient and Hessian of corotational shallow-arch sub-elements.
+
+    Parameters
+    ----------
+    xi, xj : (..., 2)
+        Current node positions [m].
+    phii, phij : (...)
+        Node rotations from rest [rad].
+    l0 : (...)
+        Rest lengths [m].
+    c0 : (..., 2)
+        Rest unit directions.
+    EA, EI : (...)
+        Axial [N] and bending [N m²] stiffness.
+
+    Returns
+    -------
+    V : (...)
+    g : (..., 6)
+        ∂V/∂(xᵢ, yᵢ, φᵢ, xⱼ, yⱼ, φⱼ).
+    H : (..., 6, 6)
+    """
+    D = xj - xi
+    chord = np.hypot(D[..., 0], D[..., 1])
+    c, s = D[..., 0] / chord, D[..., 1] / chord
+    alpha = np.arctan2(c0[..., 0] * s - c0[..., 1] * c, c0[..., 0] * c + c0[..., 1] * s)
+    ti, tj = phii - alpha, phij - alpha
+    eps = (chord - l0) / l0 + (2 * ti * ti - ti * tj + 2 * tj * tj) / 30
+    N = EA * eps
+    gi, gj = (4 * ti - tj) / 30, (4 * tj - ti) / 30
+    bend = EI / l0
+    f = np.stack([N, N * l0 * gi + bend * (4 * ti + 2 * tj), N * l0 * gj + bend * (2 * ti + 4 * tj)], -1)
+    Hv = np.empty(chord.shape + (3, 3))
+    Hv[..., 0, 0] = EA / l0
+    Hv[..., 0, 1] = Hv[..., 1, 0] = EA * gi
+    Hv[..., 0, 2] = Hv[..., 2, 0] = EA * gj
+    Hv[..., 1, 1] = EA * l0 * gi * gi + N * l0 * 4 / 30 + 4 * bend
+    Hv[..., 2, 2] = EA * l0 * gj * gj + N * l0 * 4 / 30 + 4 * bend
+    Hv[..., 1, 2] = Hv[..., 2, 1] = EA * l0 * gi * gj - N * l0 / 30 + 2 * bend
+    zero, one = np.zeros_like(chord), np.ones_like(chord)
+    dl = np.stack([-c, -s, zero, c, s, zero], -1)
+    db = np.stack([s, -c, zero, -s, c, zero], -1) / chord[..., None]
+    B = np.stack([dl, np.stack([zero, zero, one, zero, zero, zero], -1) - db])
+    B = np.concatenate([B, (np.stack([zero, zero, zero, zero, zero, one], -1) - db)[None]])
+    B = np.moveaxis(B, 0, -2)  # (..., 3, 6)
+    z = np.stack([s, -c, zero, -s, c, zero], -1)  # n̂ᵀ ∂Δ/∂g
+    y = np.stack([-c, -s, zero, c, s, zero], -1)  # ĉᵀ ∂Δ/∂g
+    d2l = np.einsum("...i,...j->...ij", z, z) / chord[..., None, None]
+    # ∂²l = n̂n̂ᵀ/l and ∂²β = -(n̂ĉᵀ + ĉn̂ᵀ)/l² in Δ, with z = n̂ᵀ∂Δ/∂g and y = ĉᵀ∂Δ/∂g
+    d2b = (
+        -(np.einsum("...i,...j->...ij", z, y) + np.einsum("...i,...j->...ij", y, z))
+        / (chord * chord)[..., None, None]
+    )
+    V = 0.5 * EA * l0 * eps * eps + bend * (2 * ti * ti + 2 * ti * tj + 2 * tj * tj)
+    g = np.einsum("...ki,...k->...i", B, f)
+    H = np.einsum("...ki,...kl,...lj->...ij", B, Hv, B)
+    H += f[..., 0, None, None] * d2l - (f[..., 1] + f[..., 2])[..., None, None] * d2b
+    return V, g, H
+
+
+def consistent_mass(c, s, l0, mass_per_length):
+    """Consistent mass of sub-elements of chord direction (c, s), in global
+    node coordinates (xᵢ, yᵢ, φᵢ, xⱼ, yⱼ, φⱼ) [kg, kg m, kg m²]: linear axial,
+    cubic Hermite transverse shapes."""
+    m = mass_per_length * l0
+    local = np.zeros(l0.shape + (6, 6))
+    local[..., 0, 0] = local[..., 3, 3] = m / 3
+    local[..., 0, 3] = local[..., 3, 0] = m / 6
+    q = m / 420
+    idx = [1, 2, 4, 5]
+    table = np.array([[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], float)
+    powers = np.array([[0, 1, 0, 1], [1, 2, 1, 2], [0, 1, 0, 1], [1, 2, 1, 2]])
+    for i, a in enumerate(idx):
+        for j, b in enumerate(idx):
+            local[..., a, b] = q * table[i, j] * l0 ** powers[i, j]
+    T = np.zeros(l0.shape + (6, 6))  # global → local
+    for k in (0, 3):
+        T[..., k, k] = c
+        T[..., k, k + 1] = s
+        T[..., k + 1, k] = -s
+        T[..., k + 1, k + 1] = c
+        T[..., k + 2, k + 2] = 1.0
+    return np.einsum("...ki,...kl,...lj->...ij", T, local, T)
+
+
+@dataclass
+class _Bank:
+    names: list[str]
+    rest: np.ndarray  # (E, N+1, 2) node positions at rest
+    c0: np.ndarray  # (E, 2)
+    length: np.ndarray  # (E,)
+    EA: np.ndarray
+    EI: np.ndarray
+    area: np.ndarray
+    arm_a: np.ndarray
+    arm_b: np.ndarray
+    segments: int
+    cache: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Beam(Element):
+    """A slender beam clamped at ``start`` on stage ``a`` and ``end`` on stage ``b``.
+
+    Parameters
+    ----------
+    start, end
+        Attachment points at rest, global [m].
+    thickness, height
+        In-plane thickness T and out-of-plane height H [m]: A = HT, I = HT³/12.
+    modulus
+        Young's modulus E [Pa], for bending and stretching.
+    density
+        ρ [kg/m³] (0: massless).
+    segments
+        Corotational sub-elements.
+    arm_a, arm_b
+        ``start`` and ``end`` minus the stages' reference points [m] (zero
+        for stages that do not rotate).
+    """
+
+    start: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    end: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0]))
+    thickness: float = 1e-3
+    height: float = 1e-2
+    modulus: float = 1e11
+    density: float = 0.0
+    segments: int = SEGMENTS
+    arm_a: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    arm_b: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection"})
+    kind: ClassVar[str] = "beam"
+    accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
+    valid_deflection: ClassVar[float] = VALID_DEFLECTION
+
+    @property
+    def length(self) -> float:
+        """Rest length L [m]."""
+        return float(np.hypot(*(np.asarray(self.end) - np.asarray(self.start))))
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit direction from ``start`` to ``end``."""
+        return (np.asarray(self.end) - np.asarray(self.start)) / self.length
+
+    @property
+    def axial_stiffness(self) -> float:
+        """EA [N]."""
+        return self.modulus * self.height * self.thickness
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI [N m²]."""
+        return self.modulus * self.height * self.thickness**3 / 12
+
+    @property
+    def mass_value(self) -> float:
+        return self.density
+
+    @property
+    def length_scale(self) -> float:
+        return self.length
+
+    @property
+    def group_key(self) -> tuple:
+        return (type(self), self.segments)
+
+    def scaled(self, factor: float) -> Beam:
+        """The same beam with its thickness times ``factor`` (tolerance studies)."""
+        from dataclasses import replace
+
+        return replace(self, thickness=self.thickness * float(factor))
+
+    # --- the condensed chain ----------------------------------------------
+    @classmethod
+    def bank(cls, elements: list[Beam]) -> _Bank:
+        N = elements[0].segments
+        start = np.array([e.start for e in elements], float).reshape(-1, 2)
+        end = np.array([e.end for e in elements], float).reshape(-1, 2)
+        xi = np.linspace(0.0, 1.0, N + 1)
+        rest = start[:, None, :] + xi[None, :, None] * (end - start)[:, None, :]
+        length = np.hypot(*(end - start).T)
+        return _Bank(
+            [e.name for e in elements],
+            rest,
+            (end - start) / length[:, None],
+            length,
+            np.array([e.axial_stiffness for e in elements]),
+            np.array([e.bending_stiffness for e in elements]),
+            np.array([e.height * e.thickness for e in elements]),
+            np.array([e.arm_a for e in elements], float).reshape(-1, 2),
+            np.array([e.arm_b for e in elements], float).reshape(-1, 2),
+            N,
+        )
+
+    @classmethod
+    def energy_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        return _state(bank, P)["V"]
+
+    @classmethod
+    def energy_gradient_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        return _state(bank, P)["gradient"]
+
+    @classmethod
+    def energy_hessian_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        return _state(bank, P)["hessian"]
+
+    @classmethod
+    def mass_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """Guyan-condensed consistent mass per unit density [m³ …] on the pose velocities."""
+        st = _state(bank, P)
+        E, N = len(P), bank.segments
+        x, phi = st["x"], st["phi"]
+        D = x[:, 1:] - x[:, :-1]
+        chord = np.hypot(D[..., 0], D[..., 1])
+        l0 = np.broadcast_to((bank.length / N)[:, None], chord.shape)
+        Ms = consistent_mass(
+            D[..., 0] / chord, D[..., 1] / chord, l0, np.broadcast_to(bank.area[:, None], chord.shape)
+        )
+        M = _assemble_matrix(Ms, E, N)
+        del phi
+        T = _guyan(st["X"], N)
+        Mc = np.einsum("eki,ekl,elj->eij", T, M, T)
+        J = st["J"]
+        return np.einsum("eki,ekl,elj->eij", J, Mc, J)
+
+    @classmethod
+    def deflection_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """Transverse deflection t [m] of ``end`` relative to ``start``, seen from stage a."""
+        span = bank.length[:, None] * bank.c0
+        r, _, _ = relative_motion(P, bank.arm_a, bank.arm_b, span, in_frame_a=True)
+        n = np.column_stack([-bank.c0[:, 1], bank.c0[:, 0]])
+        return np.einsum("ek,ek->e", n, r)
+
+    @classmethod
+    def axial_force_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """Mean axial force of the sub-elements [N], tension positive."""
+        return _state(bank, P)["axial"]
+
+
+# ------------------------------------------------------------ the chain
+def _end_nodes(bank: _Bank, P: np.ndarray):
+    """Positions, rotations and pose Jacobians of the two end nodes."""
+    E, N = len(P), bank.segments
+    da, Ja, d2a = attachment_motion(P[:, :POSE], bank.arm_a)
+    db, Jb, d2b = attachment_motion(P[:, POSE:], bank.arm_b)
+    J = np.zeros((E, ENDS, ENDS))  # node DOFs (x0, y0, φ0, xN, yN, φN) ← P
+    J[:, 0:2, 0:3], J[:, 2, 2] = Ja, 1.0
+    J[:, 3:5, 3:6], J[:, 5, 5] = Jb, 1.0
+    return bank.rest[:, 0] + da, bank.rest[:, N] + db, P[:, 2], P[:, 5], J, d2a, d2b
+
+
+def _initial_interior(bank: _Bank, p0, pN, phi0, phiN):
+    """Interior node positions and rotations on the cubic Hermite curve of the
+    chord with the ends' rotations (the small-deflection solution)."""
+    N = bank.segments
+    chord = pN - p0
+    lc = np.hypot(chord[:, 0], chord[:, 1])
+    u = chord / lc[:, None]
+    alpha = np.arctan2(bank.c0[:, 0] * u[:, 1] - bank.c0[:, 1] * u[:, 0], np.einsum("ek,ek->e", bank.c0, u))
+    t0, tN = phi0 - alpha, phiN - alpha
+    xi = np.linspace(0.0, 1.0, N + 1)[1:-1]
+    w = t0[:, None] * (xi - 2 * xi**2 + xi**3) + tN[:, None] * (xi**3 - xi**2)
+    slope = t0[:, None] * (1 - 4 * xi + 3 * xi**2) + tN[:, None] * (3 * xi**2 - 2 * xi)
+    normal = np.column_stack([-u[:, 1], u[:, 0]])
+    x = (
+        p0[:, None, :]
+        + xi[None, :, None] * chord[:, None, :]
+        + (lc[:, None] * w)[..., None] * normal[:, None, :]
+    )
+    return x, alpha[:, None] + slope
+
+
+def _assemble_vector(g: np.ndarray, E: int, N: int) -> np.ndarray:
+    out = np.zeros((E, 3 * (N + 1)))
+    for k in range(N):
+        out[:, 3 * k : 3 * k + 6] += g[:, k]
+    return out
+
+
+def _assemble_matrix(H: np.ndarray, E: int, N: int) -> np.ndarray:
+    out = np.zeros((E, 3 * (N + 1), 3 * (N + 1)))
+    for k in range(N):
+        out[:, 3 * k : 3 * k + 6, 3 * k : 3 * k + 6] += H[:, k]
+    return out
+
+
+def _chain(bank: _Bank, x: np.ndarray, phi: np.ndarray):
+    """Energies, gradient and tangent of the whole chain at node states x (E, N+1, 2), φ (E, N+1)."""
+    E, N = x.shape[0], bank.segments
+    shape = (E, N)
+    V, g, H = sub_element(
+        x[:, :-1],
+        x[:, 1:],
+        phi[:, :-1],
+        phi[:, 1:],
+        np.broadcast_to((bank.length / N)[:, None], shape),
+        np.broadcast_to(bank.c0[:, None, :], shape + (2,)),
+        np.broadcast_to(bank.EA[:, None], shape),
+        np.broadcast_to(bank.EI[:, None], shape),
+    )
+    return V, _assemble_vector(g, E, N), _assemble_matrix(H, E, N)
+
+
+def _ends_and_interior(N: int):
+    ends = np.array([0, 1, 2, 3 * N, 3 * N + 1, 3 * N + 2])
+    return ends, np.arange(3, 3 * N)
+
+
+def _guyan(X: np.ndarray, N: int) -> np.ndarray:
+    """T (E, 3(N+1), 6): chain DOFs from the end DOFs on the static shapes."""
+    E = X.shape[0]
+    ends, interior = _ends_and_interior(N)
+    T = np.zeros((E, 3 * (N + 1), ENDS))
+    T[:, ends, np.arange(ENDS)] = 1.0
+    T[:, interior, :] = -X
+    return T
+
+
+def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
+    """The condensed chain at poses P (cached for the last poses seen)."""
+    key = P.tobytes()
+    if key in bank.cache:
+        return bank.cache[key]
+    E, N = len(P), bank.segments
+    p0, pN, phi0, phiN, J, d2a, d2b = _end_nodes(bank, P)
+    if N > 1:
+        inner_x, inner_phi = _initial_interior(bank, p0, pN, phi0, phiN)
+    else:
+        inner_x, inner_phi = np.zeros((E, 0, 2)), np.zeros((E, 0))
+    ends, interior = _ends_and_interior(N)
+    for _ in range(_INNER_ITERATIONS + 1):
+        x = np.concatenate([p0[:, None], inner_x, pN[:, None]], axis=1)
+        phi = np.concatenate([phi0[:, None], inner_phi, phiN[:, None]], axis=1)
+        V, G, K = _chain(bank, x, phi)
+        if N == 1:
+            break
+        step = np.linalg.solve(K[:, interior][:, :, interior], G[:, interior][..., None])[..., 0]
+        step = step.reshape(E, N - 1, 3)
+        inner_x = inner_x - step[..., :2]
+        inner_phi = inner_phi - step[..., 2]
+        size = max(
+            float(np.max(np.abs(step[..., :2]) / bank.length[:, None, None])),
+            float(np.max(np.abs(step[..., 2]))),
+        )
+        if size < _INNER_TOLERANCE:
+            x = np.concatenate([p0[:, None], inner_x, pN[:, None]], axis=1)
+            phi = np.concatenate([phi0[:, None], inner_phi, phiN[:, None]], axis=1)
+            V, G, K = _chain(bank, x, phi)
+            break
+    else:
+        worst = bank.names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
+        raise ConvergenceError(
+            f"beam `{worst}`: its interior did not reach equilibrium in {_INNER_ITERATIONS} Newton steps "
+            "(the deflection is beyond what the beam model can follow)"
+        )
+    if N > 1:
+        X = np.linalg.solve(K[:, interior][:, :, interior], K[:, interior][:, :, ends])
+        Kc = K[:, ends][:, :, ends] - np.einsum("eki,ekj->eij", K[:, interior][:, :, ends], X)
+    else:
+        X, Kc = np.zeros((E, 0, ENDS)), K[:, ends][:, :, ends]
+    g_e = G[:, ends]
+    gradient = np.einsum("eki,ek->ei", J, g_e)
+    hessian = np.einsum("eki,ekl,elj->eij", J, 0.5 * (Kc + Kc.swapaxes(1, 2)), J)
+    hessian[:, 2, 2] += np.einsum("ek,ek->e", g_e[:, 0:2], d2a)
+    hessian[:, 5, 5] += np.einsum("ek,ek->e", g_e[:, 3:5], d2b)
+    D = x[:, 1:] - x[:, :-1]
+    chord = np.hypot(D[..., 0], D[..., 1])
+    axial = (bank.EA[:, None] * (chord / (bank.length / N)[:, None] - 1)).mean(axis=1)
+    result = {
+        "V": V.sum(axis=1),
+        "gradient": gradient,
+        "hessian": hessian,
+        "X": X,
+        "J": J,
+        "x": x,
+        "phi": phi,
+        "axial": axial,
+    }
+    bank.cache.clear()
+    bank.cache[key] = result
+    return result
+
+
+# --------------------------------------------------------------- building
+def _section(spec, path: str, ctx) -> tuple[float, float, float, float]:
+    thickness = ctx.number(spec.thickness, f"{path}.thickness", "m", positive=True)
+    height = ctx.number(spec.height, f"{path}.height", "m", positive=True)
+    modulus = ctx.number(spec.modulus, f"{path}.modulus", "Pa", positive=True)
+    density = ctx.number(spec.density, f"{path}.density", "kg/m^3")
+    if math.isfinite(density) and density < 0:
+        ctx.problem(f"{path}.density", f"must not be negative, got {density:g}")
+    return thickness, height, modulus, density
+
+
+def _arm(ctx, stage: str, point: np.ndarray) -> np.ndarray:
+    """``point`` minus the stage's reference point, for stages that rotate."""
+    if not ctx.rotates(stage):
+        return np.zeros(2)
+    return point - ctx.position(stage)
+
+
+def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:
+    thickness, height, modulus, density = section
+    return Beam(
+        name,
+        a,
+        b,
+        start=start,
+        end=end,
+        thickness=thickness,
+        height=height,
+        modulus=modulus,
+        density=density,
+        segments=segments,
+        arm_a=_arm(ctx, a, start),
+        arm_b=_arm(ctx, b, end),
+    )
+
+
+def build_beam(spec, name: str, path: str, ctx) -> list[Element]:
+    """The element of a ``beam`` entry."""
+    a = ctx.stage(spec.from_, f"{path}.from")
+    b = ctx.stage(spec.to, f"{path}.to")
+    start = ctx.point(spec.start, f"{path}.start")
+    end = ctx.point(spec.end, f"{path}.end")
+    section = _section(spec, path, ctx)
+    if np.all(np.isfinite(start)) and np.all(np.isfinite(end)) and not np.hypot(*(end - start)) > 0:
+        ctx.problem(f"{path}.end", "the beam has zero length: `end` equals `start`")
+        return []
+    return [_beam(name, a, b, start, end, section, spec.segments, ctx)]
+
+
+def beam_pair(spec, name: str, a: str, b: str, d: np.ndarray, length: float, path: str, ctx) -> list[Element]:
+    """A parallelogram of two beams (``model: beams``): along ``d``, ``length``
+    long, at ±separation/2 along the normal; their `to` ends centred on stage
+    b's position, or (b ground or without a position) their `from` ends on a's."""
+    separation = ctx.number(spec.separation, f"{path}.separation", "m", positive=True)
+    section = _section(spec, path, ctx)
+    pb, pa = ctx.position(b), ctx.position(a)
+    if pb is not None:
+        near = pb - length * d
+    elif pa is not None:
+        near = pa
+    else:
+        near = np.zeros(2)
+    for stage, position in ((a, pa), (b, pb)):
+        if ctx.rotates(stage) and position is None:
+            ctx.problem(path, f"stage `{stage}` rotates and needs a `position` for the beams' geometry")
+            return []
+    n = np.array([-d[1], d[0]])
+    return [
+        _beam(
+            f"{name}.{k}",
+            a,
+            b,
+            near + side * n,
+            near + side * n + length * d,
+            section,
+            getattr(spec, "segments", SEGMENTS),
+            ctx,
+        )
+        for k, side in ((1, 0.5 * separation), (2, -0.5 * separation))
+    ]
