@@ -47,6 +47,10 @@ VALIDITY_LIMIT = 0.10
 REACH_LIMIT = 1.0
 #: Accepted residual, relative: forces against the largest force scale, constraints against L.
 RESIDUAL_TOLERANCE = 1e-9
+#: Also accepted: a Newton correction below this, relative to L (rotations: in rad).  Stiff
+#: beams leave their forces a roundoff floor of ~ε·EA (1e-10 N for the Table 3 beams) that
+#: can exceed RESIDUAL_TOLERANCE N while the position is exact to 1e-12 L.
+STEP_TOLERANCE = 1e-12
 
 
 @dataclass
@@ -138,12 +142,12 @@ def _sparse_solve(J, r: np.ndarray) -> np.ndarray:
         raise np.linalg.LinAlgError("singular Jacobian") from None
 
 
-def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg.solve):
+def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg.solve, load: float = 1.0):
     """Plain Newton steps with the analytic Jacobian from a nearby solution
-    (continuation); returns (z, scaled residual at z, iterations)."""
+    (continuation) at load factor ``load``; returns (z, scaled residual at z, iterations)."""
     for k in range(max_iterations + 1):
-        r, J = fun(z, 1.0)
-        residual = scaled(r)
+        r, J = fun(z, load)
+        residual = scaled(r, J)
         if residual < RESIDUAL_TOLERANCE or k == max_iterations:
             return z, residual, k
         try:
@@ -153,6 +157,40 @@ def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg
         if not np.all(np.isfinite(z)):
             return z, np.inf, k
     return z, residual, max_iterations
+
+
+def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[np.ndarray, bool, int]:
+    """MINPACK's hybrid method on load steps from rest (each schedule a number of
+    steps) until one converges; returns (z, converged, evaluations)."""
+    used = 0
+    for steps in schedules:
+        z = np.zeros_like(z)
+        ok = True
+        for s in np.linspace(0, 1, steps + 1)[1:]:
+            sol = root(lambda v, s=s: dense(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            used += int(sol.nfev)
+            if not np.all(np.isfinite(sol.x)):
+                ok = False
+                break
+            z = sol.x
+        if ok and scaled_residual(z) < RESIDUAL_TOLERANCE:
+            return z, True, used
+    return z, False, used
+
+
+def _stepped_newton(fun, scaled, z: np.ndarray, solve):
+    """Newton on 1, 4, 16, 64 load steps from rest until one sequence converges."""
+    used = 0
+    for steps in (1, 4, 16, 64):
+        trial = z
+        for s in np.linspace(0, 1, steps + 1)[1:]:
+            trial, residual, k = _newton(fun, scaled, trial, 12, solve, load=float(s))
+            used += k
+            if not residual < RESIDUAL_TOLERANCE:
+                break
+        else:
+            return trial, used
+    return trial, used
 
 
 def solve_operating_point(
@@ -194,18 +232,30 @@ def solve_operating_point(
     lengths = [e.length_scale for e in assembly.elements if e.length_scale] or [1.0]
     force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
 
-    def scaled(r):
+    length = min(lengths)
+    step_scale = np.array([1.0 if c.endswith(".theta") else length for c in assembly.coordinates])
+    solve = _sparse_solve if assembly.n > SPARSE_FROM else np.linalg.solve
+
+    def scaled(r, J):
+        """Forces against the force scale and constraints against L; where the forces
+        sit at their roundoff floor, the Newton correction they still ask for (scaled
+        so that STEP_TOLERANCE maps onto RESIDUAL_TOLERANCE)."""
         force = np.abs(r[:n]).max(initial=0) / force_scale
-        geometric = np.abs(r[n:]).max(initial=0) / min(lengths)
-        return max(force, geometric)
+        geometric = np.abs(r[n:]).max(initial=0) / length
+        if max(force, geometric) < RESIDUAL_TOLERANCE or geometric >= RESIDUAL_TOLERANCE:
+            return max(force, geometric)
+        try:
+            step = np.abs(solve(J, r)[:n] / step_scale).max(initial=0)
+        except np.linalg.LinAlgError:
+            return max(force, geometric)
+        return min(max(force, geometric), step * RESIDUAL_TOLERANCE / STEP_TOLERANCE)
 
     def scaled_residual(z):
-        return scaled(fun(z, 1.0)[0])
+        return scaled(*fun(z, 1.0))
 
     z = np.zeros(n + m + len(targets))
     iterations = 0
     large = assembly.n > SPARSE_FROM
-    solve = _sparse_solve if large else np.linalg.solve
     if initial is not None or large:
         # continuation from a nearby point; for large mechanisms Newton from
         # rest with sparse LU first (MINPACK's dense QR costs (n+m+p)³ per step)
@@ -223,18 +273,17 @@ def solve_operating_point(
         r, J = fun(v, s)
         return r, (J.toarray() if sparse.issparse(J) else J)
 
-    for steps in (1, 4, 16, 64):
-        z = np.zeros_like(z)
-        ok = True
-        for s in np.linspace(0, 1, steps + 1)[1:]:
-            sol = root(lambda v, s=s: dense(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
-            iterations += int(sol.nfev)
-            if not np.all(np.isfinite(sol.x)):
-                ok = False
-                break
-            z = sol.x
-        if ok and scaled_residual(z) < RESIDUAL_TOLERANCE:
-            break
+    z, converged, used = _hybrid_stepping(dense, scaled_residual, z, (1,))
+    iterations += used
+    if not converged:
+        # MINPACK's trust region scales steps by the Jacobian's columns and can
+        # stall when stiffnesses span many decades (beams: EA/L against their
+        # bending): Newton on load steps, each from the last, then more hybrid steps
+        z, used = _stepped_newton(fun, scaled, np.zeros_like(z), solve)
+        iterations += used
+        if not scaled_residual(z) < RESIDUAL_TOLERANCE:
+            z, converged, used = _hybrid_stepping(dense, scaled_residual, z, (4, 16, 64))
+            iterations += used
     residual = scaled_residual(z)
     if not residual < RESIDUAL_TOLERANCE:
         raise ConvergenceError(
