@@ -142,6 +142,7 @@ class Parallelogram(Element):
     stiffness: float = 0.0
     #: Section data ``(E', I, count)`` when the stiffness came from beam geometry.
     section: tuple[float, float, int] | None = None
+    beam_mass: float = 0.0  # total mass of the parallelogram's beams [kg]
 
     n_constraints = 1
 

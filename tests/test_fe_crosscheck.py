@@ -65,12 +65,13 @@ SR4DOF_MEASURED = {
     (0.10, 0.05): (-2.2658e-06, 3.8639e-03, 3.6677e-03, 3.7629e-03),
 }
 
-#: MODEL.md §5, an independent implementation: largest |f_FE/f_lumped - 1| at
-#: Y1o = 2.5, 5, 10 %.  Its mesh is not recorded and its figures are rounded;
-#: ours agree to 0.034 percentage points at worst (0.386 % against 0.42 % at
-#: 10 %), so 0.05 points is the tolerance.
-MODEL_MD_LARGEST = {0.025: 0.0003, 0.05: 0.0011, 0.10: 0.0042}
-MODEL_MD_TOLERANCE = 0.0005
+#: An independent beam-FE implementation, recorded in docs/validation-fe.md
+#: ("An independent check"): largest |f_FE/f_lumped - 1| at Y1o = 2.5, 5, 10 %.
+#: Its mesh is not recorded and its figures are rounded; ours agree to 0.034
+#: percentage points at worst (0.386 % against 0.42 % at 10 %), so 0.05 points
+#: is the tolerance.
+INDEPENDENT_LARGEST = {0.025: 0.0003, 0.05: 0.0011, 0.10: 0.0042}
+INDEPENDENT_TOLERANCE = 0.0005
 
 
 @pytest.fixture(scope="module")
@@ -105,11 +106,11 @@ def test_sr4dof_fe_differences_match_measured_references(sr4dof_comparisons, key
 
 
 @needs_opensees
-@pytest.mark.parametrize("y1o", sorted(MODEL_MD_LARGEST))
-def test_lumped_error_agrees_with_the_independent_fe_of_model_md(sr4dof_comparisons, y1o):
+@pytest.mark.parametrize("y1o", sorted(INDEPENDENT_LARGEST))
+def test_lumped_error_agrees_with_an_independent_fe(sr4dof_comparisons, y1o):
     for dm23 in DM23:
         largest = np.abs(sr4dof_comparisons[(y1o, dm23)].relative_difference).max()
-        assert largest == pytest.approx(MODEL_MD_LARGEST[y1o], abs=MODEL_MD_TOLERANCE)
+        assert largest == pytest.approx(INDEPENDENT_LARGEST[y1o], abs=INDEPENDENT_TOLERANCE)
 
 
 @needs_opensees
@@ -117,7 +118,11 @@ def test_lumped_error_grows_with_the_operating_point(sr4dof_comparisons):
     # The lumped model drops the beams' large-deflection stiffening (a t⁴ term
     # of the energy), so its error should grow roughly as Y1o².
     largest = [np.abs(sr4dof_comparisons[(y, 0.0)].relative_difference).max() for y in Y1O]
-    assert largest[0] < 1e-7  # at the undeformed state both are the same linear model
+    # At the undeformed state both are the same linear model but for the beams'
+    # finite axial stiffness, which lowers mode 1 by 1.0e-7 at EA/L = 10⁶·12EI/L³
+    # (measured -1.0e-5 at 10⁴ and -1.0e-6 at 10⁵), plus ~1e-7 of roundoff in the
+    # condensation of the stiff axial DOFs (measured +1.1e-7 in all): 3e-7 bounds both.
+    assert largest[0] < 3e-7
     assert np.all(np.diff(largest) > 0)
     assert largest[4] / largest[2] == pytest.approx(4.0, rel=0.05)
 
@@ -143,10 +148,10 @@ def test_sr4dof_operating_point_agrees_with_beam_elements(sr4dof_comparisons):
 
 @needs_opensees
 def test_condensed_tangent_matches_opensees_eigen():
-    from flexnet.fe import build_fe_model, fe_frequencies, opensees, solve_operating_point
+    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees, solve_operating_point
 
     mech = flexnet.load(SR4DOF, Y1o=0.10)
-    fe = build_fe_model(mech)
+    fe = build_fe_model(fe_parts(mech))
     try:
         solve_operating_point(fe)
         condensed, shapes = fe_frequencies(fe, "condensed")
@@ -313,12 +318,12 @@ def test_one_element_per_beam_gives_the_rigid_link_law():
 
 @needs_opensees
 def test_unsupported_elements_are_refused():
-    from flexnet.fe import FEUnsupportedError, build_fe_model
+    from flexnet.fe import FEUnsupportedError, fe_parts
 
     mech = flexnet.load(SR4DOF)
     mech.data.elements.append(Element("hinge", "1", "2"))
     with pytest.raises(FEUnsupportedError, match="hinge"):
-        build_fe_model(mech)
+        fe_parts(mech)
 
 
 def test_missing_opensees_is_a_clear_error(monkeypatch, run_cli):
