@@ -257,6 +257,10 @@ _MODULE_ORDER = [
     "flexnet.linear",
     "flexnet.analysis",
     "flexnet.sweep",
+    "flexnet.sweep.roles",
+    "flexnet.sweep.batched",
+    "flexnet.sweep.results",
+    "flexnet.sweep.driver",
     "flexnet.studies",
     "flexnet.plots",
     "flexnet.figures",
@@ -276,15 +280,23 @@ _MODULE_ORDER = [
     "flexnet.cli",
 ]
 _SKIP_MODULES = {"flexnet.__main__"}
+#: Subpackages left out of the API page: the CLI's subcommands are documented by ``flexnet --help``.
+_SKIP_PACKAGES = ("flexnet.commands",)
 _ITEM_SECTIONS = {"Parameters", "Other Parameters", "Returns", "Yields", "Raises", "Warns", "Attributes"}
 _ROLE = re.compile(r":(?:class|func|meth|mod|attr|data|obj|exc):`~?([^`]+)`")
 
 
+def _module_name(path: Path) -> str:
+    """``flexnet/sweep/driver.py`` → ``flexnet.sweep.driver`` (a package's ``__init__`` is the package)."""
+    parts = ["flexnet", *path.relative_to(PACKAGE).with_suffix("").parts]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
 def _modules() -> list[tuple[str, Path]]:
     found = {}
-    for path in sorted(PACKAGE.glob("*.py")):
-        name = "flexnet" if path.name == "__init__.py" else f"flexnet.{path.stem}"
-        if name not in _SKIP_MODULES:
+    for path in sorted([*PACKAGE.glob("*.py"), *PACKAGE.glob("*/*.py")]):
+        name = _module_name(path)
+        if name not in _SKIP_MODULES and not name.startswith(_SKIP_PACKAGES):
             found[name] = path
     ordered = [m for m in _MODULE_ORDER if m in found] + sorted(m for m in found if m not in _MODULE_ORDER)
     return [(m, found[m]) for m in ordered]
