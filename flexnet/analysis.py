@@ -36,13 +36,19 @@ __all__ = [
     "zeros",
     "damped_zeros",
     "classify_u",
+    "classify_batch",
+    "class_counts",
+    "modal_zeros_batch",
     "cubic_discriminant",
     "discriminant",
+    "discriminant_batch",
     "frequency_response",
     "measured_phase_drop",
     "ZERO_CLASSES",
     "REAL_TOLERANCE",
     "CANCELLATION_TOLERANCE",
+    "ORIGIN_TOLERANCE",
+    "ZERO_LABELS",
 ]
 
 ZERO_CLASSES = ("MMP", "RMP", "RNMP", "CMP", "CNMP")
@@ -52,11 +58,14 @@ ZERO_CLASSES = ("MMP", "RMP", "RNMP", "CMP", "CNMP")
 #: splits by O(√ε) ≈ 1.5e-8, so complex pairs closer to the real axis than
 #: ~10√ε cannot be told from a double real root: they are "indeterminate".
 REAL_TOLERANCE = 10 * math.sqrt(np.finfo(float).eps)
-#: A mode whose residue is below this fraction of the largest residue is
-#: treated as cancelled (uncontrollable or unobservable).  Exactly cancelled
-#: modes come out at roundoff (~1e-15); physical couplings stay above 1e-9
-#: down to operating points of ~1e-5 L.
-CANCELLATION_TOLERANCE = 1e-9
+#: A mode whose residue is at most this fraction of ‖c·Φ‖‖ΦᵀQ‖ (the largest
+#: residue any mode could have, see :func:`_residue_scale`) is treated as
+#: cancelled (uncontrollable or unobservable): that is roundoff, since exactly
+#: cancelled modes come out near 1e-16.  Weak physical couplings must be kept:
+#: they reach 1e-9 (SR4DOF mode 2 at Y1o = 5 % near the CNMP edge), and
+#: dropping a residue δ moves a near-double zero by ~√δ (3e-5 for 1e-9),
+#: enough to misclassify it (tests/test_boundary_mpmath.py).
+CANCELLATION_TOLERANCE = 1e-12
 #: Residue, relative to ‖c·Φ‖‖ΦᵀQ‖ (the largest a mode's could be), below
 #: which it is roundoff: exactly decoupled channels come out near 1e-16.
 ZERO_RESIDUE = 1e-12
@@ -64,6 +73,17 @@ ZERO_RESIDUE = 1e-12
 CLUSTER_TOLERANCE = 1e-8
 #: |β|/|α| of a pencil eigenvalue below this (scaled) means an infinite one.
 INFINITE_TOLERANCE = 1e-11
+#: A zero in u with |u| below this fraction of the largest ω² is a double zero
+#: at the origin (an MMP pair): a free rigid-body direction of the channel.
+ORIGIN_TOLERANCE = 1e-12
+#: |Σᵢ rᵢ| / (‖r‖√k) over the k retained modes (c M⁻¹ Q against its largest
+#: possible size) above which the modal zero pencil has relative degree one in
+#: u and a well-conditioned mass block, so all k - 1 zeros are finite and
+#: :func:`modal_zeros_batch` solves it by one batched eigenvalue call.  Below
+#: it (c M⁻¹ Q nearly zero, relative degree two or more) the per-point QZ path
+#: of :func:`zeros` sets the infinite zeros aside; shipped channels sit near
+#: 0.3-0.5.
+REGULAR_COSINE = 1e-3
 
 
 # --------------------------------------------------------------------- modes
@@ -150,10 +170,23 @@ def residues(model: LinearModel, input: str, output: str, m: Modes | None = None
 
 
 # --------------------------------------------------------------------- zeros
+def orthogonal_complement(B: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the space orthogonal to the columns of ``B``.
+
+    ``B`` is n × p of full column rank (or a stack, ... × n × p; a vector of
+    length n is one column); the result is n × (n - p) (or the stack), the
+    trailing columns of the complete QR factor of B.
+    """
+    B = np.asarray(B, float)
+    if B.ndim == 1:
+        B = B.reshape(-1, 1)
+    q, _ = np.linalg.qr(B, mode="complete")
+    return q[..., B.shape[-1] :]
+
+
 def _orthogonal_complement(v: np.ndarray) -> np.ndarray:
     """Orthonormal basis (n × n-1) of the space orthogonal to vector ``v``."""
-    q, _ = np.linalg.qr(v.reshape(-1, 1), mode="complete")
-    return q[:, 1:]
+    return orthogonal_complement(np.asarray(v, float).reshape(-1, 1))
 
 
 def pencil_zeros(A: np.ndarray, E: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -185,8 +218,80 @@ def pencil_zeros(A: np.ndarray, E: np.ndarray, b: np.ndarray, c: np.ndarray) -> 
     return z[np.lexsort((z.imag, z.real))]
 
 
+#: Labels of zeros in u, by code (see :func:`classify_batch`); code 0 marks an empty slot.
+ZERO_LABELS = ("", "MMP", "RMP/RNMP", "quartet", "indeterminate")
+_ABSENT, _MMP, _REAL, _QUARTET, _INDETERMINATE = range(5)
+
+
+def classify_batch(u: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Label zeros given as roots u = s², for many points at once.
+
+    Parameters
+    ----------
+    u
+        Roots in u [rad²/s²], shape (points, zeros), complex; NaN marks an
+        empty slot (points with fewer zeros).  Conjugate pairs are both listed.
+    scale
+        A representative |u| per point (the largest ω²) [rad²/s²], shape (points,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer codes into :data:`ZERO_LABELS`, shape of ``u``:
+
+        * ``MMP``: |u| ≤ ORIGIN_TOLERANCE·scale (a double zero at the origin),
+          or u real and negative (zeros ±jω);
+        * ``quartet``: |Im u| > REAL_TOLERANCE·|u| (a CMP and a CNMP zero for
+          each of u, ū);
+        * ``RMP/RNMP``: u real and positive (zeros ±√u);
+        * ``indeterminate``: within REAL_TOLERANCE of the real axis but not
+          exactly real, or within 2·REAL_TOLERANCE·|u| of another root — a
+          (near-)double real root, whose class roundoff decides.
+    """
+    u = np.asarray(u, complex)
+    valid = np.isfinite(u)
+    size = np.abs(u)
+    origin = valid & (size <= ORIGIN_TOLERANCE * np.asarray(scale, float)[:, None])
+    near_real = valid & ~origin & (np.abs(u.imag) <= REAL_TOLERANCE * size)
+    with np.errstate(invalid="ignore"):
+        gap = np.abs(u[:, :, None] - u[:, None, :])
+    others = valid[:, None, :] & ~np.eye(u.shape[1], dtype=bool)
+    close = np.any(others & (gap <= 2 * REAL_TOLERANCE * size[:, :, None]), axis=2)
+    indeterminate = near_real & ((u.imag != 0) | close)
+    real = near_real & ~indeterminate
+    codes = np.zeros(u.shape, int)
+    codes[origin | (real & (u.real < 0))] = _MMP
+    codes[real & (u.real >= 0)] = _REAL
+    codes[valid & ~origin & ~near_real] = _QUARTET
+    codes[indeterminate] = _INDETERMINATE
+    return codes
+
+
+def class_counts(codes: np.ndarray) -> dict[str, np.ndarray]:
+    """Zero counts per class from :func:`classify_batch` codes, one per point.
+
+    Each u gives two zeros: an MMP pair, one RMP and one RNMP zero, one CMP and
+    one CNMP zero (its conjugate ū gives the other pair of the quartet), or two
+    indeterminate ones.
+    """
+
+    def count(code: int) -> np.ndarray:
+        return np.count_nonzero(codes == code, axis=-1)
+
+    real, quartet = count(_REAL), count(_QUARTET)
+    return {
+        "MMP": 2 * count(_MMP),
+        "RMP": real,
+        "RNMP": real,
+        "CMP": quartet,
+        "CNMP": quartet,
+        "indeterminate": 2 * count(_INDETERMINATE),
+    }
+
+
 def classify_u(u: np.ndarray, scale: float) -> tuple[dict[str, int], list[str]]:
-    """Classify zeros given as roots u = s² (each u gives the two zeros ±√u).
+    """Classify the zeros of one channel given as roots u = s² (the rules of
+    :func:`classify_batch`, applied to one point).
 
     Parameters
     ----------
@@ -200,37 +305,10 @@ def classify_u(u: np.ndarray, scale: float) -> tuple[dict[str, int], list[str]]:
     counts, labels
         Zero counts per class (``MMP``, ``RMP``, ``RNMP``, ``CMP``, ``CNMP``,
         ``indeterminate``) — each u contributes two zeros — and one label per u.
-        A complex u with |Im u| ≤ REAL_TOLERANCE·|u| or two real u closer than
-        that cannot be classified reliably and is ``indeterminate``.
     """
-    counts = dict.fromkeys((*ZERO_CLASSES, "indeterminate"), 0)
-    labels = []
-    for k, value in enumerate(u):
-        size = abs(value)
-        near_real = abs(value.imag) <= REAL_TOLERANCE * size
-        if size <= 1e-12 * scale:
-            label = "MMP"  # a double zero at the origin
-        elif not near_real:
-            label = "quartet"
-        else:
-            others = np.delete(u, k)
-            close = np.abs(others - value) <= 2 * REAL_TOLERANCE * size
-            if value.imag != 0 or np.any(close):
-                label = "indeterminate"  # a (near-)double real root: class not resolvable
-            else:
-                label = "MMP" if value.real < 0 else "RMP/RNMP"
-        labels.append(label)
-        if label == "MMP":
-            counts["MMP"] += 2
-        elif label == "RMP/RNMP":
-            counts["RMP"] += 1
-            counts["RNMP"] += 1
-        elif label == "quartet":
-            counts["CMP"] += 1  # each of u, ū gives one CMP and one CNMP zero
-            counts["CNMP"] += 1
-        else:
-            counts["indeterminate"] += 2
-    return counts, labels
+    codes = classify_batch(np.asarray(u, complex).reshape(1, -1), np.array([scale], float))
+    counts = {k: int(v[0]) for k, v in class_counts(codes).items()}
+    return counts, [ZERO_LABELS[c] for c in codes[0]]
 
 
 def _s_from_u(u: np.ndarray) -> np.ndarray:
@@ -318,19 +396,79 @@ def _clusters(w2: np.ndarray) -> list[list[int]]:
     return groups
 
 
+def _residue_scale(obs: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
+    """Per point, the residue size that cancellations are judged against [m/(N·s²)].
+
+    The largest residue, but at least ZERO_RESIDUE/CANCELLATION_TOLERANCE of
+    ‖c·Φ‖‖ΦᵀQ‖ (the largest any mode could have), so that a channel whose
+    residues are all roundoff is seen as identically zero.  ``obs`` and
+    ``ctrl`` are (points × modes).
+    """
+    r = np.abs(obs * ctrl).max(axis=-1, initial=0.0)
+    bound = np.linalg.norm(obs, axis=-1) * np.linalg.norm(ctrl, axis=-1)
+    return np.maximum(np.maximum(r, ZERO_RESIDUE * bound / CANCELLATION_TOLERANCE), np.finfo(float).tiny)
+
+
+def _has_cluster(w2: np.ndarray) -> np.ndarray:
+    """Points (rows of ascending ω²) with two eigenvalues within CLUSTER_TOLERANCE (see :func:`_clusters`)."""
+    gap = np.diff(w2, axis=-1)
+    return np.any(np.abs(gap) <= CLUSTER_TOLERANCE * np.maximum(np.abs(w2[..., 1:]), 1e-300), axis=-1)
+
+
+def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Zeros in u = s² of many SISO channels G(u) = Σⱼ rⱼ/(u + ωⱼ²), batched.
+
+    The pencil of :func:`zeros` — the minimal modal form, A = diag(ωⱼ²),
+    E = -I, b = r, c = 1 over the retained modes (cancelled ones removed by
+    the rule of :func:`zeros`) — deflated to N_bᵀ(A - uE)N_c and solved as
+    u = eig(-(N_bᵀN_c)⁻¹ N_bᵀAN_c) for all points with the same number of
+    retained modes in one call.  Points this cannot take exactly — repeated
+    eigenvalues (their residues are defined only per cluster), no retained
+    mode, or |Σr| ≤ REGULAR_COSINE·‖r‖√k (c M⁻¹ Q ≈ 0: fewer finite zeros) —
+    are flagged for the per-point path.
+
+    Parameters
+    ----------
+    w2
+        ω² [rad²/s²], ascending, (points × n).
+    obs, ctrl
+        c·φⱼ and φⱼ·Q of mass-normalized shapes, (points × n).
+
+    Returns
+    -------
+    u, done
+        Zeros in u [rad²/s²], (points × n-1), NaN in unused slots; and which
+        points were solved here (the others are NaN throughout).
+    """
+    points, n = w2.shape
+    r = obs * ctrl
+    keep = np.abs(r) > CANCELLATION_TOLERANCE * _residue_scale(obs, ctrl)[:, None]
+    kept = keep.sum(axis=1)
+    u = np.full((points, max(n - 1, 0)), np.nan, complex)
+    done = ~_has_cluster(w2) & (kept >= 1)
+    for k in np.unique(kept[done & (kept >= 2)]):
+        rows = np.flatnonzero(done & (kept == k))
+        order = np.argsort(~keep[rows], axis=1, kind="stable")[:, :k]  # retained modes first, in order
+        wk = np.take_along_axis(w2[rows], order, axis=1)
+        rk = np.take_along_axis(r[rows], order, axis=1)
+        regular = np.abs(rk.sum(axis=1)) > REGULAR_COSINE * np.linalg.norm(rk, axis=1) * np.sqrt(k)
+        done[rows[~regular]] = False
+        rows, wk, rk = rows[regular], wk[regular], rk[regular]
+        if rows.size:
+            Nb = orthogonal_complement(rk[:, :, None])
+            Nc = orthogonal_complement(np.ones((k, 1)))
+            NbT = Nb.swapaxes(-1, -2)
+            u[rows, : k - 1] = np.linalg.eigvals(np.linalg.solve(NbT @ Nc, -(NbT @ (wk[:, :, None] * Nc))))
+    return u, done
+
+
 def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
     """Retained poles ω² and residues of the minimal realization, plus the
     cancelled modes.  Within a cluster of repeated eigenvalues only the
     combined residue is meaningful (its eigenvectors are arbitrary)."""
     w2 = m.omega**2
     r = obs * ctrl
-    # Relative to the largest residue, and absolutely against the largest any
-    # mode could have (|φᵢ| ≤ 1/√λmin(M) for mass-normalized shapes), so that
-    # a channel whose residues are all roundoff is seen as identically zero.
-    bound = np.linalg.norm(obs) * np.linalg.norm(ctrl)
-    rmax = max(
-        np.abs(r).max(initial=0.0), ZERO_RESIDUE * bound / CANCELLATION_TOLERANCE, np.finfo(float).tiny
-    )
+    rmax = float(_residue_scale(obs[None], ctrl[None])[0])
     omax = max(np.abs(obs).max(initial=0.0), np.finfo(float).tiny)
     cmax = max(np.abs(ctrl).max(initial=0.0), np.finfo(float).tiny)
     kept_w2, kept_r, cancelled = [], [], []
@@ -506,37 +644,61 @@ def cubic_discriminant(b3: float, b2: float, b1: float, b0: float) -> tuple[floa
     return value, (abs(value) / total if total else 0.0)
 
 
-def discriminant(residue: np.ndarray, w2: np.ndarray) -> tuple[float | None, bool]:
-    """D of eq. (8) for a 4-mode channel, in scaled form.
+def discriminant_batch(residue: np.ndarray, w2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """D of eq. (8) in scaled form for many 4-mode channels.
 
-    N(u) = Σᵢ bᵢ Πⱼ≠ᵢ (u + ωⱼ²) is formed with u scaled by the largest ωⱼ² and b
-    by the largest |bᵢ|, so its coefficients are O(1); the discriminant of the
-    scaled cubic equals the true one times a positive factor (β⁻⁴ s⁻⁶ for
-    scales β, s), so its sign is the paper's.  D < 0 ⇔ one CNMP quartet.
+    N(u) = Σᵢ bᵢ Πⱼ≠ᵢ (u + ωⱼ²) = b₃u³ + b₂u² + b₁u + b₀ is formed with u scaled
+    by the largest ωⱼ² and b by the largest |bᵢ| of each point, so its
+    coefficients are O(1) (b₃ = Σbᵢ, b₂ = Σbᵢe₁, b₁ = Σbᵢe₂, b₀ = Σbᵢe₃ with eₖ
+    the elementary symmetric functions of the other three ω²); the
+    discriminant of the scaled cubic equals the true one times a positive
+    factor (β⁻⁴ s⁻⁶ for scales β, s), so its sign is the paper's: D < 0 ⇔ one
+    CNMP quartet.
+
+    Parameters
+    ----------
+    residue
+        Modal residues bᵢ [m/(N·s²)], (points × 4).
+    w2
+        ω² [rad²/s²], (points × 4).
 
     Returns
     -------
     D, reliable
-        Scaled D (dimensionless) and whether |D| stands clear of roundoff
-        (|D| > 1e3 ε Σ|terms|).
+        Scaled D (dimensionless) per point (NaN where every residue is 0) and
+        whether |D| stands clear of roundoff (|D| > 1e3 ε Σ|terms|).
     """
-    if residue.size != 4:
+    with np.errstate(invalid="ignore", divide="ignore"):  # a silent channel: D undefined (NaN)
+        b = residue / np.abs(residue).max(axis=1, keepdims=True)
+        w = w2 / w2.max(axis=1, keepdims=True)
+    others = np.stack([np.delete(w, i, axis=1) for i in range(4)], axis=1)  # points × 4 × 3
+    e1 = others.sum(axis=2)
+    e2 = others[..., 0] * others[..., 1] + others[..., 0] * others[..., 2] + others[..., 1] * others[..., 2]
+    e3 = others.prod(axis=2)
+    b3, b2, b1, b0 = b.sum(axis=1), (b * e1).sum(axis=1), (b * e2).sum(axis=1), (b * e3).sum(axis=1)
+    terms = np.stack(
+        [18 * b3 * b2 * b1 * b0, -4 * b2**3 * b0, b2**2 * b1**2, -4 * b3 * b1**3, -27 * b3**2 * b0**2]
+    )
+    value = terms.sum(axis=0)
+    reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
+    return value, reliable
+
+
+def discriminant(residue: np.ndarray, w2: np.ndarray) -> tuple[float | None, bool]:
+    """D of eq. (8) for one 4-mode channel, in scaled form (:func:`discriminant_batch`
+    with one point).
+
+    Returns
+    -------
+    D, reliable
+        Scaled D (dimensionless) and whether |D| stands clear of roundoff;
+        (None, True) unless the channel has 4 modes, a positive ω² and a
+        nonzero residue.
+    """
+    if residue.size != 4 or float(np.max(w2)) <= 0 or not np.any(residue):
         return None, True
-    s = float(np.max(w2))
-    beta = float(np.max(np.abs(residue)))
-    if s <= 0 or beta == 0:
-        return None, True
-    b = residue / beta
-    w = w2 / s
-    coefficients = np.zeros(4)
-    for i in range(4):
-        poly = np.array([1.0])
-        for j in range(4):
-            if j != i:
-                poly = np.convolve(poly, [1.0, w[j]])
-        coefficients += b[i] * poly
-    value, relative = cubic_discriminant(*coefficients)
-    return value, relative > 1e3 * np.finfo(float).eps
+    value, reliable = discriminant_batch(np.asarray(residue, float)[None], np.asarray(w2, float)[None])
+    return float(value[0]), bool(reliable[0])
 
 
 # ------------------------------------------------------- frequency response

@@ -32,7 +32,15 @@ from . import analysis, paper
 from .elements import Parallelogram
 from .errors import ModelError
 from .mechanism import Mechanism, load
-from .sweep import SweepResult, _group, analyze_chunk, analyze_stage_masses, stage_masses, sweep
+from .sweep import (
+    SweepResult,
+    _group,
+    analyze_chunk,
+    analyze_stage_masses,
+    mass_matrices,
+    stage_masses,
+    sweep,
+)
 
 __all__ = [
     "CnmpMap",
@@ -395,8 +403,7 @@ def _cnmp_counts(
     counts = np.zeros(designs, int)
     for s in range(n):  # a structural change: a new operating point, C and K per sample
         group = _group(with_flexure_stiffness(mech, stiffness_factors[s]), input, output)
-        coord_m = masses[:, s, group.coordinate_stage]
-        M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
+        M = mass_matrices(group, masses[:, s])
         counts += analyze_chunk(group.K, M, group.Q, group.c)["cnmp"] > 0
     return counts
 

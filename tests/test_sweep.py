@@ -26,8 +26,8 @@ from flexnet.sweep import (
     SweepResult,
     _chunk_size,
     _group,
-    _stage_masses,
     analyze_chunk,
+    assemble_masses,
     mass_only_parameters,
     sweep,
 )
@@ -36,7 +36,8 @@ from .conftest import MECHANISMS, SR4DOF, XY_STAGE
 
 FREQUENCY_RTOL = 1e-9
 
-#: Y1o × dm23 points that cover both sides of the CNMP region (MODEL.md §5):
+#: Y1o × dm23 points that cover both sides of the CNMP region
+#: (docs/paper-comparison.md: the band is Y1o = 4.15–9.70 % at dm23 = 5 %):
 #: none for dm23 ≤ 0, one quartet at Y1o = 5 %, dm23 = 5 %.
 SR4DOF_GRID = {"Y1o": [0.0, 0.02, 0.05, 0.08], "dm23": [-0.03, 0.0, 0.05]}
 SECONDARY_MASSES = [f"dm{c}" for c in "abcdefgh"]
@@ -160,8 +161,7 @@ def test_mass_only_sweep_equals_rebuilding_the_mechanism(sr4dof):
 def test_batched_mass_matrices_equal_the_linearized_ones(sr4dof):
     values = {"dm23": np.array([-0.05, 0.0, 0.03])}
     group = _group(sr4dof, "P", "X1")
-    masses = _stage_masses(sr4dof, group, values, 3)[:, group.coordinate_stage]
-    M = np.einsum("ci,pc,cj->pij", group.C, masses, group.C)
+    M = assemble_masses(sr4dof, group, values, 3)
     for k, dm23 in enumerate(values["dm23"]):
         expected = sr4dof.with_parameters(dm23=dm23).linearize().M
         # Entries that vanish exactly by symmetry come out as ~1e-19 roundoff in
@@ -217,8 +217,7 @@ def test_xy_chunk_working_set_stays_within_the_memory_budget(xy_stage):
     values = {name: np.full(chunk, 0.01) for name in SECONDARY_MASSES}
     tracemalloc.start()
     try:
-        masses = _stage_masses(xy_stage, group, values, chunk)[:, group.coordinate_stage]
-        M = np.einsum("ci,pc,cj->pij", group.C, masses, group.C)
+        M = assemble_masses(xy_stage, group, values, chunk)
         out = analyze_chunk(group.K, M, group.Q, group.c, shapes=True)
         _, peak = tracemalloc.get_traced_memory()
     finally:
@@ -380,3 +379,74 @@ def test_sweep_agrees_with_pointwise_zeros_on_random_mechanisms():
                 assert result.data["cnmp"].ravel()[0] == z.classes["CNMP"], (seed, i, o)
                 checked += 1
     assert checked >= 30
+
+
+# ------------------------------------- sweep classes = zeros classes (issue 13)
+def _point_classes(model, i, o) -> tuple[int, ...] | None:
+    """(CNMP, RNMP, MMP as invariant zeros, indeterminate) of analysis.zeros; None for G ≡ 0."""
+    try:
+        z = zeros(model, i, o)
+    except flexnet.ModelError:
+        return None
+    c = z.classes
+    return (c["CNMP"], c["RNMP"], c["MMP"] + 2 * len(z.cancellations), c["indeterminate"])
+
+
+def _sweep_classes(data, k) -> tuple[int, ...] | None:
+    if data["zero_channel"].ravel()[k]:
+        return None
+    return tuple(int(data[name].ravel()[k]) for name in ("cnmp", "rnmp", "mmp", "indeterminate"))
+
+
+def _assert_sweep_matches_zeros(mech, i, o, grid) -> None:
+    result = sweep(mech, i, o, grid=grid, progress=False)
+    flat = {name: v.ravel() for name, v in zip(grid, np.meshgrid(*grid.values(), indexing="ij"))}
+    for k in range(result.points):
+        point = mech.with_parameters(**{name: float(v[k]) for name, v in flat.items()})
+        expected = _point_classes(point.linearize(), i, o)
+        assert _sweep_classes(result.data, k) == expected, (
+            mech.name,
+            i,
+            o,
+            {n: v[k] for n, v in flat.items()},
+        )
+
+
+@pytest.mark.parametrize("channel", [("Fx", "Xms"), ("Fy", "Yms"), ("Fy", "Xms")])
+def test_sweep_and_zeros_agree_at_the_xy_stages_repeated_modes(channel):
+    """At Ymso = 0 the XY stage's X and Y modes have equal frequencies and the
+    Y modes are cancelled from an X channel: the invariant-zero pencil has
+    double zeros on the imaginary axis there (which the sweep once called
+    indeterminate).  Both paths must give the classes of the minimal form."""
+    xy = flexnet.load(XY_STAGE)
+    m = flexnet.analysis.modes(xy.linearize())
+    f = np.sort(m.frequencies_hz)
+    assert np.any(np.diff(f) <= 1e-8 * f[1:])  # the point really has repeated modes
+    _assert_sweep_matches_zeros(xy, *channel, {"Ymso": [0.0, 0.02], "dma": [0.0, 0.03]})
+
+
+def test_sweep_and_zeros_agree_on_the_symmetric_sr4dof():
+    """dm23 = 0: mode 4 is cancelled from P → X1 at every Y1o, and modes 3 and 4
+    cross near Y1o = 6.3 % (docs/theory.md §10), where the cancelled mode's
+    zero meets the channel's."""
+    sr4dof = flexnet.load(SR4DOF)
+    _assert_sweep_matches_zeros(sr4dof, "P", "X1", {"Y1o": np.linspace(0.0, 0.1, 41), "dm23": [0.0]})
+
+
+def test_sweep_and_zeros_agree_on_random_mechanisms_and_parameters():
+    """Random mechanisms, every declared channel, at random values of their parameters."""
+    from flexnet.testing import random_mechanism
+
+    rng = np.random.default_rng(13)
+    compared = 0
+    for seed in range(60):
+        mech = random_mechanism(seed).load()
+        name = next(iter(mech.parameters), None)
+        if name is None:
+            continue
+        values = mech.parameters[name] * rng.uniform(0.8, 1.2, 3)
+        for i in mech.data.inputs:
+            for o in mech.data.outputs:
+                _assert_sweep_matches_zeros(mech, i, o, {name: values})
+                compared += 3
+    assert compared >= 300

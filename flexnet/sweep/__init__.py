@@ -28,6 +28,9 @@ from .batched import (
     _stage_masses,  # noqa: F401  (used by studies and tests)
     analyze_chunk,
     analyze_stage_masses,
+    assemble_masses,
+    batched_modes,
+    mass_matrices,
     stage_masses,
 )
 from .driver import sweep
@@ -44,5 +47,8 @@ __all__ = [
     "grid_points",
     "stage_masses",
     "analyze_stage_masses",
+    "assemble_masses",
+    "batched_modes",
+    "mass_matrices",
     "MEMORY_BUDGET_BYTES",
 ]

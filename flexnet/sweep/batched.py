@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import REAL_TOLERANCE, ZERO_RESIDUE, _orthogonal_complement
+from ..analysis import class_counts, classify_batch, discriminant_batch, modal_zeros_batch
 from ..errors import ModelError
 from ..expressions import evaluate_array
 from ..mechanism import Mechanism
@@ -19,6 +19,9 @@ from .roles import _names
 __all__ = [
     "ChannelGroup",
     "analyze_chunk",
+    "batched_modes",
+    "mass_matrices",
+    "assemble_masses",
     "stage_masses",
     "analyze_stage_masses",
     "MEMORY_BUDGET_BYTES",
@@ -75,94 +78,92 @@ def _stage_masses(
     return masses
 
 
+def batched_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ω² [rad²/s²] (P × n, ascending) and mass-normalized shapes φ (P × n × n) [1/√kg].
+
+    M = LLᵀ, L⁻¹KL⁻ᵀψ = ω²ψ, φ = L⁻ᵀψ, by batched Cholesky and eigh.  One
+    batched inverse of the Cholesky factor replaces three triangular solves;
+    the per-point check against scipy eigh (tests/test_sweep.py, 1e-9)
+    covers its accuracy.
+    """
+    Linv = np.linalg.inv(np.linalg.cholesky(M))
+    A = Linv @ K @ Linv.swapaxes(-1, -2)
+    w2, psi = np.linalg.eigh(0.5 * (A + A.swapaxes(-1, -2)))
+    return np.clip(w2, 0.0, None), Linv.swapaxes(-1, -2) @ psi
+
+
+def mass_matrices(group: ChannelGroup, masses: np.ndarray) -> np.ndarray:
+    """Mass matrices [kg] of a batch of points at one structural point, (P × n × n).
+
+    M = Cᵀ diag(m) C (docs/theory.md §5) with m the mass of each coordinate's
+    stage and C the group's velocity map.  ``masses`` are the stage masses
+    [kg], (P × stages in ``group.stage_names`` order), the coefficients of
+    the mass-only parameters (see :func:`assemble_masses`).  The one place
+    the sweep assembles M: a mass model with more terms (beam mass, stage
+    inertia) replaces this function and :func:`_stage_masses`.
+    """
+    coordinate_masses = np.asarray(masses)[:, group.coordinate_stage]
+    return np.einsum("ci,pc,cj->pij", group.C, coordinate_masses, group.C)
+
+
+def assemble_masses(
+    mech: Mechanism, group: ChannelGroup, values: Mapping[str, np.ndarray], count: int
+) -> np.ndarray:
+    """M [kg] (P × n × n) for ``count`` points whose mass-only parameters take ``values``."""
+    return mass_matrices(group, _stage_masses(mech, group, values, count))
+
+
 def analyze_chunk(
     K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray, shapes: bool = False
 ) -> dict[str, np.ndarray]:
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
     P × n × n), input vectors Q and output rows c (n, or P × n).
 
-    Eigenproblems: M = LLᵀ, L⁻¹KL⁻ᵀψ = ω²ψ, φ = L⁻ᵀψ (batched Cholesky and
-    eigh).  Zeros in u = s²: the deflated pencil of
-    :func:`flexnet.analysis.pencil_zeros`, N_Qᵀ(K + uM)N_c, solved as the
-    batched eigenvalues of -(N_QᵀMN_c)⁻¹N_QᵀKN_c.  Invariant zeros are
-    counted (a zero cancelling an unobservable mode is an MMP pair).
+    Modes by :func:`batched_modes`; zeros in u = s² from the minimal modal
+    form of :func:`flexnet.analysis.zeros` by
+    :func:`flexnet.analysis.modal_zeros_batch`, classified by
+    :func:`flexnet.analysis.classify_batch` (the rules and tolerances of the
+    single-point analysis).  Points the batch cannot take (repeated
+    eigenvalues, c M⁻¹ Q ≈ 0, an identically zero channel) go through
+    :func:`flexnet.analysis.zeros` one by one.  ``mmp`` counts invariant
+    zeros: a zero cancelling an uncontrollable or unobservable mode is an
+    MMP pair.
 
     Returns
     -------
     dict
         ``frequencies_hz`` (P × n), ``cnmp``, ``rnmp``, ``mmp``,
-        ``indeterminate`` (zero counts, P), ``discriminant`` (scaled D, P; NaN
-        unless n = 4), ``discriminant_reliable`` (bool), ``phase_drop_deg``,
-        and ``shapes`` (P × n × n, unit-norm) on request.
+        ``indeterminate`` (zero counts, P), ``zero_channel`` (bool, P),
+        ``discriminant`` (scaled D, P; NaN unless n = 4),
+        ``discriminant_reliable`` (bool), ``phase_drop_deg``, and ``shapes``
+        (P × n × n, unit-norm) on request.
     """
-    # one batched inverse of the Cholesky factor instead of three triangular solves; the
-    # per-point check against scipy eigh (tests/test_sweep.py, 1e-9) covers its accuracy
-    Linv = np.linalg.inv(np.linalg.cholesky(M))
-    A = Linv @ K @ Linv.swapaxes(-1, -2)
-    w2, psi = np.linalg.eigh(0.5 * (A + A.swapaxes(-1, -2)))
-    phi = Linv.swapaxes(-1, -2) @ psi
-    w2 = np.clip(w2, 0.0, None)
+    w2, phi = batched_modes(K, M)
     out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
-    if Q.ndim == 1 and c.ndim == 1:
-        Nb, Nc = _orthogonal_complement(Q), _orthogonal_complement(c)
-        NbT = Nb.T
-    else:
-        Nb, Nc = _complements(np.broadcast_to(Q, M.shape[:2])), _complements(np.broadcast_to(c, M.shape[:2]))
-        NbT = Nb.swapaxes(-1, -2)
-    Kr = NbT @ K @ Nc
-    Mr = NbT @ M @ Nc  # broadcast matmul: far faster than a three-operand einsum
     c_rows, Q_rows = np.broadcast_to(c, phi.shape[:2]), np.broadcast_to(Q, phi.shape[:2])
     observed, excited = np.einsum("pi,pij->pj", c_rows, phi), np.einsum("pij,pi->pj", phi, Q_rows)
-    residue = observed * excited
-    # G ≡ 0 where every residue is roundoff (the rule of flexnet.analysis): set aside, like
-    # points whose deflated mass pencil is singular, for the per-point path
-    silent = np.abs(residue).max(axis=1) <= ZERO_RESIDUE * np.linalg.norm(observed, axis=1) * np.linalg.norm(
-        excited, axis=1
-    )
-    regular = _regular(Mr) & ~silent
-    u = np.full(Mr.shape[:2], np.nan, complex)
-    if regular.any():
-        u[regular] = np.linalg.eigvals(-np.linalg.solve(Mr[regular], np.broadcast_to(Kr, Mr.shape)[regular]))
-    valid = np.isfinite(u)
-    size = np.abs(u)
-    real = valid & (np.abs(u.imag) <= REAL_TOLERANCE * size)
-    exactly_real = valid & (u.imag == 0)
-    scale = w2.max(axis=1, keepdims=True)
-    origin = valid & (size <= 1e-12 * scale)
-    complex_pair = valid & ~real & ~origin
-    ordered = np.sort(np.where(exactly_real, u.real, np.inf), axis=1)
-    with np.errstate(invalid="ignore"):
-        gaps = np.diff(ordered, axis=1)
-    close = np.isfinite(gaps) & (np.abs(gaps) <= 2 * REAL_TOLERANCE * np.abs(ordered[:, 1:]))
-    indeterminate = 2 * (real & ~exactly_real & ~origin).sum(axis=1) + 4 * close.sum(axis=1)
-    out["cnmp"] = complex_pair.sum(axis=1)
-    out["rnmp"] = (exactly_real & ~origin & (u.real > 0)).sum(axis=1)
-    out["mmp"] = 2 * ((exactly_real & (u.real < 0)) | origin).sum(axis=1)
-    out["indeterminate"] = indeterminate
+    u, done = modal_zeros_batch(w2, observed, excited)
+    counts = class_counts(classify_batch(u, w2.max(axis=1)))
+    cancelled = u.shape[1] - np.isfinite(u).sum(axis=1)  # retained modes k give k - 1 zeros
+    out["cnmp"] = counts["CNMP"]
+    out["rnmp"] = counts["RNMP"]
+    out["mmp"] = counts["MMP"] + 2 * cancelled
+    out["indeterminate"] = counts["indeterminate"]
     out["zero_channel"] = np.zeros(u.shape[0], bool)
-    out["discriminant"], out["discriminant_reliable"] = _batched_discriminant(residue, w2)
-    for p in np.flatnonzero(~regular):
+    n = w2.shape[1]
+    if n == 4:
+        out["discriminant"], out["discriminant_reliable"] = discriminant_batch(observed * excited, w2)
+    else:
+        out["discriminant"], out["discriminant_reliable"] = (
+            np.full(u.shape[0], np.nan),
+            np.zeros(u.shape[0], bool),
+        )
+    for p in np.flatnonzero(~done):
         _classify_singular_point(out, p, np.broadcast_to(K, M.shape)[p], M[p], Q_rows[p], c_rows[p])
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     return out
-
-
-#: Hadamard ratio |det A| / Πᵢ‖aᵢ‖ ∈ [0, 1] of the deflated mass pencil below
-#: which it counts as singular: the channel then has fewer finite zeros
-#: (c M⁻¹ Q ≈ 0, relative degree above one in u) or none (G ≡ 0).
-SINGULAR_RATIO = 1e-10
-
-
-def _regular(Mr: np.ndarray) -> np.ndarray:
-    """Points whose deflated mass pencil N_QᵀMN_c is safely invertible."""
-    if Mr.shape[-1] == 0:
-        return np.zeros(Mr.shape[0], bool)
-    rows = np.prod(np.linalg.norm(Mr, axis=-1), axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.abs(np.linalg.det(Mr)) / rows
-    return np.isfinite(ratio) & (ratio > SINGULAR_RATIO)
 
 
 def _classify_singular_point(out: dict, p: int, K, M, Q, c) -> None:
@@ -189,39 +190,6 @@ def _classify_singular_point(out: dict, p: int, K, M, Q, c) -> None:
     out["rnmp"][p] = z.classes["RNMP"]
     out["mmp"][p] = z.classes["MMP"] + 2 * len(z.cancellations)
     out["indeterminate"][p] = z.classes["indeterminate"]
-
-
-def _complements(v: np.ndarray) -> np.ndarray:
-    """Orthonormal bases (P × n × n-1) of the spaces orthogonal to each row of
-    ``v`` (P × n): the trailing columns of the Householder reflector that maps
-    v to a multiple of e₀."""
-    u = np.array(v, float)
-    norm = np.linalg.norm(u, axis=1)
-    u[norm == 0, 0] = 1.0  # a zero row (an empty channel) gets any basis; such points are set aside
-    u[:, 0] += np.where(u[:, 0] >= 0, 1.0, -1.0) * np.linalg.norm(u, axis=1)
-    H = np.eye(u.shape[1]) - 2 * u[:, :, None] * u[:, None, :] / np.einsum("pi,pi->p", u, u)[:, None, None]
-    return H[:, :, 1:]
-
-
-def _batched_discriminant(residue: np.ndarray, w2: np.ndarray):
-    """Scaled D of eq. (8) per point (see :func:`flexnet.analysis.discriminant`)."""
-    P, n = residue.shape
-    if n != 4:
-        return np.full(P, np.nan), np.zeros(P, bool)
-    with np.errstate(invalid="ignore", divide="ignore"):  # a silent channel: D undefined (NaN)
-        b = residue / np.abs(residue).max(axis=1, keepdims=True)
-        w = w2 / w2.max(axis=1, keepdims=True)
-    others = np.stack([np.delete(w, i, axis=1) for i in range(4)], axis=1)  # P × 4 × 3
-    e1 = others.sum(axis=2)
-    e2 = others[..., 0] * others[..., 1] + others[..., 0] * others[..., 2] + others[..., 1] * others[..., 2]
-    e3 = others.prod(axis=2)
-    b3, b2, b1, b0 = b.sum(axis=1), (b * e1).sum(axis=1), (b * e2).sum(axis=1), (b * e3).sum(axis=1)
-    terms = np.stack(
-        [18 * b3 * b2 * b1 * b0, -4 * b2**3 * b0, b2**2 * b1**2, -4 * b3 * b1**3, -27 * b3**2 * b0**2]
-    )
-    value = terms.sum(axis=0)
-    reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
-    return value, reliable
 
 
 # ------------------------------------------------- stage-mass batches
@@ -272,7 +240,6 @@ def analyze_stage_masses(
     chunk = chunk_size or _chunk_size(mech.dof)
     parts = []
     for start in range(0, masses.shape[0], chunk):
-        coord_m = masses[start : start + chunk][:, group.coordinate_stage]
-        M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
+        M = mass_matrices(group, masses[start : start + chunk])
         parts.append(analyze_chunk(group.K, M, group.Q, group.c, shapes))
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

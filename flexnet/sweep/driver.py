@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
-from .batched import ChannelGroup, _chunk_size, _group, _stage_masses, analyze_chunk
+from .batched import ChannelGroup, _chunk_size, _group, _stage_masses, analyze_chunk, mass_matrices
 from .results import SweepResult
 from .roles import grid_points, mass_only_parameters, operating_only_parameters
 
@@ -127,8 +127,7 @@ def sweep(
                     stage_m = masses_for[tag]
                 else:
                     stage_m = _stage_masses(group_mech, group, values, idx.size)
-                coord_m = stage_m[:, group.coordinate_stage]
-                M = np.einsum("ci,pc,cj->pij", group.C, coord_m, group.C)
+                M = mass_matrices(group, stage_m)
                 batch.add(idx, group, M)
                 if batch.size >= chunk:
                     pieces.append(batch.submit(runner, shapes, bar))
