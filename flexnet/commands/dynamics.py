@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import analysis
 from ..cli import add_common, command, emit, load_from_args, note
+from . import control
 
 
 def _complex_list(values) -> list[dict[str, float]]:
@@ -54,8 +55,15 @@ def _modes(parser):
 
 
 def add_channel(parser) -> None:
-    parser.add_argument("--input", required=True, metavar="IN", help="input (force) name")
-    parser.add_argument("--output", required=True, metavar="OUT", help="output (displacement) name")
+    parser.add_argument(
+        "--input",
+        required=True,
+        metavar="IN",
+        help="input (force) name, or IN1,IN2,... for a square MIMO set",
+    )
+    parser.add_argument(
+        "--output", required=True, metavar="OUT", help="output (displacement) name, or OUT1,OUT2,..."
+    )
 
 
 def zeros_record(model, z: analysis.ChannelZeros, measured: float | None = None) -> dict:
@@ -106,12 +114,17 @@ def _zeros_text(model, z: analysis.ChannelZeros, measured: float) -> str:
     return "\n".join(lines)
 
 
-@command("zeros", "zeros of an input→output channel, their classes, D and the phase drop")
+@command(
+    "zeros",
+    "zeros of an input→output channel (or transmission zeros of a square set), classes, D, phase drop",
+)
 def _zeros(parser):
     add_common(parser)
     add_channel(parser)
 
     def run(args):
+        if control.is_set(args):
+            return control.run_mimo_zeros(args)
         model = load_from_args(args).linearize()
         _warn_operating_point(args, model)
         z = analysis.zeros(model, args.input, args.output)
@@ -133,6 +146,8 @@ def _bode(parser):
     def run(args):
         from ..figures import bode_figure, pole_zero_figure, save
 
+        if control.is_set(args):
+            return control.run_mimo_bode(args)
         mech = load_from_args(args)
         model = mech.linearize()
         _warn_operating_point(args, model)

@@ -9,6 +9,7 @@ import numpy as np
 from .. import studies
 from ..cli import UsageError, add_common, command, emit, load_from_args, note
 from ..sweep import sweep
+from . import control
 from .dynamics import add_channel
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -114,13 +115,14 @@ def _sweep(parser):
             raise UsageError("--plot needs a grid of one or two parameters")
         if args.scheduler and args.backend != "dask":
             raise UsageError("--scheduler needs --backend dask")
+        inputs, outputs = control.channel_set(args)
         mech = load_from_args(args)
         _check_parameters(mech, list(grid) + [r[0] for r in randoms], "--grid/--random")
         options = dict(
             backend=args.backend, scheduler=args.scheduler, progress=None if args.verbose else False
         )
         if grid:
-            cmap = studies.cnmp_map(mech, args.input, args.output, grid, **options)
+            cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
             result = cmap.result
         else:
             rng = np.random.default_rng(args.seed)
@@ -128,7 +130,7 @@ def _sweep(parser):
                 name: rng.normal(a, b, args.samples) if kind == "normal" else rng.uniform(a, b, args.samples)
                 for name, kind, a, b in randoms
             }
-            result = sweep(mech, args.input, args.output, samples=samples, **options)
+            result = sweep(mech, inputs, outputs, samples=samples, **options)
         for remark in result.notes:
             note(args, remark)
         if args.out:

@@ -4,7 +4,7 @@ LAPACK calls (:func:`analyze_chunk`)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,12 +14,15 @@ from ..analysis import class_counts, classify_batch, discriminant_batch, modal_z
 from ..errors import ModelError
 from ..expressions import evaluate_array
 from ..mechanism import Mechanism
+from ..transmission import channel_matrices, mimo_zeros_batch, transmission_zeros
 from .roles import _names
 
 __all__ = [
     "ChannelGroup",
     "analyze_chunk",
     "batched_modes",
+    "channel_vectors",
+    "channel_shapes",
     "mass_matrices",
     "assemble_masses",
     "stage_masses",
@@ -49,14 +52,27 @@ class ChannelGroup:
     mass_fields: list[Any]
 
 
-def _group(mech: Mechanism, input: str, output: str, model=None) -> ChannelGroup:
+Channel = str | Sequence[str]
+
+
+def channel_vectors(model, input: Channel, output: Channel) -> tuple[np.ndarray, np.ndarray]:
+    """Q and c of a channel: vectors (n) for one input and one output; Q (n × p)
+    and C (p × n) for a square set of names (checked by
+    :func:`flexnet.transmission.channel_matrices`)."""
+    if isinstance(input, str) and isinstance(output, str):
+        return model.input_vector(input), model.output_row(output)
+    inputs = [input] if isinstance(input, str) else list(input)
+    outputs = [output] if isinstance(output, str) else list(output)
+    return channel_matrices(model, inputs, outputs)
+
+
+def _group(mech: Mechanism, input: Channel, output: Channel, model=None) -> ChannelGroup:
     model = model or mech.linearize()
     names = list(mech.stages)
     coord_stage = np.array([names.index(c.rpartition(".")[0]) for c in mech.coordinates])
     fields = [mech.spec.stages[n].mass for n in names]
-    return ChannelGroup(
-        model.K, model.C, model.input_vector(input), model.output_row(output), coord_stage, names, fields
-    )
+    Q, c = channel_vectors(model, input, output)
+    return ChannelGroup(model.K, model.C, Q, c, coord_stage, names, fields)
 
 
 def _stage_masses(
@@ -113,83 +129,111 @@ def assemble_masses(
     return mass_matrices(group, _stage_masses(mech, group, values, count))
 
 
+def channel_shapes(Q: np.ndarray, c: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Q as (n × p) or (P × n × p) and c as (p × n) or (P × p × n): a vector (n) is one column or row."""
+    Q, c = np.asarray(Q, float), np.asarray(c, float)
+    return (Q.reshape(n, 1) if Q.ndim == 1 else Q), (c.reshape(1, n) if c.ndim == 1 else c)
+
+
 def analyze_chunk(
-    K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray, shapes: bool = False
+    K: np.ndarray,
+    M: np.ndarray,
+    Q: np.ndarray,
+    c: np.ndarray,
+    shapes: bool = False,
+    zeros: bool = False,
 ) -> dict[str, np.ndarray]:
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
-    P × n × n), input vectors Q and output rows c (n, or P × n).
+    P × n × n), inputs Q (n × p, P × n × p, or a vector n for p = 1) and
+    outputs c (p × n, P × p × n, or a vector n).
 
     Modes by :func:`batched_modes`; zeros in u = s² from the minimal modal
-    form of :func:`flexnet.analysis.zeros` by
-    :func:`flexnet.analysis.modal_zeros_batch`, classified by
+    form of :func:`flexnet.analysis.zeros` (one channel,
+    :func:`flexnet.analysis.modal_zeros_batch`) or of
+    :func:`flexnet.transmission.transmission_zeros` (a square set of p
+    channels, :func:`flexnet.transmission.mimo_zeros_batch`), classified by
     :func:`flexnet.analysis.classify_batch` (the rules and tolerances of the
     single-point analysis).  Points the batch cannot take (repeated
-    eigenvalues, c M⁻¹ Q ≈ 0, an identically zero channel) go through
-    :func:`flexnet.analysis.zeros` one by one.  ``mmp`` counts invariant
-    zeros: a zero cancelling an uncontrollable or unobservable mode is an
-    MMP pair.
+    eigenvalues, c M⁻¹ Q ≈ 0, an identically zero channel or a singular
+    transfer matrix) go through the single-point function one by one.
+    ``mmp`` counts invariant zeros: a zero cancelling an uncontrollable or
+    unobservable mode is an MMP pair.
 
     Returns
     -------
     dict
         ``frequencies_hz`` (P × n), ``cnmp``, ``rnmp``, ``mmp``,
-        ``indeterminate`` (zero counts, P), ``zero_channel`` (bool, P),
-        ``discriminant`` (scaled D, P; NaN unless n = 4),
-        ``discriminant_reliable`` (bool), ``phase_drop_deg``, and ``shapes``
-        (P × n × n, unit-norm) on request.
+        ``indeterminate`` (zero counts, P), ``zero_channel`` (bool, P: no
+        zeros are defined), ``discriminant`` (scaled D, P; NaN unless n = 4
+        and p = 1), ``discriminant_reliable`` (bool), ``phase_drop_deg``
+        (180° per right-half-plane zero), and on request the zeros ``u``
+        (P × n-p, complex, rad²/s², NaN-padded; ``zeros=True``) and
+        ``shapes`` (P × n × n, unit-norm).
     """
     w2, phi = batched_modes(K, M)
+    points, n = w2.shape
     out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
-    c_rows, Q_rows = np.broadcast_to(c, phi.shape[:2]), np.broadcast_to(Q, phi.shape[:2])
-    observed, excited = np.einsum("pi,pij->pj", c_rows, phi), np.einsum("pij,pi->pj", phi, Q_rows)
-    u, done = modal_zeros_batch(w2, observed, excited)
+    Q, c = channel_shapes(Q, c, n)
+    CP, PQ = c @ phi, phi.swapaxes(-1, -2) @ Q  # CΦ (P × p × n), ΦᵀQ (P × n × p)
+    p = CP.shape[1]
+    if p == 1:
+        u, done = modal_zeros_batch(w2, CP[:, 0], PQ[:, :, 0])
+    else:
+        u, done = mimo_zeros_batch(w2, CP, PQ)
     counts = class_counts(classify_batch(u, w2.max(axis=1)))
-    cancelled = u.shape[1] - np.isfinite(u).sum(axis=1)  # retained modes k give k - 1 zeros
+    cancelled = u.shape[1] - np.isfinite(u).sum(axis=1)  # each retained mode beyond p gives one zero
     out["cnmp"] = counts["CNMP"]
     out["rnmp"] = counts["RNMP"]
     out["mmp"] = counts["MMP"] + 2 * cancelled
     out["indeterminate"] = counts["indeterminate"]
-    out["zero_channel"] = np.zeros(u.shape[0], bool)
-    n = w2.shape[1]
-    if n == 4:
-        out["discriminant"], out["discriminant_reliable"] = discriminant_batch(observed * excited, w2)
+    out["zero_channel"] = np.zeros(points, bool)
+    out["u"] = u
+    if n == 4 and p == 1:
+        out["discriminant"], out["discriminant_reliable"] = discriminant_batch(CP[:, 0] * PQ[:, :, 0], w2)
     else:
-        out["discriminant"], out["discriminant_reliable"] = (
-            np.full(u.shape[0], np.nan),
-            np.zeros(u.shape[0], bool),
-        )
-    for p in np.flatnonzero(~done):
-        _classify_singular_point(out, p, np.broadcast_to(K, M.shape)[p], M[p], Q_rows[p], c_rows[p])
+        out["discriminant"], out["discriminant_reliable"] = np.full(points, np.nan), np.zeros(points, bool)
+    Ks = np.broadcast_to(K, M.shape)
+    Qs, cs = np.broadcast_to(Q, (points, *Q.shape[-2:])), np.broadcast_to(c, (points, *c.shape[-2:]))
+    for k in np.flatnonzero(~done):
+        _classify_singular_point(out, k, Ks[k], M[k], Qs[k], cs[k])
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
+    if not zeros:
+        del out["u"]
     return out
 
 
-def _classify_singular_point(out: dict, p: int, K, M, Q, c) -> None:
-    """Zero classes of one point the batched pencil cannot take, through the
-    minimal modal form of :func:`flexnet.analysis.zeros` (which counts only
-    finite zeros); cancelled modes are added back as MMP pairs to match the
-    invariant-zero counts of the batch.  An identically zero channel has no
-    zeros: its counts are 0, ``zero_channel`` is set and D is undefined."""
+def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:
+    """Zero classes of one point the batched pencil cannot take (Q n × p, c p × n),
+    through :func:`flexnet.analysis.zeros` (p = 1) or
+    :func:`flexnet.transmission.transmission_zeros`, which count only finite
+    transmission zeros; cancelled modes are added back as MMP pairs to match
+    the invariant-zero counts of the batch.  Where no zeros are defined (an
+    identically zero channel, a singular transfer matrix) the counts are 0,
+    ``zero_channel`` is set and D is undefined."""
     from ..analysis import zeros
     from ..linear import LinearModel
 
-    n = K.shape[0]
-    model = LinearModel(M, K, np.eye(n), [], [f"z{i}" for i in range(n)], {"in": Q}, {"out": c})
+    n, p = K.shape[0], Q.shape[1]
+    inputs = {f"in{j}": Q[:, j] for j in range(p)}
+    outputs = {f"out{j}": c[j] for j in range(p)}
+    model = LinearModel(M, K, np.eye(n), [], [f"z{i}" for i in range(n)], inputs, outputs)
     try:
-        z = zeros(model, "in", "out")
+        z = zeros(model, "in0", "out0") if p == 1 else transmission_zeros(model, list(inputs), list(outputs))
     except ModelError:
         for key in ("cnmp", "rnmp", "mmp", "indeterminate"):
-            out[key][p] = 0
-        out["zero_channel"][p] = True
-        out["discriminant"][p] = np.nan
-        out["discriminant_reliable"][p] = False
+            out[key][k] = 0
+        out["zero_channel"][k] = True
+        out["discriminant"][k] = np.nan
+        out["discriminant_reliable"][k] = False
         return
-    out["cnmp"][p] = z.classes["CNMP"]
-    out["rnmp"][p] = z.classes["RNMP"]
-    out["mmp"][p] = z.classes["MMP"] + 2 * len(z.cancellations)
-    out["indeterminate"][p] = z.classes["indeterminate"]
+    out["cnmp"][k] = z.classes["CNMP"]
+    out["rnmp"][k] = z.classes["RNMP"]
+    out["mmp"][k] = z.classes["MMP"] + 2 * len(z.cancellations)
+    out["indeterminate"][k] = z.classes["indeterminate"]
+    out["u"][k] = np.nan
+    out["u"][k, : z.u.size] = z.u
 
 
 # ------------------------------------------------- stage-mass batches
@@ -209,8 +253,8 @@ def stage_masses(mech: Mechanism, values: Mapping[str, np.ndarray] | None = None
 
 def analyze_stage_masses(
     mech: Mechanism,
-    input: str,
-    output: str,
+    input: Channel,
+    output: Channel,
     masses: np.ndarray,
     shapes: bool = False,
     chunk_size: int | None = None,

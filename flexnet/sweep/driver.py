@@ -14,11 +14,20 @@ import numpy as np
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
-from .batched import ChannelGroup, _chunk_size, _group, _stage_masses, analyze_chunk, mass_matrices
+from .batched import (
+    Channel,
+    ChannelGroup,
+    _chunk_size,
+    _group,
+    _stage_masses,
+    analyze_chunk,
+    channel_shapes,
+    mass_matrices,
+)
 from .results import SweepResult
 from .roles import grid_points, mass_only_parameters, operating_only_parameters
 
-__all__ = ["sweep"]
+__all__ = ["sweep", "channel_label"]
 
 
 def _progress(total: int, enabled: bool | None):
@@ -36,10 +45,15 @@ def _chunk_task(K, M, Q, c, shapes):
     return analyze_chunk(K, M, Q, c, shapes)
 
 
+def channel_label(names: Channel) -> str:
+    """``"Fx"`` or ``"Fx,Fy"``: the name of a channel or of a square set."""
+    return names if isinstance(names, str) else ",".join(names)
+
+
 def sweep(
     mech: Mechanism,
-    input: str,
-    output: str,
+    input: Channel,
+    output: Channel,
     grid: Mapping[str, Iterable[float]] | None = None,
     samples: Mapping[str, np.ndarray] | None = None,
     shapes: bool = False,
@@ -55,6 +69,11 @@ def sweep(
     ----------
     mech
         The mechanism (its file's parameters are the defaults).
+    input, output
+        One input and one output name, or equal-length sequences of names for
+        the transmission zeros of a square channel set
+        (:func:`flexnet.transmission.transmission_zeros`); the result's
+        ``input`` and ``output`` are then comma-joined.
     grid
         Parameter name → values; the result has one axis per parameter.
     samples
@@ -140,13 +159,24 @@ def sweep(
             bar.close()
     shape = tuple(len(v) for v in axes.values())
     data = {k: v.reshape(shape + v.shape[1:]) for k, v in data.items()}
+    inputs, outputs = channel_label(input), channel_label(output)
     result = SweepResult(
-        mech.name, input, output, axes, data, points if samples is not None else {}, time.perf_counter() - t0
+        mech.name,
+        inputs,
+        outputs,
+        axes,
+        data,
+        points if samples is not None else {},
+        time.perf_counter() - t0,
     )
     if np.any(data["zero_channel"]):
+        why = (
+            "is identically zero (no mode both excited and observed)"
+            if isinstance(input, str)
+            else "has a transfer matrix singular at every frequency"
+        )
         result.notes.append(
-            f"{_points(data['zero_channel'])} where {input} → {output} is identically zero "
-            "(no mode both excited and observed): no zeros there"
+            f"{_points(data['zero_channel'])} where {inputs} → {outputs} {why}: no zeros there"
         )
     if np.any(data["indeterminate"]):
         result.notes.append(
@@ -190,15 +220,15 @@ class _Batch:
             K, Q, c = group.K, group.Q, group.c
         else:
 
-            def per_point(attr):
+            def per_point(values):
                 return np.concatenate(
-                    [
-                        np.broadcast_to(getattr(g, attr), (i.size, *getattr(g, attr).shape))
-                        for i, g, _ in self.parts
-                    ]
+                    [np.broadcast_to(v, (i.size, *v.shape)) for v, (i, _, _) in zip(values, self.parts)]
                 )
 
-            K, Q, c = per_point("K"), per_point("Q"), per_point("c")
+            n = M.shape[-1]
+            channels = [channel_shapes(g.Q, g.c, n) for _, g, _ in self.parts]
+            K = per_point([g.K for _, g, _ in self.parts])
+            Q, c = per_point([q for q, _ in channels]), per_point([r for _, r in channels])
         handle = runner.submit(K, M, Q, c, shapes)
         if bar is not None and runner.local:
             bar.update(idx.size)

@@ -1,0 +1,122 @@
+"""Control commands and the MIMO forms of ``zeros``, ``bode`` and ``sweep``:
+square channel sets given as comma-separated names (``--input Fx,Fy
+--output Xms,Yms``), and ``limits`` (the bandwidth right-half-plane zeros
+allow)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import analysis
+from ..cli import UsageError, emit, load_from_args, note
+
+
+def channel_names(text: str, flag: str) -> list[str]:
+    """``"Fx,Fy"`` → ``["Fx", "Fy"]`` (names stripped, none empty or repeated)."""
+    names = [part.strip() for part in text.split(",")]
+    if not all(names):
+        raise UsageError(f"{flag} expects NAME or NAME,NAME,..., got `{text}`")
+    if len(set(names)) != len(names):
+        raise UsageError(f"{flag} lists a name twice: `{text}`")
+    return names
+
+
+def channel_set(args) -> tuple[str | list[str], str | list[str]]:
+    """The channel of ``--input``/``--output``: two names, or two equal-length lists."""
+    inputs, outputs = channel_names(args.input, "--input"), channel_names(args.output, "--output")
+    if len(inputs) == len(outputs) == 1:
+        return inputs[0], outputs[0]
+    if len(inputs) != len(outputs):
+        raise UsageError(
+            f"--input and --output must name as many channels (a square set), got {len(inputs)} inputs "
+            f"({args.input}) and {len(outputs)} outputs ({args.output})"
+        )
+    return inputs, outputs
+
+
+def is_set(args) -> bool:
+    """Whether ``--input``/``--output`` name a MIMO set."""
+    return not isinstance(channel_set(args)[0], str)
+
+
+def _complex_list(values) -> list[dict[str, float]]:
+    return [{"re": float(v.real), "im": float(v.imag)} for v in values]
+
+
+# ------------------------------------------------------------- MIMO zeros
+def mimo_zeros_record(z) -> dict:
+    """The JSON of ``flexnet zeros`` for a square set (the SISO keys ``zeros``,
+    ``zeros_hz`` and ``classes`` mean the same)."""
+    return {
+        "inputs": z.inputs,
+        "outputs": z.outputs,
+        "zeros": _complex_list(z.zeros),
+        "zeros_hz": _complex_list(z.zeros_hz),
+        "classes": {k: z.classes[k] for k in (*analysis.ZERO_CLASSES, "indeterminate")},
+        "cancellations": z.cancellations,
+        "rhp_zeros": z.rhp_zeros,
+        "poles_hz": z.frequencies_hz,
+        "units": {"zeros": "rad/s", "zeros_hz": "Hz", "poles_hz": "Hz"},
+    }
+
+
+def mimo_zeros_text(name: str, z) -> str:
+    lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
+    labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
+    lines.append("  s/2pi [Hz]                        class")
+    for u, label in zip(z.u, z.labels):
+        root = np.sqrt(complex(u)) / (2 * np.pi)
+        lines.append(f"  ±({root.real:+.4f} {root.imag:+.4f}j)            {labels[label]}")
+    counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
+    lines.append(f"classes (zeros): {counts or 'none'}")
+    for c in z.cancellations:
+        lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
+    lines.append(f"right-half-plane transmission zeros: {z.rhp_zeros}")
+    return "\n".join(lines)
+
+
+def run_mimo_zeros(args) -> None:
+    from ..transmission import transmission_zeros
+
+    inputs, outputs = channel_set(args)
+    model = load_from_args(args).linearize()
+    for w in model.operating_point.warnings:
+        note(args, f"warning: {w}")
+    z = transmission_zeros(model, inputs, outputs)
+    emit(args, mimo_zeros_record(z), lambda: mimo_zeros_text(model.name, z))
+
+
+def run_mimo_bode(args) -> None:
+    from ..control_figures import bode_matrix_figure
+    from ..figures import pole_zero_figure, save
+    from ..transmission import frequency_response_matrix, transmission_zeros
+
+    inputs, outputs = channel_set(args)
+    mech = load_from_args(args)
+    model = mech.linearize()
+    fr = frequency_response_matrix(model, inputs, outputs)
+    keep = (fr.f_hz >= (args.fmin or fr.f_hz[0])) & (fr.f_hz <= (args.fmax or fr.f_hz[-1]))
+    fr = type(fr)(fr.f_hz[keep], fr.response[keep], fr.inputs, fr.outputs)
+    title = f"{mech.name}: {','.join(inputs)} → {','.join(outputs)}"
+    save(bode_matrix_figure(fr, title=title), args.out)
+    z = transmission_zeros(model, inputs, outputs)
+    if args.pzmap:
+        poles = 1j * analysis.modes(model).frequencies_hz
+        save(pole_zero_figure(np.concatenate([poles, -poles]), z.zeros_hz, title=title), args.pzmap)
+    data = {
+        "plot": args.out,
+        "pzmap": args.pzmap,
+        "inputs": inputs,
+        "outputs": outputs,
+        "f_hz": fr.f_hz,
+        "magnitude_m_per_n": np.abs(fr.response),
+        "phase_deg": np.degrees(np.unwrap(np.angle(fr.response), axis=0)),
+        "singular_values_m_per_n": fr.singular_values,
+        "rhp_zeros": z.rhp_zeros,
+        "units": {
+            "magnitude_m_per_n": "m/N, [frequency][output][input]",
+            "phase_deg": "deg, [frequency][output][input]",
+            "singular_values_m_per_n": "m/N, [frequency][k], descending",
+        },
+    }
+    emit(args, data, lambda: f"wrote {args.out}" + (f" and {args.pzmap}" if args.pzmap else ""))
