@@ -190,14 +190,15 @@ def _orthogonal_complement(v: np.ndarray) -> np.ndarray:
 
 
 def pencil_zeros(A: np.ndarray, E: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Finite zeros z of the SISO pencil [[A - zE, b], [cᵀ, 0]].
+    """Finite zeros z of the pencil [[A - zE, b], [cᵀ, 0]] (SISO, or square MIMO).
 
     Parameters
     ----------
     A, E
         n × n matrices.
     b, c
-        Input column and output row (length n, nonzero).
+        Input column and output row (length n, nonzero); or, for p channels,
+        b n × p and c p × n of full rank.
 
     Returns
     -------
@@ -206,7 +207,8 @@ def pencil_zeros(A: np.ndarray, E: np.ndarray, b: np.ndarray, c: np.ndarray) -> 
     """
     if not np.any(b) or not np.any(c):
         raise ModelError("the channel is empty: the input or output does not move any independent coordinate")
-    Nb, Nc = _orthogonal_complement(b), _orthogonal_complement(c)
+    n = A.shape[0]
+    Nb, Nc = orthogonal_complement(np.reshape(b, (n, -1))), orthogonal_complement(np.reshape(c, (-1, n)).T)
     Ar, Er = Nb.T @ A @ Nc, Nb.T @ E @ Nc
     if Ar.size == 0:
         return np.zeros(0, complex)

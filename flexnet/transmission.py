@@ -30,11 +30,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import linalg
 
 from .analysis import (
     CANCELLATION_TOLERANCE,
-    INFINITE_TOLERANCE,
     REGULAR_COSINE,
     ZERO_RESIDUE,
     Modes,
@@ -44,6 +42,7 @@ from .analysis import (
     classify_u,
     modes,
     orthogonal_complement,
+    pencil_zeros,
 )
 from .errors import ModelError
 from .linear import LinearModel
@@ -234,25 +233,12 @@ def transmission_zeros(
             f"the transfer matrix of {label} is singular at every frequency (normal rank below {p}): "
             "the zero pencil is singular and transmission zeros are not defined"
         )
-    u = _deflated_zeros(w2, B, Cm)
+    u = pencil_zeros(np.diag(w2), -np.eye(w2.size), B, Cm) if w2.size > p else np.zeros(0, complex)
     scale = float((m.omega**2).max(initial=1.0))
     classes, labels = classify_u(u, scale)
     return TransmissionZeros(
         list(inputs), list(outputs), u, _s_from_u(u), classes, labels, cancelled, m.frequencies_hz
     )
-
-
-def _deflated_zeros(w2: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """Finite zeros u of the modal pencil [[Ω² + uI, B], [C, 0]], deflated and solved by QZ."""
-    Nb, Nc = orthogonal_complement(B), orthogonal_complement(C.T)
-    Ar, Er = Nb.T @ (w2[:, None] * Nc), -(Nb.T @ Nc)
-    if Ar.size == 0:
-        return np.zeros(0, complex)
-    alpha, beta = linalg.eigvals(Ar, Er, homogeneous_eigvals=True)
-    ratio = np.linalg.norm(Er, 2) / max(np.linalg.norm(Ar, 2), np.finfo(float).tiny)
-    finite = np.abs(beta) > INFINITE_TOLERANCE * ratio * np.abs(alpha)
-    z = alpha[finite] / beta[finite]
-    return z[np.lexsort((z.imag, z.real))]
 
 
 def mimo_zeros_batch(w2: np.ndarray, CP: np.ndarray, PQ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
