@@ -13,6 +13,7 @@ from .elimination import Elimination, select_independent, velocity_map
 from .errors import Problem, SchemaError
 from .graph import MechanismData, build, operating_values
 from .kinematics import SPARSE_FROM, Assembly
+from .library import resolve
 from .linear import LinearModel
 from .schema import MechanismSpec, validate, validate_ignoring_unknown_keys
 from .source import parse_yaml, read_yaml
@@ -187,7 +188,7 @@ def load(path: str | Path, **parameters: Any) -> Mechanism:
     flexnet.ModelError
         For a valid file describing a mechanism that cannot be analysed.
     """
-    data, lines = read_yaml(path)
+    data, lines = read_yaml(resolve(path))
     spec = validate(data, lines, str(path))
     return _from_spec(spec, parameters, lines, str(path))
 
@@ -206,7 +207,7 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
     """
     name = str(path)
     try:
-        data, lines = read_yaml(path)
+        data, lines = read_yaml(resolve(path))
     except SchemaError as exc:
         return None, list(exc.problems)
     try:

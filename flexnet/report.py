@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 
 from . import analysis
+from .library import resolve
 from .mechanism import Mechanism, load
 
-__all__ = ["Section", "Report", "find_mechanism"]
+__all__ = ["Section", "Report"]
 
 
 @dataclass
@@ -114,17 +115,6 @@ def _degrees(value: float) -> str:
     """A phase in degrees to 0.1°, without a negative zero."""
     text = f"{value:.1f}"
     return "0.0" if text == "-0.0" else text
-
-
-def find_mechanism(name: str) -> Path:
-    """Path of a shipped mechanism file: ./mechanisms/NAME.yaml, else beside the package."""
-    for base in (Path.cwd() / "mechanisms", Path(__file__).resolve().parent.parent / "mechanisms"):
-        candidate = base / f"{name}.yaml"
-        if candidate.is_file():
-            return candidate
-    from .errors import ModelError
-
-    raise ModelError(f"cannot find mechanisms/{name}.yaml (run from the project folder)")
 
 
 # ------------------------------------------------------------- sections
@@ -447,7 +437,7 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Repor
     from . import paper
 
     step = progress or (lambda message: None)
-    sr4dof, xy = find_mechanism("sr4dof"), find_mechanism("xy_stage")
+    sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")  # the shipped files, wherever flexnet is installed
     report = Report(
         "flexnet — reproduction of Cui, Okwudire & Awtar (2017)",
         "Every number and figure below was computed by flexnet from <code>mechanisms/sr4dof.yaml</code> and "

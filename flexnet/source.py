@@ -3,6 +3,8 @@ construction or aliases, and a map from field paths to line numbers."""
 
 from __future__ import annotations
 
+from importlib.resources.abc import Traversable
+from os import PathLike
 from pathlib import Path
 from typing import Any
 
@@ -16,8 +18,14 @@ __all__ = ["MAX_FILE_BYTES", "MAX_DEPTH", "read_yaml", "parse_yaml", "line_of"]
 MAX_FILE_BYTES = 10 * 1024 * 1024
 
 
-def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
+def read_yaml(path: str | PathLike[str] | Traversable) -> tuple[dict[str, Any], dict[str, int]]:
     """Read a mechanism file.
+
+    Parameters
+    ----------
+    path
+        A file path, or a packaged resource (a shipped mechanism, see
+        :func:`flexnet.library.resolve`).
 
     Returns
     -------
@@ -31,21 +39,10 @@ def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
         uses anchors/aliases, nests deeper than :data:`MAX_DEPTH`, repeats a
         key within a mapping, or is not a mapping at the top.
     """
-    path = Path(path)
+    if isinstance(path, (str, PathLike)):
+        path = Path(path)
     name = str(path)
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise SchemaError([Problem("", f"cannot read the file ({exc.strerror})")], file=name) from None
-    if size > MAX_FILE_BYTES:
-        raise SchemaError(
-            [Problem("", f"the file is {size / 1e6:.1f} MB; mechanism files are limited to 10 MB")],
-            file=name,
-        )
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise SchemaError([Problem("", f"cannot read the file ({exc.strerror})")], file=name) from None
+    raw = _read_bytes(path, name)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -54,6 +51,26 @@ def read_yaml(path: str | Path) -> tuple[dict[str, Any], dict[str, int]]:
             file=name,
         ) from None
     return parse_yaml(text, file=name)
+
+
+def _too_large(size: int, name: str) -> SchemaError:
+    return SchemaError(
+        [Problem("", f"the file is {size / 1e6:.1f} MB; mechanism files are limited to 10 MB")], file=name
+    )
+
+
+def _read_bytes(path: Path | Traversable, name: str) -> bytes:
+    """The file's bytes, refusing files over :data:`MAX_FILE_BYTES` before reading them where the
+    size is known (a resource inside an archive is read, then measured)."""
+    try:
+        if isinstance(path, Path) and path.stat().st_size > MAX_FILE_BYTES:
+            raise _too_large(path.stat().st_size, name)
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise SchemaError([Problem("", f"cannot read the file ({exc.strerror})")], file=name) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise _too_large(len(raw), name)
+    return raw
 
 
 def parse_yaml(text: str, file: str | None = None) -> tuple[dict[str, Any], dict[str, int]]:

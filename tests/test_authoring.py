@@ -155,7 +155,7 @@ def test_each_starter_loads_and_analyses_with_its_dof(run_cli, tmp_path, kind):
     assert code == 0, err
     assert out.read_text().startswith("# yaml-language-server: $schema=")
     mech = flexnet.load(out)
-    assert mech.dof == STARTERS[kind][1]
+    assert mech.dof == STARTERS[kind]
     code, text, err = run_cli("modes", out, "--json")
     assert code == 0, err
     freqs = json.loads(text)["frequencies_hz"]
