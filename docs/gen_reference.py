@@ -254,6 +254,7 @@ def yaml_reference(schema: dict[str, Any]) -> str:
 _MODULE_ORDER = [
     "flexnet",
     "flexnet.mechanism",
+    "flexnet.library",
     "flexnet.linear",
     "flexnet.analysis",
     "flexnet.sweep",

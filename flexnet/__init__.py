@@ -6,11 +6,21 @@ analyse modes, zeros and complex non-minimum-phase (CNMP) behaviour.
 >>> import flexnet
 >>> mech = flexnet.load("mechanisms/sr4dof.yaml", Y1o=0.05, dm23=0.05)
 >>> model = mech.linearize()
+
+``import flexnet`` is cheap: the numerical modules load on first use of
+:func:`load`, :func:`loads`, :class:`Mechanism` or :class:`LinearModel`.
 """
 
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
 from .errors import ConvergenceError, FlexnetError, ModelError, Problem, SchemaError
-from .linear import LinearModel
-from .mechanism import Mechanism, load, loads
+
+if TYPE_CHECKING:
+    from .linear import LinearModel
+    from .mechanism import Mechanism, load, loads
 
 __version__ = "0.1.0"
 
@@ -26,3 +36,18 @@ __all__ = [
     "Problem",
     "__version__",
 ]
+
+#: Public name → the module that defines it, imported on first access.
+_LAZY = {"load": "mechanism", "loads": "mechanism", "Mechanism": "mechanism", "LinearModel": "linear"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'flexnet' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

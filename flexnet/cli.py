@@ -7,18 +7,14 @@ status 2 and one message naming the file and the field.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import numpy as np
-
 from . import __version__
 from .errors import FlexnetError
 
-__all__ = ["main", "command", "load_from_args", "emit"]
+__all__ = ["main", "command", "build_parser", "load_from_args", "emit", "note", "UsageError"]
 
 _COMMANDS: dict[
     str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int | None], str]
@@ -87,29 +83,13 @@ def load_from_args(args: argparse.Namespace, **extra: Any):
     return load(args.file, **{**parse_assignments(getattr(args, "set", [])), **extra})
 
 
-def to_jsonable(value: Any) -> Any:
-    """numpy arrays, complex numbers and non-finite floats → JSON values."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (complex, np.complexfloating)):
-        return {"re": to_jsonable(value.real), "im": to_jsonable(value.imag)}
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def emit(args: argparse.Namespace, data: dict[str, Any], text: Callable[[], str]) -> None:
     """Print ``data`` as JSON with --json, else the human text."""
     if getattr(args, "json", False):
+        import json
+
+        from .jsonable import to_jsonable
+
         json.dump(to_jsonable(data), sys.stdout, indent=2)
         sys.stdout.write("\n")
     elif not getattr(args, "quiet", False):
@@ -120,16 +100,6 @@ def note(args: argparse.Namespace, message: str) -> None:
     """A remark on stderr (silenced by --quiet)."""
     if not getattr(args, "quiet", False):
         print(f"flexnet: {message}", file=sys.stderr)
-
-
-def matrix_text(name: str, matrix: np.ndarray, labels: Sequence[str], unit: str) -> str:
-    """A labelled matrix as aligned text."""
-    width = max(12, *(len(label) + 1 for label in labels))
-    head = f"{name} [{unit}]\n" + " " * width + "".join(f"{label:>{width}}" for label in labels)
-    rows = [
-        f"{label:<{width}}" + "".join(f"{v:>{width}.6g}" for v in row) for label, row in zip(labels, matrix)
-    ]
-    return "\n".join([head, *rows])
 
 
 #: Order of the commands in ``flexnet --help``: the main job, structure, dynamics, studies, checks.
@@ -154,8 +124,17 @@ _ORDER = [
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``flexnet`` parser.
+
+    Every subcommand is listed; only those named in ``argv`` get their
+    arguments (configuring one may import what it needs, e.g. the FE module
+    for its defaults), so ``flexnet --help`` and one command start fast.
+    Without ``argv`` every subcommand is configured.
+    """
     from . import commands  # noqa: F401  (registers the subcommands)
+
+    wanted = None if argv is None else set(argv)
 
     parser = argparse.ArgumentParser(
         prog="flexnet",
@@ -169,13 +148,15 @@ def build_parser() -> argparse.ArgumentParser:
     for name in sorted(_COMMANDS, key=lambda n: (_ORDER.index(n) if n in _ORDER else len(_ORDER), n)):
         configure, _, help_text = _COMMANDS[name]
         p = sub.add_parser(name, help=help_text, description=help_text)
-        p.set_defaults(_run=configure(p))
+        if wanted is None or name in wanted:
+            p.set_defaults(_run=configure(p))
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flexnet`` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):
         parser.print_help()

@@ -9,19 +9,21 @@ physics beyond evaluating the analysis functions it is given.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .analysis import FrequencyResponse  # noqa: E402
+if TYPE_CHECKING:
+    from .analysis import FrequencyResponse
 
 __all__ = [
+    "new_figure",
     "bode_figure",
     "pole_zero_figure",
     "cnmp_map_figure",
+    "cnmp_line_figure",
     "veering_figure",
     "tolerance_figure",
     "parameter_label",
@@ -29,10 +31,17 @@ __all__ = [
 ]
 
 
-def save(fig, path, dpi: int = 150) -> None:
-    """Write ``fig`` to ``path`` (PNG) and close it."""
+def new_figure(figsize: tuple[float, float]) -> Figure:
+    """A figure on its own non-interactive (Agg) canvas: no pyplot state, and
+    the global matplotlib backend is left as the user set it."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig: Figure, path, dpi: int = 150) -> None:
+    """Write ``fig`` to ``path`` (a file name or a binary file; PNG unless the name says otherwise)."""
     fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
 
 
 def bode_figure(
@@ -53,7 +62,8 @@ def bode_figure(
         Existing (magnitude, phase) axes to draw into.
     """
     if axes is None:
-        fig, (ax_mag, ax_phase) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+        fig = new_figure((7, 6))
+        ax_mag, ax_phase = fig.subplots(2, 1, sharex=True)
     else:
         ax_mag, ax_phase = axes
         fig = ax_mag.figure
@@ -79,7 +89,8 @@ def bode_figure(
 
 def pole_zero_figure(poles_hz: np.ndarray, zeros_hz: np.ndarray, labels: Sequence[str] = (), title: str = ""):
     """Pole–zero map in s/2π [Hz]: poles ×, zeros ○, right-half-plane zeros filled red."""
-    fig, ax = plt.subplots(figsize=(6, 5))
+    fig = new_figure((6, 5))
+    ax = fig.subplots()
     ax.plot(poles_hz.real, poles_hz.imag, "x", color="k", ms=8, label="poles")
     zeros_hz = np.asarray(zeros_hz)
     lhp = zeros_hz.real <= 0
@@ -105,30 +116,68 @@ def pole_zero_figure(poles_hz: np.ndarray, zeros_hz: np.ndarray, labels: Sequenc
 
 
 # ------------------------------------------------------------- studies
-#: Display label and scale of parameters that are fractions (shown in %).
+#: Axis label and display scale of the parameters of the shipped mechanisms
+#: whose meaning is known: operating points as a fraction of the beam length L
+#: and mass asymmetries, both shown in %.
 PARAMETER_LABELS = {
     "Y1o": ("operating point Y1o [% of L]", 100.0),
     "Ymso": ("operating point Ymso [% of L]", 100.0),
+    "Yo": ("operating point Yo [% of L]", 100.0),
     "dm23": ("mass asymmetry Δm23 = m2/m3 − 1 [%]", 100.0),
 }
 
 
 def parameter_label(name: str) -> tuple[str, float]:
-    """(axis label, display scale) of a parameter: fractions in %, others as given."""
+    """(axis label with its unit, display scale) of a parameter.
+
+    Known fractions are shown in %; ``dm…`` parameters are relative mass
+    deviations [%]; any other parameter is shown as stored, in SI units.
+
+    >>> parameter_label("dm23")
+    ('mass asymmetry Δm23 = m2/m3 − 1 [%]', 100.0)
+    >>> parameter_label("k")
+    ('k [SI units]', 1.0)
+    """
     if name in PARAMETER_LABELS:
         return PARAMETER_LABELS[name]
     if name.startswith("dm"):
         return (f"mass deviation {name} [%]", 100.0)
-    return (f"{name} [file units]", 1.0)
+    return (f"{name} [SI units]", 1.0)
+
+
+def _map_title(study, title: str) -> str:
+    return title or f"{study.result.mechanism}: CNMP region of {study.result.input} → {study.result.output}"
+
+
+def _colour_discriminant(fig, ax, x, y, D, smooth: bool) -> None:
+    """log₁₀ D where D > 0 (nothing to colour when D ≤ 0 everywhere), and the D = 0 contour."""
+    positive = np.where(D > 0, D, np.nan)
+    if not np.any(D > 0):
+        return
+    floor = float(np.nanpercentile(positive, 1))
+    top = max(float(np.nanmax(positive)), 10 * floor)
+    shown = np.log10(np.clip(positive, floor, None))
+    if smooth:
+        levels = np.linspace(np.log10(floor), np.log10(top), 15)
+        cs = ax.contourf(x, y, shown, levels=levels, cmap="viridis", extend="min")
+    else:
+        cs = ax.pcolormesh(
+            x, y, shown, shading="nearest", cmap="viridis", vmin=np.log10(floor), vmax=np.log10(top)
+        )
+    fig.colorbar(cs, ax=ax, label="log₁₀ D (scaled D of eq. 8, D > 0)")
+    if smooth and np.any(D < 0):
+        ax.contour(x, y, D, levels=[0.0], colors="white", linewidths=1.0)
 
 
 def cnmp_map_figure(study, title: str = ""):
     """Fig. 6-style map: D (eq. 8) over two parameters, the CNMP region black.
 
     ``study`` is a :class:`flexnet.studies.CnmpMap` over two axes (first axis
-    on x).  D > 0 is coloured by log₁₀ D (scaled D); D < 0 — one CNMP quartet —
-    is black; the D = 0 contour is drawn.  Without D (not 4 DOF) the number of
-    CNMP zeros is shown.
+    on x).  D > 0 is coloured by log₁₀ D (scaled D); points with CNMP zeros
+    (D < 0 for 4 DOF) are black; the D = 0 contour is drawn.  Without D (not
+    4 DOF) the number of CNMP zeros is shown.  Grids with fewer than three
+    values on an axis (2 × 2, 1 × N) are drawn as cells instead of contours;
+    a map without CNMP points says so in its legend.
     """
     from matplotlib.patches import Patch
 
@@ -137,28 +186,51 @@ def cnmp_map_figure(study, title: str = ""):
         raise ValueError("a CNMP map figure needs a two-parameter grid")
     (xl, xs), (yl, ys) = parameter_label(names[0]), parameter_label(names[1])
     x, y = study.axes[names[0]] * xs, study.axes[names[1]] * ys
-    fig, ax = plt.subplots(figsize=(7, 5.2))
-    region = study.region.astype(float).T
+    smooth = min(x.size, y.size) >= 3
+    fig = new_figure((7, 5.2))
+    ax = fig.subplots()
+    region = study.region.T
     if study.discriminant is not None:
-        D = study.discriminant.T
-        positive = np.where(D > 0, D, np.nan)
-        floor = np.nanpercentile(positive, 1) if np.any(D > 0) else 1e-12
-        levels = np.linspace(np.log10(floor), np.log10(np.nanmax(positive)), 15)
-        cs = ax.contourf(
-            x, y, np.log10(np.clip(positive, floor, None)), levels=levels, cmap="viridis", extend="min"
-        )
-        fig.colorbar(cs, ax=ax, label="log₁₀ D (scaled D of eq. 8, D > 0)")
-        ax.contour(x, y, D, levels=[0.0], colors="white", linewidths=1.0)
+        _colour_discriminant(fig, ax, x, y, study.discriminant.T, smooth)
     else:
-        cs = ax.contourf(x, y, study.cnmp.T, cmap="Greys")
+        cs = ax.pcolormesh(x, y, study.cnmp.T, shading="nearest", cmap="Greys")
         fig.colorbar(cs, ax=ax, label="number of CNMP zeros")
-    ax.contourf(x, y, region, levels=[0.5, 1.5], colors="black")
-    ax.legend(handles=[Patch(color="black", label="CNMP zeros (D < 0)")], loc="upper left", fontsize="small")
+    if region.any():
+        black = np.where(region, 1.0, np.nan)
+        ax.pcolormesh(x, y, black, shading="nearest", cmap="Greys", vmin=0, vmax=1)
+        label = "CNMP zeros (D < 0)" if study.discriminant is not None else "CNMP zeros"
+    else:
+        label = "no CNMP zeros on this grid"
+    ax.legend(handles=[Patch(color="black", label=label)], loc="upper left", fontsize="small")
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
-    ax.set_title(
-        title or f"{study.result.mechanism}: CNMP region of {study.result.input} → {study.result.output}"
+    ax.set_title(_map_title(study, title))
+    return fig
+
+
+def cnmp_line_figure(study, title: str = ""):
+    """D (eq. 8) — or the number of CNMP zeros without D — along a one-parameter
+    grid, with the points that have CNMP zeros shaded."""
+    ((name, values),) = study.axes.items()
+    label, scale = parameter_label(name)
+    fig = new_figure((7, 4))
+    ax = fig.subplots()
+    x = values * scale
+    if study.discriminant is not None:
+        ax.plot(x, study.discriminant, "-o", ms=2, label="scaled D (eq. 8)")
+        ax.set_yscale("symlog", linthresh=1e-6)
+        ax.set_ylabel("D [-, symmetric log]")
+    else:
+        ax.step(x, study.cnmp, where="mid", label="CNMP zeros")
+        ax.set_ylabel("number of CNMP zeros")
+    shade = "CNMP zeros" if study.region.any() else "no CNMP zeros on this grid"
+    ax.fill_between(
+        x, 0, 1, where=study.region, color="black", alpha=0.3, transform=ax.get_xaxis_transform(), label=shade
     )
+    ax.set_xlabel(label)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title(_map_title(study, title))
     return fig
 
 
@@ -171,7 +243,8 @@ def veering_figure(study, title: str = ""):
     """
     label, scale = parameter_label(study.parameter)
     p = study.values * scale
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 9), gridspec_kw={"height_ratios": [1.3, 1, 1]})
+    fig = new_figure((7, 9))
+    axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.3, 1, 1]})
     colors = ["tab:blue", "tab:red"]
     for k, mode in enumerate(study.modes):
         axes[0].plot(
@@ -214,7 +287,8 @@ def tolerance_figure(studies, title: str = ""):
 
     ``studies`` is a sequence of ``(label, Tolerance)`` pairs drawn together.
     """
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = new_figure((7, 4.5))
+    ax = fig.subplots()
     for label, t in studies:
         xl, xs = parameter_label(t.operating_param)
         x = t.operating_values * xs

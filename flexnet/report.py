@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import analysis
+from .jsonable import to_jsonable
 from .library import resolve
 from .mechanism import Mechanism, load
 
@@ -51,8 +52,6 @@ class Report:
         page = out / "report.html"
         page.write_text(self.html(), encoding="utf-8")
         results = out / "results.json"
-        from .cli import to_jsonable
-
         results.write_text(
             json.dumps(to_jsonable({s.key: s.data for s in self.sections}), indent=1), encoding="utf-8"
         )
@@ -169,12 +168,11 @@ def bode_cases_section(
     title: str = "Fig. 5 — transfer functions",
 ) -> Section:
     """Transfer functions for a family of operating points, one panel per value of ``fixed``."""
-    import matplotlib.pyplot as plt
-
-    from .figures import bode_figure
+    from .figures import bode_figure, new_figure
 
     ((param, values),) = cases.items()
-    fig, axes = plt.subplots(2, len(panels), sharex=True, figsize=(6 * len(panels), 6), squeeze=False)
+    fig = new_figure((6 * len(panels), 6))
+    axes = fig.subplots(2, len(panels), sharex=True, squeeze=False)
     rows, data = [], []
     for col, level in enumerate(panels):
         curves = []
@@ -265,13 +263,13 @@ def table1_section(path: Path) -> Section:
 
 def mode_shapes_section(path: Path, modes_shown=(2, 3, 4)) -> Section:
     """Fig. 4: mode shapes drawn on the mechanism."""
-    import matplotlib.pyplot as plt
-
+    from .figures import new_figure
     from .plots import draw_mechanism
 
     mech = load(path)
     model = mech.linearize()
-    fig, axes = plt.subplots(1, len(modes_shown), figsize=(5.5 * len(modes_shown), 5))
+    fig = new_figure((5.5 * len(modes_shown), 5))
+    axes = fig.subplots(1, len(modes_shown))
     for ax, mode in zip(np.atleast_1d(axes), modes_shown):
         draw_mechanism(mech, mode=mode, model=model, ax=ax)
     f = analysis.modes(model).frequencies_hz

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
 
-from .. import analysis
 from ..cli import add_common, command, emit, load_from_args, note
+
+if TYPE_CHECKING:
+    from .. import analysis
 
 
 def _complex_list(values) -> list[dict[str, float]]:
@@ -31,6 +33,8 @@ def _modes(parser):
     add_common(parser)
 
     def run(args):
+        from .. import analysis
+
         model = load_from_args(args).linearize()
         _warn_operating_point(args, model)
         m = analysis.modes(model)
@@ -58,20 +62,55 @@ def add_channel(parser) -> None:
     parser.add_argument("--output", required=True, metavar="OUT", help="output (displacement) name")
 
 
-def zeros_record(model, z: analysis.ChannelZeros, measured: float | None = None) -> dict:
+def damped_rhp_zeros(model, z: analysis.ChannelZeros) -> dict:
+    """Right-half-plane zeros of the damped channel (modal damping from the
+    file) within the lumped band, against the undamped model's.
+
+    The lumped band reaches 1.5 times the highest natural frequency of the
+    model (beyond it the lumped model does not apply).  ``lost`` is the
+    number of undamped right-half-plane zeros the damping moves into the
+    left half-plane: the predicted phase drop does not appear in the
+    damped response then.
+    """
+    import numpy as np
+
+    from .. import analysis
+
+    band_hz = 1.5 * float(np.max(z.frequencies_hz, initial=0.0))
+    damped_hz = analysis.damped_zeros(model, z.input, z.output) / (2 * np.pi)
+    in_band = damped_hz[np.abs(damped_hz.imag) <= band_hz]
+    rhp = int(np.count_nonzero(in_band.real > 0))
+    undamped = z.classes["RNMP"] + z.classes["CNMP"]
+    return {
+        "ratio": model.damping.get("ratio"),
+        "model": model.damping.get("model", "modal"),
+        "band_hz": band_hz,
+        "zeros_hz": in_band,
+        "rhp": rhp,
+        "undamped_rhp": undamped,
+        "lost": max(undamped - rhp, 0),
+    }
+
+
+def zeros_record(
+    model, z: analysis.ChannelZeros, measured: float | None = None, damped: dict | None = None
+) -> dict:
     """The JSON contract of ``flexnet zeros``."""
+    from ..analysis import ZERO_CLASSES
+
     return {
         "input": z.input,
         "output": z.output,
         "zeros": _complex_list(z.zeros),
         "zeros_hz": _complex_list(z.zeros_hz),
-        "classes": {k: z.classes[k] for k in (*analysis.ZERO_CLASSES, "indeterminate")},
+        "classes": {k: z.classes[k] for k in (*ZERO_CLASSES, "indeterminate")},
         "cancellations": z.cancellations,  # zero_hz: the cancelling zero, {"re", "im"} in Hz
         "discriminant": z.discriminant,
         "discriminant_reliable": z.discriminant_reliable,
         "discriminant_sign": z.discriminant_sign,
         "phase_drop_deg": z.phase_drop_deg,
         "phase_drop_measured_deg": measured,
+        "damped": None if damped is None else {**damped, "zeros_hz": _complex_list(damped["zeros_hz"])},
         "poles_hz": z.frequencies_hz,
         "residues": z.residues,
         "units": {
@@ -80,29 +119,91 @@ def zeros_record(model, z: analysis.ChannelZeros, measured: float | None = None)
             "poles_hz": "Hz",
             "residues": "m/(N s^2)",
             "phase_drop_deg": "deg",
+            "damped": "zeros_hz and band_hz in Hz; rhp counts right-half-plane zeros in the band",
         },
     }
 
 
-def _zeros_text(model, z: analysis.ChannelZeros, measured: float) -> str:
-    lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped)"]
-    labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
-    lines.append("  s/2pi [Hz]                        class")
+def _zero_pairs(z: analysis.ChannelZeros) -> list[tuple[float, str, str, str]]:
+    """(frequency for ordering, zeros s/2π [Hz], class, where) per pair of zeros.
+
+    A complex u = s² (listed with its conjugate) gives a quartet ±a ± bj: the
+    pair with Re s < 0 is CMP, the pair with Re s > 0 is CNMP.
+    """
+    import cmath
+
+    pairs, quartets = [], []
     for u, label in zip(z.u, z.labels):
-        root = np.sqrt(complex(u)) / (2 * np.pi)
-        lines.append(f"  ±({root.real:+.4f} {root.imag:+.4f}j)            {labels[label]}")
+        root = cmath.sqrt(complex(u)) / (2 * cmath.pi)
+        a, b = abs(root.real), abs(root.imag)
+        if label == "quartet":
+            if any(abs(a - a0) + abs(b - b0) <= 1e-9 * abs(root) for a0, b0 in quartets):
+                continue  # the conjugate u of a quartet already listed
+            quartets.append((a, b))
+            pairs.append((b, f"{-a:+.4f} ± {b:.4f}j", "CMP", f"left half-plane, quartet ±{a:.4f} ± {b:.4f}j"))
+            pairs.append((b, f"{a:+.4f} ± {b:.4f}j", "CNMP", "right half-plane, same quartet"))
+        elif label == "MMP" and abs(root) == 0:
+            pairs.append((0.0, "0 (double)", "MMP", "at the origin"))
+        elif label == "MMP":
+            pairs.append((b, f"±{b:.4f}j", "MMP", "on the imaginary axis"))
+        elif label == "RMP/RNMP":
+            pairs.append((a, f"{-a:+.4f}", "RMP", "real, left half-plane"))
+            pairs.append((a, f"{a:+.4f}", "RNMP", "real, right half-plane"))
+        else:
+            pairs.append((b, f"±({root.real:+.4f} {root.imag:+.4f}j)", "indeterminate", "near-double root"))
+    return sorted(pairs, key=lambda p: p[0])
+
+
+def _zero_rows(z: analysis.ChannelZeros) -> list[str]:
+    """The zero table: zeros s/2π [Hz], class and where each pair lies, aligned."""
+    pairs = _zero_pairs(z)
+    if not pairs:
+        return ["  none"]
+    width = max(len("zeros s/2π [Hz]"), *(len(p[1]) for p in pairs))
+    head = f"  {'zeros s/2π [Hz]':<{width}}  {'class':<13}  where"
+    return [head] + [f"  {text:<{width}}  {cls:<13}  {where}" for _, text, cls, where in pairs]
+
+
+def _degrees(value: float) -> str:
+    """A phase [deg] to 0.1°, without a negative zero."""
+    text = f"{value:.1f}"
+    return "0.0" if text == "-0.0" else text
+
+
+def _discriminant_line(z: analysis.ChannelZeros) -> str:
+    if z.discriminant is not None:
+        sign = "−, one CNMP quartet" if z.discriminant < 0 else "+, no CNMP quartet"
+        reliable = "" if z.discriminant_reliable else " (within roundoff of 0: sign not reliable)"
+        return f"discriminant D (eq. 8, scaled) = {z.discriminant:.6g}: sign {sign}{reliable}"
+    sign = {1: "+ (an even number of CNMP quartets)", -1: "− (an odd number of CNMP quartets)"}
+    text = sign.get(z.discriminant_sign, "0 (a near-double root: not decided)")
+    return f"discriminant of the numerator N(u) (eq. 8 is for 4 DOF only): sign {text}"
+
+
+def _phase_lines(z: analysis.ChannelZeros, measured: float, damped: dict | None) -> list[str]:
+    lines = [
+        f"phase drop vs minimum phase: {_degrees(z.phase_drop_deg)} deg predicted from the undamped zeros, "
+        f"{_degrees(measured)} deg measured from the damped frequency response"
+    ]
+    if damped is not None and damped["lost"]:
+        zeta = f"ζ = {damped['ratio']:g}" if damped["model"] == "modal" else "the file's Rayleigh damping"
+        lines.append(
+            f"  note: with the file's damping ({zeta}) {damped['lost']} of the {damped['undamped_rhp']} "
+            f"right-half-plane zeros move to the left half-plane (below {damped['band_hz']:.4g} Hz): "
+            "the damped response does not show the predicted drop"
+        )
+    return lines
+
+
+def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict | None = None) -> str:
+    lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped model)"]
+    lines += _zero_rows(z)
     counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
-    lines.append(f"classes (zeros): {counts or 'none'}")
+    lines.append(f"classes (number of zeros): {counts or 'none'}")
     for c in z.cancellations:
         lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
-    if z.discriminant is not None:
-        sign = "< 0: one CNMP quartet" if z.discriminant < 0 else ">= 0: no CNMP quartet"
-        reliable = "" if z.discriminant_reliable else " (within roundoff of 0: sign not reliable)"
-        lines.append(f"discriminant D (eq. 8, scaled): {z.discriminant:.6g}  {sign}{reliable}")
-    lines.append(
-        f"phase drop vs minimum phase: {z.phase_drop_deg:.1f} deg predicted from the zeros, "
-        f"{measured:.1f} deg measured from the damped frequency response"
-    )
+    lines.append(_discriminant_line(z))
+    lines += _phase_lines(z, measured, damped)
     return "\n".join(lines)
 
 
@@ -112,11 +213,14 @@ def _zeros(parser):
     add_channel(parser)
 
     def run(args):
+        from .. import analysis
+
         model = load_from_args(args).linearize()
         _warn_operating_point(args, model)
         z = analysis.zeros(model, args.input, args.output)
         measured = analysis.measured_phase_drop(analysis.frequency_response(model, args.input, args.output))
-        emit(args, zeros_record(model, z, measured), lambda: _zeros_text(model, z, measured))
+        damped = damped_rhp_zeros(model, z)
+        emit(args, zeros_record(model, z, measured, damped), lambda: _zeros_text(model, z, measured, damped))
 
     return run
 
@@ -131,6 +235,9 @@ def _bode(parser):
     parser.add_argument("--fmax", type=float, help="highest frequency shown [Hz]")
 
     def run(args):
+        import numpy as np
+
+        from .. import analysis
         from ..figures import bode_figure, pole_zero_figure, save
 
         mech = load_from_args(args)

@@ -5,8 +5,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from ..cli import UsageError, add_common, command, emit, load_from_args, note, parse_assignments
 
 
@@ -46,6 +44,8 @@ def _reproduce(parser):
 
 
 def _grid(items):
+    import numpy as np
+
     grid = {}
     for name, value in parse_assignments(items, "--grid").items():
         parts = str(value).split(":")

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Sequence
 
-from ..cli import add_common, command, emit, load_from_args, matrix_text, note, parse_assignments
+from ..cli import add_common, command, emit, load_from_args, note, parse_assignments
 from ..errors import SchemaError
 
 
@@ -74,22 +75,74 @@ def _info(parser):
     return run
 
 
+#: Entries below this fraction of the largest one in the same matrix, vector
+#: or list are roundoff of a zero and print as 0.
+ROUNDOFF = 1e-12
+
+
+def without_roundoff(values, scale: float | None = None):
+    """``values`` as a float array with |v| <= ROUNDOFF · scale set to exactly 0
+    (``scale`` defaults to the largest |v|); no negative zeros."""
+    import numpy as np
+
+    values = np.asarray(values, dtype=float)
+    reference = float(np.max(np.abs(values), initial=0.0)) if scale is None else scale
+    return np.where(np.abs(values) <= ROUNDOFF * reference, 0.0, values) + 0.0
+
+
+def _number(value: float) -> str:
+    return "0" if value == 0 else f"{value:.6g}"
+
+
+def matrix_text(name: str, matrix, labels: Sequence[str], unit: str) -> str:
+    """A labelled matrix in aligned, fixed-width columns, roundoff shown as 0."""
+    cells = [[_number(v) for v in row] for row in without_roundoff(matrix)]
+    width = 2 + max(len(text) for text in [*labels, *(c for row in cells for c in row)])
+    head = " " * width + "".join(f"{label:>{width}}" for label in labels)
+    rows = [f"{label:<{width}}" + "".join(f"{c:>{width}}" for c in row) for label, row in zip(labels, cells)]
+    return "\n".join([f"{name} [{unit}]", head, *rows])
+
+
+def _vector_text(values) -> str:
+    return " ".join(_number(v) for v in without_roundoff(values))
+
+
+def _operating_point_lines(op) -> list[str]:
+    forces = [*op.holding_forces.values(), *op.axial_forces.values()]
+    force_scale = max((abs(f) for f in forces), default=0.0)
+    displacements = without_roundoff(list(op.displacements.values()))
+    deflections = without_roundoff(list(op.deflections.values()))
+    axial = without_roundoff(list(op.axial_forces.values()), force_scale)
+    lines = ["operating point (displacement [mm]):"]
+    lines += [f"  {c:<8} {v * 1e3:+.6f}" for c, v in zip(op.displacements, displacements)]
+    if op.holding_forces:
+        held = without_roundoff(list(op.holding_forces.values()), force_scale)
+        lines.append(
+            "holding forces [N]: " + ", ".join(f"{c} {_number(f)}" for c, f in zip(op.holding_forces, held))
+        )
+    lines.append("flexures (transverse deflection [mm], axial force [N]):")
+    lines += [
+        f"  {n:<8} {t * 1e3:+.6f}  {_number(f):>12}" for n, t, f in zip(op.deflections, deflections, axial)
+    ]
+    return lines
+
+
 def _matrices_text(mech, model) -> str:
     op = model.operating_point
     lines = [f"{mech.name}: {model.dof} DOF about the operating point"]
-    lines.append("operating point (displacement [mm]):")
-    lines += [f"  {c:<8} {v * 1e3:+.6f}" for c, v in op.displacements.items()]
-    if op.holding_forces:
-        lines.append("holding forces [N]: " + ", ".join(f"{c} {f:.6g}" for c, f in op.holding_forces.items()))
-    lines.append("flexures (transverse deflection [mm], axial force [N]):")
-    lines += [f"  {n:<8} {op.deflections[n] * 1e3:+.6f}  {op.axial_forces[n]:+.6g}" for n in op.deflections]
+    lines += _operating_point_lines(op)
     lines.extend(f"warning: {w}" for w in op.warnings)
+    lines.append(
+        f"(entries below {ROUNDOFF:g} of the largest in their matrix, vector or list are shown as 0)"
+    )
     lines.append(matrix_text("M", model.M, model.independent, "kg"))
     lines.append(matrix_text("K", model.K, model.independent, "N/m"))
     for name, q in model.inputs.items():
-        lines.append(f"input {name} (Q per N): " + " ".join(f"{v:.6g}" for v in q))
+        lines.append(
+            f"input {name} (generalized force per N over {', '.join(model.independent)}): {_vector_text(q)}"
+        )
     for name, c in model.outputs.items():
-        lines.append(f"output {name} (row, m per m): " + " ".join(f"{v:.6g}" for v in c))
+        lines.append(f"output {name} (m per unit of {', '.join(model.independent)}): {_vector_text(c)}")
     return "\n".join(lines)
 
 
@@ -176,4 +229,4 @@ def _schema(parser):
     return run
 
 
-__all__ = ["parse_assignments"]
+__all__ = ["ROUNDOFF", "matrix_text", "parse_assignments", "without_roundoff"]

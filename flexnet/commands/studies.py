@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from .. import studies
 from ..cli import UsageError, add_common, command, emit, load_from_args, note
-from ..sweep import sweep
 from .dynamics import add_channel
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .. import studies
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _DIST = re.compile(rf"^\s*(normal|uniform)\s*\(\s*({_NUMBER})\s*,\s*({_NUMBER})\s*\)\s*$")
@@ -17,6 +19,8 @@ _DIST = re.compile(rf"^\s*(normal|uniform)\s*\(\s*({_NUMBER})\s*,\s*({_NUMBER})\
 
 def parse_range(text: str, flag: str) -> tuple[str, np.ndarray]:
     """``NAME=START:STOP:N`` → (name, N values from START to STOP inclusive)."""
+    import numpy as np
+
     name, sep, spec = text.partition("=")
     parts = spec.split(":")
     if not sep or not name.strip() or len(parts) != 3:
@@ -100,6 +104,11 @@ def _sweep(parser):
     parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
 
     def run(args):
+        import numpy as np
+
+        from .. import studies
+        from ..sweep import sweep
+
         grid = _ranges(args.grid, "--grid")
         randoms = [parse_distribution(item) for item in args.random]
         if grid and randoms:
@@ -114,6 +123,7 @@ def _sweep(parser):
             raise UsageError("--plot needs a grid of one or two parameters")
         if args.scheduler and args.backend != "dask":
             raise UsageError("--scheduler needs --backend dask")
+        _require_extras(args)
         mech = load_from_args(args)
         _check_parameters(mech, list(grid) + [r[0] for r in randoms], "--grid/--random")
         options = dict(
@@ -143,39 +153,26 @@ def _sweep(parser):
     return run
 
 
-def _sweep_plot(cmap, path) -> None:
-    from ..figures import cnmp_map_figure, parameter_label, plt, save
+def _require_extras(args) -> None:
+    """Missing optional packages end the command before any work (exit 2)."""
+    from ..extras import require
 
-    if len(cmap.axes) == 2:
-        save(cnmp_map_figure(cmap), path)
-        return
-    ((name, values),) = cmap.axes.items()
-    label, scale = parameter_label(name)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    if cmap.discriminant is not None:
-        ax.plot(values * scale, cmap.discriminant, "-", label="scaled D (eq. 8)")
-        ax.set_yscale("symlog", linthresh=1e-6)
-        ax.set_ylabel("D [-, symmetric log]")
-    else:
-        ax.step(values * scale, cmap.cnmp, where="mid", label="CNMP zeros")
-        ax.set_ylabel("number of CNMP zeros")
-    ax.fill_between(
-        values * scale,
-        0,
-        1,
-        where=cmap.region,
-        color="black",
-        alpha=0.3,
-        transform=ax.get_xaxis_transform(),
-        label="CNMP zeros",
-    )
-    ax.set_xlabel(label)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    save(fig, path)
+    if args.out and args.out.endswith(".nc"):
+        require("xarray", "saving a sweep as .nc")
+        require("h5netcdf", "saving a sweep as .nc")
+    if args.backend == "dask":
+        require("dask.distributed", "--backend dask")
+
+
+def _sweep_plot(cmap, path) -> None:
+    from ..figures import cnmp_line_figure, cnmp_map_figure, save
+
+    save(cnmp_map_figure(cmap) if len(cmap.axes) == 2 else cnmp_line_figure(cmap), path)
 
 
 def _sweep_text(result, args) -> str:
+    import numpy as np
+
     cnmp = int(np.count_nonzero(result.data["cnmp"]))
     lines = [
         f"{result.mechanism}: {args.input} -> {args.output}, {result.points} points in {result.elapsed_s:.2f} s",
@@ -213,6 +210,8 @@ def _veering(parser):
     parser.add_argument("--plot", metavar="PNG", help="write the loci and shape components")
 
     def run(args):
+        from .. import studies
+
         name, values = parse_range(args.path, "--path")
         pair = _parse_modes(args.modes)
         if values.size < 3:
@@ -342,6 +341,8 @@ def _tolerance(parser):
     parser.add_argument("--plot", metavar="PNG", help="write P(CNMP) with its confidence band")
 
     def run(args):
+        from .. import studies
+
         name, values = _check_tolerance(args)
         mech = load_from_args(args)
         _check_parameters(mech, [name], "--operating")
@@ -401,6 +402,8 @@ def _design(parser):
     )
 
     def run(args):
+        from .. import studies
+
         name, values = _check_tolerance(args)
         offsets = _ranges(args.offset, "--offset")
         if not 0 < args.target < 1:
@@ -442,6 +445,8 @@ def _design(parser):
 
 
 def _design_text(d) -> str:
+    import numpy as np
+
     if d.chosen is None:
         return f"no candidate keeps P(CNMP) below {d.target:g}: widen the --offset range"
     chosen = ", ".join(f"{k} = {v:.6g}" for k, v in d.chosen.items())

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from ..cli import add_common, command, emit, load_from_args, note
-from ..errors import FlexnetError
 
 #: Same choices as flexnet.symbolic.COUPLING_MODES / AXIAL_FORCE_MODES (kept
 #: here so that building the parser does not import sympy).
@@ -12,10 +11,11 @@ AXIAL_FORCES = ("auto", "symbols", "none")
 
 
 def _symbolic_module():
-    try:
-        from .. import symbolic
-    except ImportError:
-        raise FlexnetError("the symbolic model needs sympy: pip install 'flexnet[symbolic]'") from None
+    from ..extras import require
+
+    require("sympy", "the symbolic model")
+    from .. import symbolic
+
     return symbolic
 
 
