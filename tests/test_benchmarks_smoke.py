@@ -51,3 +51,14 @@ def test_sweep_benchmark_smoke_run_prints_all_figures():
 def test_scale_benchmark_smoke_run():
     out = _smoke("bench_scale.py")
     assert out.strip()
+
+
+def test_startup_benchmark_smoke_run_prints_every_figure_with_its_ratio():
+    out = _smoke("bench_startup.py")
+    rows = {
+        line.split()[0]: line for line in out.splitlines() if line.startswith(("baseline", "--help", "info "))
+    }
+    assert set(rows) == {"baseline", "--help", "info"}
+    assert rows["baseline"].split()[2] == "1.00x"  # ratios are to the baseline measured in the same run
+    assert "<= 2x" in rows["--help"] and "<= 6x" in rows["info"]
+    assert "flexnet --help: none" in out  # --help imports no heavy module
