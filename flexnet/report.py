@@ -12,6 +12,7 @@ import base64
 import html
 import io
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,11 +21,51 @@ from typing import Any
 import numpy as np
 
 from . import analysis
+from .errors import FlexnetError
 from .jsonable import to_jsonable
 from .library import resolve
 from .mechanism import Mechanism, load
 
-__all__ = ["Section", "Report"]
+__all__ = ["Section", "Report", "check_folder"]
+
+#: ``<meta name=...>`` of report.html naming which report a folder holds.
+_MARKER = "flexnet-report"
+_MARKER_PATTERN = re.compile(rf"<meta name='{_MARKER}' content='([^']*)'>")
+
+
+class ReportFolderError(FlexnetError):
+    """The output folder holds another report (exit 2 unless --force)."""
+
+
+def _kind_in(page: Path) -> str | None:
+    try:
+        head = page.read_text(encoding="utf-8", errors="replace")[:2000]
+    except OSError:
+        return None
+    match = _MARKER_PATTERN.search(head)
+    return html.unescape(match.group(1)) if match else None
+
+
+def check_folder(out: Path, kind: str, force: bool = False) -> None:
+    """Refuse to overwrite a folder whose report.html is another report.
+
+    The same report (same ``kind``: "the paper reproduction", or "the report of NAME" for one
+    mechanism) is simply updated; anything else needs ``force``.
+
+    Raises
+    ------
+    ReportFolderError
+        When ``out/report.html`` exists, is not a ``kind`` report and ``force`` is false.
+    """
+    page = out / "report.html"
+    if force or not page.exists():
+        return
+    found = _kind_in(page)
+    if found != kind:
+        held = found or "a report.html flexnet did not write"
+        raise ReportFolderError(
+            f"{out} holds {held}; choose another --out or add --force to replace it", file=str(out)
+        )
 
 
 @dataclass
@@ -45,10 +86,15 @@ class Report:
     title: str
     intro: str
     sections: list[Section] = field(default_factory=list)
+    kind: str = "report"
 
-    def write(self, out: Path) -> tuple[Path, Path]:
-        """Write ``report.html`` and ``results.json`` into ``out``."""
-        out.mkdir(parents=True, exist_ok=True)
+    def write(self, out: Path, force: bool = False) -> tuple[Path, Path]:
+        """Write ``report.html`` and ``results.json`` into ``out`` (see :func:`check_folder`)."""
+        check_folder(out, self.kind, force)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise FlexnetError(f"cannot create the folder {out} ({exc.strerror})") from None
         page = out / "report.html"
         page.write_text(self.html(), encoding="utf-8")
         results = out / "results.json"
@@ -61,6 +107,7 @@ class Report:
         toc = "".join(f'<li><a href="#{s.key}">{html.escape(s.title)}</a></li>' for s in self.sections)
         parts = [
             "<!doctype html><html><head><meta charset='utf-8'>",
+            f"<meta name='{_MARKER}' content='{html.escape(self.kind, quote=True)}'>",
             f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>",
             f"<h1>{html.escape(self.title)}</h1><p>{self.intro}</p><ol class='toc'>{toc}</ol>",
         ]
@@ -430,10 +477,12 @@ def table2_section(path: Path) -> Section:
     )
 
 
-def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Report:
-    """Regenerate the paper's results from ``mechanisms/sr4dof.yaml`` and ``xy_stage.yaml``."""
+def reproduce(out: Path, progress: Callable[[str], None] | None = None, force: bool = False) -> Report:
+    """Regenerate the paper's results from ``mechanisms/sr4dof.yaml`` and ``xy_stage.yaml``
+    into ``out`` (which must not hold another report unless ``force``)."""
     from . import paper
 
+    check_folder(out, "the paper reproduction", force)  # before the work, not after
     step = progress or (lambda message: None)
     sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")  # the shipped files, wherever flexnet is installed
     report = Report(
@@ -441,6 +490,7 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Repor
         "Every number and figure below was computed by flexnet from <code>mechanisms/sr4dof.yaml</code> and "
         "<code>mechanisms/xy_stage.yaml</code> alone (plate modulus, load stiffening on, modal damping ζ = 1e-3). "
         "Each section says what agrees with the paper and what does not, and why.",
+        kind="the paper reproduction",
     )
     step("degrees of freedom")
     report.sections.append(
@@ -486,7 +536,7 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Repor
     )
     step("Table 2")
     report.sections.append(table2_section(xy))
-    report.write(out)
+    report.write(out, force)
     return report
 
 
@@ -507,6 +557,7 @@ def mechanism_report(
     report = Report(
         f"flexnet report — {mech.name}",
         f"From <code>{html.escape(str(path))}</code> ({html.escape(settings)}).",
+        kind=f"the report of {mech.name}",
     )
     step("structure")
     section = dof_section({mech.name: mech}, {})
@@ -605,7 +656,10 @@ def mechanism_report(
 
             body.append(figure_html(cnmp_map_figure(study), "CNMP map"))
         else:
+            from .figures import cnmp_line_figure
+
             ((name, values),) = study.axes.items()
+            body.append(figure_html(cnmp_line_figure(study), "CNMP zeros along the grid"))
             body.append(
                 table_html([name, "CNMP zeros"], [[f"{v:.4g}", int(c)] for v, c in zip(values, study.cnmp)])
             )

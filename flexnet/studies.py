@@ -26,7 +26,6 @@ from os import PathLike
 from typing import Any
 
 import numpy as np
-from scipy import optimize, stats
 
 from . import analysis, paper
 from .elements import Parallelogram
@@ -268,7 +267,9 @@ def veering(
     notes = []
     if abs(pair[1] - pair[0]) != 1:
         notes.append("the tracked modes are not adjacent in sorted order at the closest approach")
-    res = optimize.minimize_scalar(
+    from scipy.optimize import minimize_scalar
+
+    res = minimize_scalar(
         sorted_gap, bounds=(min(lo, hi), max(lo, hi)), method="bounded", options={"xatol": xatol}
     )
     p_min = float(res.x)
@@ -301,8 +302,10 @@ def veering(
 # ------------------------------------------------------------- tolerance
 def wilson_interval(successes: np.ndarray, n: int, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
     """Wilson score interval of a binomial proportion (lower, upper)."""
+    from scipy.stats import norm
+
     k = np.asarray(successes, float)
-    z = stats.norm.ppf(0.5 + confidence / 2)
+    z = norm.ppf(0.5 + confidence / 2)
     denom = n + z**2
     center = (k + z**2 / 2) / denom
     half = z / denom * np.sqrt(k * (n - k) / n + z**2 / 4)

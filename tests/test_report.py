@@ -80,3 +80,36 @@ def test_report_rejects_a_bad_grid(run_cli, tmp_path):
     )
     assert code == 2
     assert "--grid" in err and "Traceback" not in err
+
+
+def _report(run_cli, *extra):
+    return run_cli(
+        "--quiet", "report", SR4DOF, "--input", "P", "--output", "X1", "--grid", "Y1o=0.04:0.06:2", *extra
+    )
+
+
+def test_report_names_its_default_folder_after_the_mechanism(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _report(run_cli)
+    assert code == 0, err
+    page = (tmp_path / "flexnet-report-sr4dof" / "report.html").read_text(encoding="utf-8")
+    assert "<meta name='flexnet-report' content='the report of sr4dof'>" in page
+    assert not (tmp_path / "flexnet-report").exists()  # reproduce's folder is left alone
+    # the same report is updated in place without --force
+    assert _report(run_cli)[0] == 0
+
+
+def test_no_report_overwrites_another_without_force(run_cli, tmp_path):
+    out = tmp_path / "out"
+    assert _report(run_cli, "--out", out)[0] == 0
+    before = (out / "report.html").read_text(encoding="utf-8")
+    code, _, err = run_cli("--quiet", "reproduce", "--out", out)
+    assert code == 2
+    assert "holds the report of sr4dof" in err and "--force" in err and "Traceback" not in err
+    assert (out / "report.html").read_text(encoding="utf-8") == before
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "report.html").write_text("<html>my own page</html>")
+    code, _, err = _report(run_cli, "--out", tmp_path / "mine")
+    assert code == 2 and "a report.html flexnet did not write" in err
+    assert _report(run_cli, "--out", tmp_path / "mine", "--force")[0] == 0
+    assert "flexnet report" in (tmp_path / "mine" / "report.html").read_text(encoding="utf-8")

@@ -281,3 +281,43 @@ def test_cli_figures_written(run_cli, tmp_path):
     assert (tmp_path / "map.png").stat().st_size > 0
     loaded = flexnet.sweep.SweepResult.load(str(tmp_path / "map.nc"))
     assert loaded.shape == (11, 11)
+
+
+@pytest.mark.parametrize(
+    ("grid", "cnmp"),
+    [
+        ({"Y1o": [0.04, 0.06], "dm23": [0.0, 0.05]}, True),  # 2 x 2
+        ({"Y1o": [0.05], "dm23": np.linspace(-0.05, 0.05, 5)}, True),  # 1 x N
+        ({"Y1o": np.linspace(0.0, 0.1, 4), "dm23": [-0.05, 0.0]}, False),  # no CNMP for dm23 <= 0
+    ],
+    ids=["2x2", "1xN", "no-cnmp"],
+)
+def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid, cnmp):
+    from flexnet.figures import cnmp_map_figure, save
+
+    study = studies.cnmp_map(flexnet.load(SR4DOF), "P", "X1", grid)
+    assert bool(study.region.any()) == cnmp
+    fig = cnmp_map_figure(study)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "operating point Y1o [% of L]"
+    assert ax.get_ylabel() == "mass asymmetry Δm23 = m2/m3 − 1 [%]"
+    legend = ax.get_legend().get_texts()[0].get_text()
+    assert legend == ("CNMP zeros (D < 0)" if cnmp else "no CNMP zeros on this grid")
+    save(fig, tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 5_000
+
+
+def test_cnmp_line_figure_labels_its_axis_and_shades_the_cnmp_points(tmp_path):
+    from flexnet.figures import cnmp_line_figure, save
+
+    study = studies.cnmp_map(flexnet.load(SR4DOF, dm23=0.05), "P", "X1", {"Y1o": [0.0, 0.05, 0.1]})
+    assert study.region.tolist() == [
+        False,
+        True,
+        False,
+    ]  # docs/paper-comparison.md, Fig. 6: at dm23 = 5 % the band is Y1o ≈ 4–9.5 %
+    ax = cnmp_line_figure(study).axes[0]
+    assert ax.get_xlabel() == "operating point Y1o [% of L]"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["scaled D (eq. 8)", "CNMP zeros"]
+    save(ax.figure, tmp_path / "line.png")
+    assert (tmp_path / "line.png").stat().st_size > 5_000

@@ -18,17 +18,24 @@ def _progress(args):
     return step
 
 
+def _add_force(parser) -> None:
+    parser.add_argument(
+        "--force", action="store_true", help="replace a different report already in the output folder"
+    )
+
+
 @command("reproduce", "regenerate the paper's tables and figures into report.html and results.json")
 def _reproduce(parser):
     parser.add_argument(
         "--out", default="flexnet-report", metavar="DIR", help="output folder (default flexnet-report)"
     )
     parser.add_argument("--json", action="store_true", help="print results.json to stdout")
+    _add_force(parser)
 
     def run(args):
         from ..report import reproduce
 
-        report = reproduce(Path(args.out), _progress(args))
+        report = reproduce(Path(args.out), _progress(args), force=args.force)
         out = Path(args.out)
         summary = {s.key: s.note for s in report.sections}
         emit(
@@ -71,19 +78,25 @@ def _report(parser):
         metavar="NAME=START:STOP:N",
         help="parameters of the CNMP map (one or two)",
     )
-    parser.add_argument("--out", default="flexnet-report", metavar="DIR")
+    parser.add_argument(
+        "--out", metavar="DIR", help="output folder (default flexnet-report-NAME, NAME the mechanism's)"
+    )
+    _add_force(parser)
 
     def run(args):
-        from ..report import mechanism_report
+        from ..report import check_folder, mechanism_report
 
-        mech = load_from_args(args)
         grid = _grid(args.grid)
         if len(grid) > 2:
             raise UsageError("--grid: give at most two parameters for the CNMP map")
+        mech = load_from_args(args)
+        out = Path(args.out or f"flexnet-report-{mech.name}")
+        check_folder(out, f"the report of {mech.name}", args.force)  # before the work, not after
         report = mechanism_report(
             mech, Path(args.file), parse_assignments(args.set), args.input, args.output, grid, _progress(args)
         )
-        report.write(Path(args.out))
-        print(f"wrote {Path(args.out) / 'report.html'}")
+        report.write(out, args.force)
+        if not args.quiet:
+            print(f"wrote {out / 'report.html'} and {out / 'results.json'}")
 
     return run
