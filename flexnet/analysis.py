@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import linalg
 
+from . import display
 from .errors import ModelError
 from .linear import LinearModel
 
@@ -92,6 +93,9 @@ class Modes:
     shapes_physical: np.ndarray
     coordinates: list[str]
     independent: list[str]
+
+    def _repr_html_(self) -> str:
+        return display.modes_html(self)
 
 
 def _sign_fixed(phi: np.ndarray) -> np.ndarray:
@@ -305,6 +309,9 @@ class ChannelZeros:
         if self.classes["indeterminate"]:
             return 0
         return -1 if (self.classes["CNMP"] // 2) % 2 else 1
+
+    def _repr_html_(self) -> str:
+        return display.channel_zeros_html(self)
 
 
 def _clusters(w2: np.ndarray) -> list[list[int]]:

@@ -124,44 +124,16 @@ def zeros_record(
     }
 
 
-def _zero_pairs(z: analysis.ChannelZeros) -> list[tuple[float, str, str, str]]:
-    """(frequency for ordering, zeros s/2π [Hz], class, where) per pair of zeros.
-
-    A complex u = s² (listed with its conjugate) gives a quartet ±a ± bj: the
-    pair with Re s < 0 is CMP, the pair with Re s > 0 is CNMP.
-    """
-    import cmath
-
-    pairs, quartets = [], []
-    for u, label in zip(z.u, z.labels):
-        root = cmath.sqrt(complex(u)) / (2 * cmath.pi)
-        a, b = abs(root.real), abs(root.imag)
-        if label == "quartet":
-            if any(abs(a - a0) + abs(b - b0) <= 1e-9 * abs(root) for a0, b0 in quartets):
-                continue  # the conjugate u of a quartet already listed
-            quartets.append((a, b))
-            pairs.append((b, f"{-a:+.4f} ± {b:.4f}j", "CMP", f"left half-plane, quartet ±{a:.4f} ± {b:.4f}j"))
-            pairs.append((b, f"{a:+.4f} ± {b:.4f}j", "CNMP", "right half-plane, same quartet"))
-        elif label == "MMP" and abs(root) == 0:
-            pairs.append((0.0, "0 (double)", "MMP", "at the origin"))
-        elif label == "MMP":
-            pairs.append((b, f"±{b:.4f}j", "MMP", "on the imaginary axis"))
-        elif label == "RMP/RNMP":
-            pairs.append((a, f"{-a:+.4f}", "RMP", "real, left half-plane"))
-            pairs.append((a, f"{a:+.4f}", "RNMP", "real, right half-plane"))
-        else:
-            pairs.append((b, f"±({root.real:+.4f} {root.imag:+.4f}j)", "indeterminate", "near-double root"))
-    return sorted(pairs, key=lambda p: p[0])
-
-
 def _zero_rows(z: analysis.ChannelZeros) -> list[str]:
     """The zero table: zeros s/2π [Hz], class and where each pair lies, aligned."""
-    pairs = _zero_pairs(z)
+    from ..display import zero_pairs
+
+    pairs = zero_pairs(z)
     if not pairs:
         return ["  none"]
-    width = max(len("zeros s/2π [Hz]"), *(len(p[1]) for p in pairs))
+    width = max(len("zeros s/2π [Hz]"), *(len(p[0]) for p in pairs))
     head = f"  {'zeros s/2π [Hz]':<{width}}  {'class':<13}  where"
-    return [head] + [f"  {text:<{width}}  {cls:<13}  {where}" for _, text, cls, where in pairs]
+    return [head] + [f"  {text:<{width}}  {cls:<13}  {where}" for text, cls, where in pairs]
 
 
 def _degrees(value: float) -> str:

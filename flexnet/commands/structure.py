@@ -75,27 +75,14 @@ def _info(parser):
     return run
 
 
-#: Entries below this fraction of the largest one in the same matrix, vector
-#: or list are roundoff of a zero and print as 0.
-ROUNDOFF = 1e-12
-
-
-def without_roundoff(values, scale: float | None = None):
-    """``values`` as a float array with |v| <= ROUNDOFF · scale set to exactly 0
-    (``scale`` defaults to the largest |v|); no negative zeros."""
-    import numpy as np
-
-    values = np.asarray(values, dtype=float)
-    reference = float(np.max(np.abs(values), initial=0.0)) if scale is None else scale
-    return np.where(np.abs(values) <= ROUNDOFF * reference, 0.0, values) + 0.0
-
-
 def _number(value: float) -> str:
     return "0" if value == 0 else f"{value:.6g}"
 
 
 def matrix_text(name: str, matrix, labels: Sequence[str], unit: str) -> str:
     """A labelled matrix in aligned, fixed-width columns, roundoff shown as 0."""
+    from ..display import without_roundoff
+
     cells = [[_number(v) for v in row] for row in without_roundoff(matrix)]
     width = 2 + max(len(text) for text in [*labels, *(c for row in cells for c in row)])
     head = " " * width + "".join(f"{label:>{width}}" for label in labels)
@@ -104,10 +91,14 @@ def matrix_text(name: str, matrix, labels: Sequence[str], unit: str) -> str:
 
 
 def _vector_text(values) -> str:
+    from ..display import without_roundoff
+
     return " ".join(_number(v) for v in without_roundoff(values))
 
 
 def _operating_point_lines(op) -> list[str]:
+    from ..display import without_roundoff
+
     forces = [*op.holding_forces.values(), *op.axial_forces.values()]
     force_scale = max((abs(f) for f in forces), default=0.0)
     displacements = without_roundoff(list(op.displacements.values()))
@@ -128,6 +119,8 @@ def _operating_point_lines(op) -> list[str]:
 
 
 def _matrices_text(mech, model) -> str:
+    from ..display import ROUNDOFF
+
     op = model.operating_point
     lines = [f"{mech.name}: {model.dof} DOF about the operating point"]
     lines += _operating_point_lines(op)
@@ -229,4 +222,4 @@ def _schema(parser):
     return run
 
 
-__all__ = ["ROUNDOFF", "matrix_text", "parse_assignments", "without_roundoff"]
+__all__ = ["matrix_text", "parse_assignments"]

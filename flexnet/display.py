@@ -1,0 +1,158 @@
+"""How results read for a person: roundoff shown as 0, zeros grouped in their
+pairs and quartets, and HTML tables for Jupyter (``_repr_html_``).
+
+Presentation only: every number comes from the result objects themselves.
+"""
+
+from __future__ import annotations
+
+import cmath
+import html
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .analysis import ChannelZeros, Modes
+    from .linear import LinearModel
+    from .sweep import SweepResult
+
+__all__ = [
+    "ROUNDOFF",
+    "without_roundoff",
+    "zero_pairs",
+    "linear_model_html",
+    "modes_html",
+    "channel_zeros_html",
+    "sweep_result_html",
+]
+
+#: Entries below this fraction of the largest one in the same matrix, vector
+#: or list are roundoff of a zero and are shown as 0.
+ROUNDOFF = 1e-12
+
+
+def without_roundoff(values, scale: float | None = None) -> np.ndarray:
+    """``values`` as a float array with |v| ≤ ROUNDOFF · scale set to exactly 0.
+
+    ``scale`` defaults to the largest |v|; the result has no negative zeros.
+
+    >>> without_roundoff([1.0, 1e-15, -2e-16, -3.0]).tolist()
+    [1.0, 0.0, 0.0, -3.0]
+    """
+    values = np.asarray(values, dtype=float)
+    reference = float(np.max(np.abs(values), initial=0.0)) if scale is None else scale
+    return np.where(np.abs(values) <= ROUNDOFF * reference, 0.0, values) + 0.0
+
+
+def zero_pairs(z: ChannelZeros) -> list[tuple[str, str, str]]:
+    """(zeros s/2π [Hz], class, where) for each pair of zeros, by frequency.
+
+    A complex u = s² (listed with its conjugate) gives a quartet ±a ± bj: the
+    pair with Re s < 0 is CMP, the pair with Re s > 0 is CNMP.  A negative
+    real u gives an MMP pair ±bj; a positive one an RMP zero −a and an RNMP
+    zero +a.
+    """
+    rows, quartets = [], []
+    for u, label in zip(z.u, z.labels):
+        root = cmath.sqrt(complex(u)) / (2 * cmath.pi)
+        a, b = abs(root.real), abs(root.imag)
+        if label == "quartet":
+            if any(abs(a - a0) + abs(b - b0) <= 1e-9 * abs(root) for a0, b0 in quartets):
+                continue  # the conjugate u of a quartet already listed
+            quartets.append((a, b))
+            rows.append((b, f"{-a:+.4f} ± {b:.4f}j", "CMP", f"left half-plane, quartet ±{a:.4f} ± {b:.4f}j"))
+            rows.append((b, f"{a:+.4f} ± {b:.4f}j", "CNMP", "right half-plane, same quartet"))
+        elif label == "MMP" and abs(root) == 0:
+            rows.append((0.0, "0 (double)", "MMP", "at the origin"))
+        elif label == "MMP":
+            rows.append((b, f"±{b:.4f}j", "MMP", "on the imaginary axis"))
+        elif label == "RMP/RNMP":
+            rows.append((a, f"{-a:+.4f}", "RMP", "real, left half-plane"))
+            rows.append((a, f"{a:+.4f}", "RNMP", "real, right half-plane"))
+        else:
+            rows.append((b, f"±({root.real:+.4f} {root.imag:+.4f}j)", "indeterminate", "near-double root"))
+    return [row[1:] for row in sorted(rows, key=lambda row: row[0])]
+
+
+# ------------------------------------------------------------------ HTML
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]], caption: str = "") -> str:
+    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table>{cap}<tr>{head}</tr>{body}</table>"
+
+
+def _number(value: float) -> str:
+    return "0" if value == 0 else f"{value:.6g}"
+
+
+def _matrix_html(name: str, matrix: np.ndarray, labels: Sequence[str], unit: str) -> str:
+    rows = [[label, *map(_number, row)] for label, row in zip(labels, without_roundoff(matrix))]
+    return _table(["", *labels], rows, f"{name} [{unit}]")
+
+
+def linear_model_html(model: LinearModel) -> str:
+    """M [kg], K [N/m], the inputs Q and the outputs c of a linear model as HTML tables."""
+    labels = model.independent
+    channels = [[f"input {n}", *map(_number, without_roundoff(q))] for n, q in model.inputs.items()]
+    channels += [[f"output {n}", *map(_number, without_roundoff(c))] for n, c in model.outputs.items()]
+    return "".join(
+        [
+            f"<p><b>{html.escape(model.name)}</b>: linear model, {model.dof} DOF over "
+            f"{html.escape(', '.join(labels))} (entries below {ROUNDOFF:g} of the largest shown as 0)</p>",
+            _matrix_html("M", model.M, labels, "kg"),
+            _matrix_html("K", model.K, labels, "N/m"),
+            _table(["", *labels], channels, "inputs Q [N per N] and outputs c [m per unit coordinate]"),
+        ]
+    )
+
+
+def modes_html(m: Modes) -> str:
+    """Natural frequencies [Hz] and unit-norm mode shapes as an HTML table."""
+    rows = [
+        [str(k + 1), f"{f:.4f}", *(f"{v:+.4f}" for v in m.shapes_unit[:, k])]
+        for k, f in enumerate(m.frequencies_hz)
+    ]
+    return _table(["mode", "frequency [Hz]", *m.independent], rows, "modes (unit-norm shapes)")
+
+
+def channel_zeros_html(z: ChannelZeros) -> str:
+    """The zeros of a channel by pair and class, D and the phase drop, as HTML."""
+    rows = [list(row) for row in zero_pairs(z)] or [["none", "", ""]]
+    if z.discriminant is not None:
+        sign = "−: one CNMP quartet" if z.discriminant < 0 else "+: no CNMP quartet"
+        d = f"D (eq. 8, scaled) = {z.discriminant:.6g}, sign {sign}"
+    else:
+        d = f"sign of the discriminant of N(u): {'+' if z.discriminant_sign > 0 else '−' if z.discriminant_sign < 0 else '0'}"
+    return "".join(
+        [
+            _table(
+                ["zeros s/2π [Hz]", "class", "where"], rows, f"zeros of {z.input} → {z.output} (undamped)"
+            ),
+            f"<p>{html.escape(d)}; phase drop {z.phase_drop_deg:.1f}° predicted from the zeros</p>",
+        ]
+    )
+
+
+def sweep_result_html(result: SweepResult) -> str:
+    """A sweep's channel, axes and share of points with CNMP zeros as HTML."""
+    cnmp = int(np.count_nonzero(result.data["cnmp"]))
+    axes = [
+        [name, f"{values[0]:g}", f"{values[-1]:g}", str(values.size)]
+        for name, values in result.axes.items()
+        if name != "sample"
+    ]
+    axes += [
+        [f"{name} (random)", f"{v.min():g}", f"{v.max():g}", str(v.size)]
+        for name, v in result.samples.items()
+    ]
+    return "".join(
+        [
+            f"<p><b>{html.escape(result.mechanism)}</b>: sweep of {html.escape(result.input)} → "
+            f"{html.escape(result.output)}, {result.points} points in {result.elapsed_s:.2f} s; "
+            f"points with CNMP zeros: {cnmp} ({100 * cnmp / max(result.points, 1):.1f} %)</p>",
+            _table(["parameter", "from", "to", "values"], axes, "parameters"),
+        ]
+    )
