@@ -115,7 +115,7 @@ TABLE1: dict[float, Table1Case] = {
 #: The eight secondary stages of the XY stage (Sec. 4.3, Fig. 1(a)).  Which
 #: physical DPFM each letter names is the paper's Fig. 1(a), which is not in
 #: its text; ``mechanisms/xy_stage.yaml`` uses this project's labelling
-#: (MODEL.md §6).
+#: (docs/theory.md, section 11, XY stage).
 SECONDARY_STAGES = ("a", "b", "c", "d", "e", "f", "g", "h")
 
 
@@ -162,8 +162,8 @@ TABLE2: tuple[Table2Row, ...] = (
 
 # ------------------------------------------------------------------ Table 3
 #: Table 3 "Dimensions and physical parameters" (SI units).  E is the
-#: tabulated Young's modulus; MODEL.md §3 explains why the model uses the
-#: plate modulus E/(1 - ν²) for these wide beams.
+#: tabulated Young's modulus; docs/theory.md (section 2, the bending modulus)
+#: explains why the model uses the plate modulus E/(1 - ν²) for these wide beams.
 TABLE3: dict[str, float] = {
     "L": 47.5e-3,  # beam length [m]
     "H": 25e-3,  # beam height [m]

@@ -301,7 +301,7 @@ def table1_section(path: Path) -> Section:
     note = (
         f"f1 and f2 are within {100 * low:.2f} % of the paper. f3 and f4 differ by {100 * min(high):+.1f} to "
         f"{100 * max(high):+.1f} %: the paper's numbers correspond to secondary masses of about 18.6 g rather than "
-        "Table 3's 18 g (MODEL.md §5); nothing is tuned to the paper. Largest eigenvector-component difference: "
+        "Table 3's 18 g (docs/paper-comparison.md, Table 1); nothing is tuned to the paper. Largest eigenvector-component difference: "
         + ", ".join(f"{v:.3f} at {k}" for k, v in shape_diff.items())
         + " (near veering, at Δm23 = 5 %, modes 3 and 4 are sensitive)."
     )
@@ -424,7 +424,7 @@ def veering_section(
         f"The paper reports a crossing at Y1o = {paper.FIG7_CROSSING_Y1O:.1%} and {paper.FIG7_CROSSING_HZ:.0f} Hz; "
         f"this model's symmetric case is a {symmetric['kind']} at Y1o = {symmetric['parameter']:.2%} "
         f"({100 * dy:+.2f} points of L) and {symmetric['frequency_hz']:.1f} Hz ({df:+.1f} Hz), the same direction "
-        "as the f3/f4 offset of Table 1 (MODEL.md §5). "
+        "as the f3/f4 offset of Table 1 (docs/paper-comparison.md). "
         + (f"With {fixed} = {', '.join(veer)} the loci veer instead of crossing." if veer else "")
     )
     return Section("fig7", "Fig. 7 — curve veering of modes 3 and 4", body, note, {"cases": data})
@@ -467,7 +467,7 @@ def table2_section(path: Path) -> Section:
     same = sum(r.reproduces for r in results)
     note = (
         f"{same} of {len(results)} rows give the paper's phase drop. The paper labels the secondary stages a–h "
-        "in its Fig. 1(a), which is not in its text; this project's labelling (MODEL.md §6) is an assumption, so "
+        "in its Fig. 1(a), which is not in its text; this project's labelling (docs/theory.md, section 11) is an assumption, so "
         "rows may differ without either model being wrong. The predicted drop (from the zeros) and the drop read "
         "off the damped frequency response differ by at most "
         f"{max(abs(r.predicted_deg - r.measured_deg) for r in results):.2f}°."

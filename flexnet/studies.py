@@ -755,7 +755,7 @@ def table2_phase_drops(
     """Evaluate the three rows of Table 2 on the XY stage in ``path``.
 
     Each row's operating point and mass deviations are applied with this
-    project's labelling of the secondary stages (MODEL.md §6); the rows need
+    project's labelling of the secondary stages (docs/theory.md, section 11); the rows need
     not reproduce the paper's phase drops, because the paper's labelling is
     in its Fig. 1(a), which is not in its text.
 

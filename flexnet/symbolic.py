@@ -2,7 +2,7 @@
 :mod:`flexnet.linear` carried out symbolically with sympy.
 
 The numeric model is M = Cᵀ diag(m) C, K = Cᵀ (∇²V + Σ λₑ ∇²gₑ) C, Q = Cᵀ f,
-c = eᵀ C (MODEL.md §2).  Here every ingredient is a sympy expression in
+c = eᵀ C (docs/theory.md, section 5).  Here every ingredient is a sympy expression in
 parameters the user names:
 
 * the mass mₛ [kg] of each stage,

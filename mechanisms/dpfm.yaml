@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../flexnet.schema.json
 # A single double parallelogram flexure module (DPFM) guiding a primary stage
-# in Y (MODEL.md section 1): primary p -> secondary s along +x, s -> ground
+# in Y (docs/theory.md, section 2): primary p -> secondary s along +x, s -> ground
 # along -x.  A small starter file: two DOF (p.y, s.y); p.x and s.x follow
 # from the 3/5 arc-length law.  An optional axial preload Fx on p shows the
 # load-stiffening (geometric stiffness) of the beams.

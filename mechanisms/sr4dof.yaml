@@ -13,7 +13,7 @@ parameters:
   nu: 0.33              # Poisson's ratio
   I: 0.509 mm^4         # second moment of area of one beam, H*T^3/12 (Table 3)
   # Transverse stiffness of a parallelogram (two beams) with the plate modulus
-  # E/(1-nu^2): 8826 N/m (MODEL.md section 3).
+  # E/(1-nu^2): 8826 N/m (docs/theory.md, section 2, the bending modulus).
   k: "24*E/(1-nu**2)*I/L**3"
   m_secondary: 0.018    # nominal secondary stage mass [kg]
   Y1o: 0.05             # operating point: Y displacement of stage 1 as a fraction of L

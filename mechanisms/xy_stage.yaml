@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../flexnet.schema.json
-# The full XY flexure stage (paper Fig. 1(a)) laid out as in MODEL.md section 6:
+# The full XY flexure stage (paper Fig. 1(a)) laid out as in docs/theory.md, section 11:
 # a motion stage `ms`, intermediate stages xl, xr (guided in X) and yb, yt
 # (guided in Y), and eight DPFMs with secondary stages a..h.  The labelling
 # of a..h is this project's (the paper's figure is not in its text).

@@ -51,7 +51,8 @@ def test_draw_mode_puts_the_frequency_in_the_title_and_changes_the_picture(run_c
     assert data["mode"] == 3 and data["layout"] == "file"
     assert "mode 3" in data["title"] and "Hz" in data["title"]
     frequency = float(data["title"].split(":")[-1].split("Hz")[0])
-    assert frequency == pytest.approx(156.40, abs=0.02)  # MODEL.md section 5, dm23 = 0
+    # docs/paper-comparison.md, Reference values: Table 1, dm23 = 0
+    assert frequency == pytest.approx(156.40, abs=0.02)
     assert _ink(moded)[1] > 0.02
     assert not np.array_equal(imread(plain), imread(moded))
 
@@ -166,7 +167,8 @@ def test_each_starter_loads_and_analyses_with_its_dof(run_cli, tmp_path, kind):
 
 
 def test_starters_reproduce_known_frequencies(tmp_path, run_cli):
-    # The sr4dof starter is the paper's mechanism: Table 1 at Y1o = 5 %, dm23 = 0 (MODEL.md section 5).
+    # The sr4dof starter is the paper's mechanism: Table 1 at Y1o = 5 %, dm23 = 0
+    # (docs/paper-comparison.md, Reference values).
     out = tmp_path / "s.yaml"
     run_cli("new", "sr4dof", "--out", out)
     from flexnet.analysis import modes

@@ -416,7 +416,7 @@ def test_operating_point_beyond_what_a_beam_can_reach(run_cli):
 
 
 def test_deflection_beyond_ten_percent_is_warned_not_refused(run_cli):
-    # Y1o = 25 %: every flexure deflects Y1o/2 = 12.5 % of L (MODEL.md §2), above the 10 % of the 3/5 law
+    # Y1o = 25 %: every flexure deflects Y1o/2 = 12.5 % of L (docs/theory.md, section 2), above the 10 % of the 3/5 law
     code, out, err = run_cli("matrices", SR4DOF, "--set", "Y1o=0.25")
     assert code == 0
     warnings = [line for line in err.splitlines() if "warning" in line]

@@ -70,7 +70,9 @@ def test_report_for_any_mechanism_contains_every_section(run_cli, tmp_path):
     for key in ("dof", "operating_point", "modes", "zeros", "cnmp_map"):
         assert f"id='{key}'" in page
     results = json.loads((tmp_path / "results.json").read_text(encoding="utf-8"))
-    assert results["zeros"]["classes"]["CNMP"] == 2  # Y1o = 5 %, dm23 = 5 %: one quartet (MODEL.md §5)
+    assert (
+        results["zeros"]["classes"]["CNMP"] == 2
+    )  # Y1o = 5 %, dm23 = 5 %: one quartet (docs/paper-comparison.md, Reference values)
     assert len(results["cnmp_map"]["cnmp"]) == 11
 
 

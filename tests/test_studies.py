@@ -1,8 +1,8 @@
 """Design studies: the CNMP map (paper Fig. 6), curve veering (Fig. 7),
 tolerance Monte Carlo and the asymmetric design that avoids CNMP zeros.
 
-Reference values are MODEL.md §5 (independent implementation) unless a test
-says otherwise.
+Reference values are those of docs/paper-comparison.md, section Reference
+values (an independent implementation), unless a test says otherwise.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def test_no_cnmp_zeros_without_positive_mass_asymmetry(cnmp_map):
 
 
 def test_cnmp_band_widens_with_positive_asymmetry(sr4dof):
-    # MODEL.md §5: at dm23 = 5 % the band is roughly Y1o = 4–9.5 %; the grid
+    # docs/paper-comparison.md, Reference values: at dm23 = 5 % the band is roughly Y1o = 4–9.5 %; the grid
     # step is 0.1 % and the stated tolerance on each edge is ±0.5 % of L.
     y = np.linspace(0.0, 0.10, 101)
     m = studies.cnmp_map(sr4dof, "P", "X1", {"Y1o": y, "dm23": [0.01, 0.03, 0.05]})
@@ -83,7 +83,7 @@ def symmetric_veering(sr4dof):
 
 def test_symmetric_modes_cross_near_reference(symmetric_veering):
     v = symmetric_veering
-    # MODEL.md §5: crossing near Y1o ≈ 6.3 % at ≈ 155.7 Hz (paper: 6.6 %, 153 Hz).
+    # docs/paper-comparison.md, Reference values: crossing near Y1o ≈ 6.3 % at ≈ 155.7 Hz (paper: 6.6 %, 153 Hz).
     # Tolerances: 0.05 % of L in Y1o (the reference is quoted to 0.1 %) and
     # 0.1 Hz in frequency (quoted to 0.1 Hz).
     assert v.kind == "crossing"
@@ -202,7 +202,7 @@ def test_cli_sweep_json_contract(run_json):
     assert data["axes"] == {"Y1o": [0.0, 0.05, 0.1], "dm23": [-0.05, 0.05]}
     assert data["points"] == 6
     assert np.array(data["cnmp"]).shape == (3, 2)
-    assert data["cnmp"][1] == [0, 2]  # MODEL.md §5: one CNMP quartet at Y1o = 5 %, dm23 = 5 %
+    assert data["cnmp"][1] == [0, 2]  # docs/paper-comparison.md: one CNMP quartet at Y1o = 5 %, dm23 = 5 %
     assert data["discriminant"][1][1] < 0 < data["discriminant"][1][0]
     assert data["elapsed_s"] >= 0
 
@@ -215,7 +215,7 @@ def test_cli_sweep_random_samples(run_json):
     assert data["points"] == 200
     assert len(data["samples"]["dm23"]) == 200
     assert all(-0.05 <= x <= 0.05 for x in data["samples"]["dm23"])
-    # CNMP only for positive asymmetry (MODEL.md §5)
+    # CNMP only for positive asymmetry (docs/paper-comparison.md, Reference values)
     assert all(x > 0 for x, c in zip(data["samples"]["dm23"], data["cnmp"]) if c)
 
 
@@ -248,7 +248,9 @@ def test_cli_veering_json_contract(run_json):
     data = run_json("veering", SR4DOF, "--path", "Y1o=0.04:0.08:17", "--modes", "3,4")
     assert data["kind"] == "crossing" and data["swapped"] is True
     assert data["modes"] == [3, 4]
-    assert data["minimum"]["parameter"] == pytest.approx(0.063, abs=5e-4)  # MODEL.md §5
+    assert data["minimum"]["parameter"] == pytest.approx(
+        0.063, abs=5e-4
+    )  # docs/paper-comparison.md, Reference values
     assert data["minimum"]["frequency_hz"] == pytest.approx(155.7, abs=0.1)
     assert np.array(data["frequencies_hz"]).shape == (17, 2)
     assert np.array(data["components"]).shape == (2, 17, 4)

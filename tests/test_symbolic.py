@@ -31,7 +31,7 @@ from .conftest import MECHANISMS, SR4DOF  # noqa: E402
 
 DPFM = MECHANISMS / "dpfm.yaml"
 
-# Table 3 and MODEL.md §3, written out here so the Lagrange check does not read them from flexnet.
+# Table 3 and docs/theory.md (section 2, the bending modulus), written out here so the Lagrange check does not read them from flexnet.
 L = 0.0475
 K_FLEXURE = 24 * 69e9 / (1 - 0.33**2) * 0.509e-12 / L**3  # plate modulus, ≈ 8826 N/m
 M1, M_SEC, M_INT, K_SPRING = 0.284, 0.018, 0.177, 4.4e3
@@ -99,7 +99,7 @@ def test_sr4dof_closed_form_is_the_papers_eq5():
 def test_sr4dof_closed_form_uses_the_papers_symbols():
     model = sr4dof_closed_form()
     assert set(model.symbols) == {m1, m2, m3, m4, m5, k12, k24, k13, k35, k4, k5, a}
-    # every flexure deflects |t| = Y1o/2 (eq. 6), with the signs of MODEL.md §4's directions
+    # every flexure deflects |t| = Y1o/2 (eq. 6), with the signs of the directions in docs/theory.md, section 11
     assert model.couplings == {"12": a, "24": -a, "13": -a, "35": a}
     # pushed on stage 1, every constraint force is zero: no load term, as in eq. (5)
     assert all(v == 0 for v in model.axial_forces.values())
@@ -302,7 +302,7 @@ class LagrangeModel:
 
 @cache
 def sr4dof_lagrange():
-    # Paper Fig. 3 / MODEL.md §4: 1→2 along -x, 2→4 along +x, 1→3 along +x, 3→5 along -x;
+    # Paper Fig. 3 / docs/theory.md, section 11: 1→2 along -x, 2→4 along +x, 1→3 along +x, 3→5 along -x;
     # stages 4 and 5 on X bearings (Y = 0).  Generalized coordinates x1, y1, y2, y3.
     x1, y1, y2, y3 = q = mechanics.dynamicsymbols("x1 y1 y2 y3")
     P = mechanics.dynamicsymbols("P")  # input force on stage 4 along X [N]
