@@ -137,3 +137,64 @@ def test_api_reference_lists_the_public_functions():
         assert f"### `{name}`" in page, name
     # numpydoc sections become bold labels, not Markdown headings
     assert "**Parameters**" in page and "\n----------\n" not in page
+
+
+README = ROOT / "README.md"
+
+
+def test_readme_commands_run_from_any_folder(tmp_path, monkeypatch, capsys):
+    """The README's first-look commands name the shipped mechanisms, so they
+    run outside the checkout; each prints what its comment says it does."""
+    from flexnet.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    lines = [c for c in tutorial_commands(README.read_text()) if not c.startswith("flexnet reproduce")]
+    assert len(lines) >= 8
+    for line in lines:
+        code = main(shlex.split(line, comments=True)[1:])
+        out, err = capsys.readouterr()
+        assert code == 0, f"`{line}` exited {code}:\n{err}"
+        if line.startswith("flexnet zeros"):
+            assert "CMP " in out and "CNMP" in out and "sign −" in out
+        if line.startswith("flexnet report"):
+            assert (tmp_path / "flexnet-report-sr4dof" / "report.html").exists()
+
+
+def test_readme_python_example_prints_what_its_comments_say(capsys):
+    block = re.search(r"^```python\n(.*?)^```", README.read_text(), flags=re.S | re.M).group(1)
+    exec(compile(block, "README.md", "exec"), {})
+    printed = capsys.readouterr().out.splitlines()
+    claimed = [line.split("#", 1)[1] for line in block.splitlines() if line.startswith("print(")]
+    assert len(printed) == len(claimed) == 3
+    assert printed[0] == claimed[0].strip()
+    # frequencies are quoted to 0.01 Hz
+    shown = [float(v) for v in re.findall(r"[\d.]+", printed[1])]
+    quoted = [float(v) for v in re.findall(r"[\d.]+", claimed[1].split("]")[0])]
+    assert shown == pytest.approx(quoted, abs=0.005)
+    assert claimed[2].strip().startswith(printed[2])
+
+
+def test_tutorial_numbers_are_what_the_commands_print(tmp_path, run_json):
+    """The DPFM numbers the tutorial quotes in its prose (section 1)."""
+    text = TUTORIAL.read_text()
+    for quoted in ("2.375 mm", "1.1875 mm", "−17.8 µm", "10.5 N", "19.7 Hz", "154 Hz", "159 Hz", "112 Hz"):
+        assert quoted in text, quoted
+    path = tmp_path / "my_dpfm.yaml"
+    from flexnet.cli import main
+
+    assert main(["--quiet", "new", "dpfm", "--out", str(path)]) == 0
+    data = run_json("matrices", path)
+    op = data["operating_point"]
+    assert op["p.y"] * 1e3 == pytest.approx(2.375, abs=5e-5)
+    assert op["s.y"] * 1e3 == pytest.approx(1.1875, abs=5e-5)
+    assert op["s.x"] * 1e6 == pytest.approx(-17.8, abs=0.05)
+    assert data["holding_forces"]["p.y"] == pytest.approx(10.5, abs=0.05)
+    # the quoted matrices, to the digits shown
+    assert sum(data["M"], []) == pytest.approx([0.28426, -0.00051, -0.00051, 0.01904], abs=5e-6)
+    assert sum(data["K"], []) == pytest.approx([8826, -8826, -8826, 17652], abs=0.5)
+    f = run_json("modes", path)["frequencies_hz"]
+    assert f == pytest.approx([19.7, 154], abs=0.5)
+    assert run_json("modes", path, "--set", "Yo=0")["frequencies_hz"][1] == pytest.approx(159, abs=0.5)
+    assert run_json("modes", path, "--set", "m_secondary=0.036")["frequencies_hz"][1] == pytest.approx(
+        112, abs=0.5
+    )
