@@ -149,6 +149,20 @@ def _map_title(study, title: str) -> str:
     return title or f"{study.result.mechanism}: CNMP region of {study.result.input} → {study.result.output}"
 
 
+def _edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges around grid values (midpoints; a single value gets a cell of ±5 % of it, or ±1)."""
+    if values.size == 1:
+        half = 0.05 * abs(float(values[0])) or 1.0
+        return np.array([values[0] - half, values[0] + half])
+    mid = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
+
+
+def _cells(ax, x, y, C, **style):
+    """Grid values drawn as cells, for grids too coarse to contour (2 × 2, 1 × N)."""
+    return ax.pcolormesh(_edges(x), _edges(y), C, shading="flat", **style)
+
+
 def _colour_discriminant(fig, ax, x, y, D, smooth: bool) -> None:
     """log₁₀ D where D > 0 (nothing to colour when D ≤ 0 everywhere), and the D = 0 contour."""
     positive = np.where(D > 0, D, np.nan)
@@ -161,9 +175,7 @@ def _colour_discriminant(fig, ax, x, y, D, smooth: bool) -> None:
         levels = np.linspace(np.log10(floor), np.log10(top), 15)
         cs = ax.contourf(x, y, shown, levels=levels, cmap="viridis", extend="min")
     else:
-        cs = ax.pcolormesh(
-            x, y, shown, shading="nearest", cmap="viridis", vmin=np.log10(floor), vmax=np.log10(top)
-        )
+        cs = _cells(ax, x, y, shown, cmap="viridis", vmin=np.log10(floor), vmax=np.log10(top))
     fig.colorbar(cs, ax=ax, label="log₁₀ D (scaled D of eq. 8, D > 0)")
     if smooth and np.any(D < 0):
         ax.contour(x, y, D, levels=[0.0], colors="white", linewidths=1.0)
@@ -193,11 +205,11 @@ def cnmp_map_figure(study, title: str = ""):
     if study.discriminant is not None:
         _colour_discriminant(fig, ax, x, y, study.discriminant.T, smooth)
     else:
-        cs = ax.pcolormesh(x, y, study.cnmp.T, shading="nearest", cmap="Greys")
+        cs = _cells(ax, x, y, study.cnmp.T, cmap="Greys")
         fig.colorbar(cs, ax=ax, label="number of CNMP zeros")
     if region.any():
         black = np.where(region, 1.0, np.nan)
-        ax.pcolormesh(x, y, black, shading="nearest", cmap="Greys", vmin=0, vmax=1)
+        _cells(ax, x, y, black, cmap="Greys", vmin=0, vmax=1)
         label = "CNMP zeros (D < 0)" if study.discriminant is not None else "CNMP zeros"
     else:
         label = "no CNMP zeros on this grid"

@@ -305,6 +305,14 @@ def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid
     assert ax.get_ylabel() == "mass asymmetry Δm23 = m2/m3 − 1 [%]"
     legend = ax.get_legend().get_texts()[0].get_text()
     assert legend == ("CNMP zeros (D < 0)" if cnmp else "no CNMP zeros on this grid")
+    if min(len(v) for v in grid.values()) < 3:  # drawn as cells: every cell has an area
+        from matplotlib.collections import QuadMesh
+
+        meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+        assert meshes
+        for mesh in meshes:
+            corners = mesh.get_coordinates()
+            assert np.ptp(corners[..., 0]) > 0 and np.ptp(corners[..., 1]) > 0
     save(fig, tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 5_000
 
