@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .figures import parameter_label, plt
+from .figures import new_figure, parameter_label
 
 __all__ = ["bode_matrix_figure", "band_limit_map_figure"]
 
@@ -20,7 +20,7 @@ def bode_matrix_figure(response, title: str = ""):
     :class:`~flexnet.transmission.FrequencyResponseMatrix`, and its singular
     values [dB re 1 m/N] in the bottom row."""
     p = len(response.inputs)
-    fig = plt.figure(figsize=(3.6 * p, 2.2 * (2 * p + 1.3)))
+    fig = new_figure((3.6 * p, 2.2 * (2 * p + 1.3)))
     grid = fig.add_gridspec(2 * p + 1, p, height_ratios=[1.0] * (2 * p) + [1.3])
     f = response.f_hz
     for i in range(p):
@@ -64,7 +64,8 @@ def band_limit_map_figure(axes: dict, band_hz: np.ndarray, peak: float, epsilon:
     """
     (xn, xv), (yn, yv) = list(axes.items())
     (xl, xs), (yl, ys) = parameter_label(xn), parameter_label(yn)
-    fig, ax = plt.subplots(figsize=(7, 5.2))
+    fig = new_figure((7, 5.2))
+    ax = fig.add_subplot()
     data = np.ma.masked_invalid(np.asarray(band_hz, float).T)
     mesh = ax.pcolormesh(np.asarray(xv) * xs, np.asarray(yv) * ys, data, shading="auto", cmap="magma")
     fig.colorbar(mesh, ax=ax, label=f"largest band with |S| ≤ {epsilon:g} and ‖S‖∞ ≤ {peak:g} [Hz]")

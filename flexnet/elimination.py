@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.linalg import LinearOperator, onenormest, splu
 
 from .errors import ModelError
 from .kinematics import SPARSE_FROM, Assembly
@@ -230,6 +229,8 @@ def _sparse_solver(G_D: sparse.spmatrix):
     """Solve with a sparse LU of G_D and its estimated 1-norm condition number
     (large mechanisms: G_D has a few entries per row, and the SVD behind the
     2-norm condition number would cost O(m³))."""
+    from scipy.sparse.linalg import LinearOperator, onenormest, splu
+
     matrix = sparse.csc_matrix(G_D)
     try:
         lu = splu(matrix)

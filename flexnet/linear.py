@@ -2,7 +2,7 @@
 
     M = Cᵀ diag(m) C,   K = Cᵀ (∇²V + Σ λᵢ ∇²gᵢ) C,   Q = Cᵀ f,   c = eᵀ C
 
-in the independent coordinates z (MODEL.md §2); C is the velocity map of
+in the independent coordinates z (docs/theory.md, section 5); C is the velocity map of
 :mod:`flexnet.elimination`.  The Σλ∇²g term (load stiffening) can be turned
 off to reproduce the paper's linearize-at-the-onset model.
 """
@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import display
 from .errors import ModelError
 
 __all__ = ["LinearModel"]
@@ -140,3 +141,6 @@ class LinearModel:
         suffix = ".dot" if physical else ".dot/ws"
         states = [f"{c}" for c in self.independent] + [f"{c}{suffix}" for c in self.independent]
         return control.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=states, name=self.name)
+
+    def _repr_html_(self) -> str:
+        return display.linear_model_html(self)

@@ -12,6 +12,7 @@ import base64
 import html
 import io
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,9 +21,51 @@ from typing import Any
 import numpy as np
 
 from . import analysis
+from .errors import FlexnetError
+from .jsonable import to_jsonable
+from .library import resolve
 from .mechanism import Mechanism, load
 
-__all__ = ["Section", "Report", "find_mechanism"]
+__all__ = ["Section", "Report", "check_folder"]
+
+#: ``<meta name=...>`` of report.html naming which report a folder holds.
+_MARKER = "flexnet-report"
+_MARKER_PATTERN = re.compile(rf"<meta name='{_MARKER}' content='([^']*)'>")
+
+
+class ReportFolderError(FlexnetError):
+    """The output folder holds another report (exit 2 unless --force)."""
+
+
+def _kind_in(page: Path) -> str | None:
+    try:
+        head = page.read_text(encoding="utf-8", errors="replace")[:2000]
+    except OSError:
+        return None
+    match = _MARKER_PATTERN.search(head)
+    return html.unescape(match.group(1)) if match else None
+
+
+def check_folder(out: Path, kind: str, force: bool = False) -> None:
+    """Refuse to overwrite a folder whose report.html is another report.
+
+    The same report (same ``kind``: "the paper reproduction", or "the report of NAME" for one
+    mechanism) is simply updated; anything else needs ``force``.
+
+    Raises
+    ------
+    ReportFolderError
+        When ``out/report.html`` exists, is not a ``kind`` report and ``force`` is false.
+    """
+    page = out / "report.html"
+    if force or not page.exists():
+        return
+    found = _kind_in(page)
+    if found != kind:
+        held = found or "a report.html flexnet did not write"
+        raise ReportFolderError(
+            f"{out} holds {held}; choose another --out or add --force to replace it", file=str(out)
+        )
 
 
 @dataclass
@@ -43,15 +86,18 @@ class Report:
     title: str
     intro: str
     sections: list[Section] = field(default_factory=list)
+    kind: str = "report"
 
-    def write(self, out: Path) -> tuple[Path, Path]:
-        """Write ``report.html`` and ``results.json`` into ``out``."""
-        out.mkdir(parents=True, exist_ok=True)
+    def write(self, out: Path, force: bool = False) -> tuple[Path, Path]:
+        """Write ``report.html`` and ``results.json`` into ``out`` (see :func:`check_folder`)."""
+        check_folder(out, self.kind, force)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise FlexnetError(f"cannot create the folder {out} ({exc.strerror})") from None
         page = out / "report.html"
         page.write_text(self.html(), encoding="utf-8")
         results = out / "results.json"
-        from .cli import to_jsonable
-
         results.write_text(
             json.dumps(to_jsonable({s.key: s.data for s in self.sections}), indent=1), encoding="utf-8"
         )
@@ -61,6 +107,7 @@ class Report:
         toc = "".join(f'<li><a href="#{s.key}">{html.escape(s.title)}</a></li>' for s in self.sections)
         parts = [
             "<!doctype html><html><head><meta charset='utf-8'>",
+            f"<meta name='{_MARKER}' content='{html.escape(self.kind, quote=True)}'>",
             f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>",
             f"<h1>{html.escape(self.title)}</h1><p>{self.intro}</p><ol class='toc'>{toc}</ol>",
         ]
@@ -116,17 +163,6 @@ def _degrees(value: float) -> str:
     return "0.0" if text == "-0.0" else text
 
 
-def find_mechanism(name: str) -> Path:
-    """Path of a shipped mechanism file: ./mechanisms/NAME.yaml, else beside the package."""
-    for base in (Path.cwd() / "mechanisms", Path(__file__).resolve().parent.parent / "mechanisms"):
-        candidate = base / f"{name}.yaml"
-        if candidate.is_file():
-            return candidate
-    from .errors import ModelError
-
-    raise ModelError(f"cannot find mechanisms/{name}.yaml (run from the project folder)")
-
-
 # ------------------------------------------------------------- sections
 def dof_section(mechs: dict[str, Mechanism], expected: dict[str, int]) -> Section:
     """Coordinates, constraints and DOF of each mechanism."""
@@ -179,12 +215,11 @@ def bode_cases_section(
     title: str = "Fig. 5 — transfer functions",
 ) -> Section:
     """Transfer functions for a family of operating points, one panel per value of ``fixed``."""
-    import matplotlib.pyplot as plt
-
-    from .figures import bode_figure
+    from .figures import bode_figure, new_figure
 
     ((param, values),) = cases.items()
-    fig, axes = plt.subplots(2, len(panels), sharex=True, figsize=(6 * len(panels), 6), squeeze=False)
+    fig = new_figure((6 * len(panels), 6))
+    axes = fig.subplots(2, len(panels), sharex=True, squeeze=False)
     rows, data = [], []
     for col, level in enumerate(panels):
         curves = []
@@ -266,7 +301,7 @@ def table1_section(path: Path) -> Section:
     note = (
         f"f1 and f2 are within {100 * low:.2f} % of the paper. f3 and f4 differ by {100 * min(high):+.1f} to "
         f"{100 * max(high):+.1f} %: the paper's numbers correspond to secondary masses of about 18.6 g rather than "
-        "Table 3's 18 g (MODEL.md §5); nothing is tuned to the paper. Largest eigenvector-component difference: "
+        "Table 3's 18 g (docs/paper-comparison.md, Table 1); nothing is tuned to the paper. Largest eigenvector-component difference: "
         + ", ".join(f"{v:.3f} at {k}" for k, v in shape_diff.items())
         + " (near veering, at Δm23 = 5 %, modes 3 and 4 are sensitive)."
     )
@@ -275,13 +310,13 @@ def table1_section(path: Path) -> Section:
 
 def mode_shapes_section(path: Path, modes_shown=(2, 3, 4)) -> Section:
     """Fig. 4: mode shapes drawn on the mechanism."""
-    import matplotlib.pyplot as plt
-
+    from .figures import new_figure
     from .plots import draw_mechanism
 
     mech = load(path)
     model = mech.linearize()
-    fig, axes = plt.subplots(1, len(modes_shown), figsize=(5.5 * len(modes_shown), 5))
+    fig = new_figure((5.5 * len(modes_shown), 5))
+    axes = fig.subplots(1, len(modes_shown))
     for ax, mode in zip(np.atleast_1d(axes), modes_shown):
         draw_mechanism(mech, mode=mode, model=model, ax=ax)
     f = analysis.modes(model).frequencies_hz
@@ -389,7 +424,7 @@ def veering_section(
         f"The paper reports a crossing at Y1o = {paper.FIG7_CROSSING_Y1O:.1%} and {paper.FIG7_CROSSING_HZ:.0f} Hz; "
         f"this model's symmetric case is a {symmetric['kind']} at Y1o = {symmetric['parameter']:.2%} "
         f"({100 * dy:+.2f} points of L) and {symmetric['frequency_hz']:.1f} Hz ({df:+.1f} Hz), the same direction "
-        "as the f3/f4 offset of Table 1 (MODEL.md §5). "
+        "as the f3/f4 offset of Table 1 (docs/paper-comparison.md). "
         + (f"With {fixed} = {', '.join(veer)} the loci veer instead of crossing." if veer else "")
     )
     return Section("fig7", "Fig. 7 — curve veering of modes 3 and 4", body, note, {"cases": data})
@@ -432,7 +467,7 @@ def table2_section(path: Path) -> Section:
     same = sum(r.reproduces for r in results)
     note = (
         f"{same} of {len(results)} rows give the paper's phase drop. The paper labels the secondary stages a–h "
-        "in its Fig. 1(a), which is not in its text; this project's labelling (MODEL.md §6) is an assumption, so "
+        "in its Fig. 1(a), which is not in its text; this project's labelling (docs/theory.md, section 11) is an assumption, so "
         "rows may differ without either model being wrong. The predicted drop (from the zeros) and the drop read "
         "off the damped frequency response differ by at most "
         f"{max(abs(r.predicted_deg - r.measured_deg) for r in results):.2f}°."
@@ -442,17 +477,20 @@ def table2_section(path: Path) -> Section:
     )
 
 
-def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Report:
-    """Regenerate the paper's results from ``mechanisms/sr4dof.yaml`` and ``xy_stage.yaml``."""
+def reproduce(out: Path, progress: Callable[[str], None] | None = None, force: bool = False) -> Report:
+    """Regenerate the paper's results from ``mechanisms/sr4dof.yaml`` and ``xy_stage.yaml``
+    into ``out`` (which must not hold another report unless ``force``)."""
     from . import paper
 
+    check_folder(out, "the paper reproduction", force)  # before the work, not after
     step = progress or (lambda message: None)
-    sr4dof, xy = find_mechanism("sr4dof"), find_mechanism("xy_stage")
+    sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")  # the shipped files, wherever flexnet is installed
     report = Report(
         "flexnet — reproduction of Cui, Okwudire & Awtar (2017)",
         "Every number and figure below was computed by flexnet from <code>mechanisms/sr4dof.yaml</code> and "
         "<code>mechanisms/xy_stage.yaml</code> alone (plate modulus, load stiffening on, modal damping ζ = 1e-3). "
         "Each section says what agrees with the paper and what does not, and why.",
+        kind="the paper reproduction",
     )
     step("degrees of freedom")
     report.sections.append(
@@ -498,7 +536,7 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None) -> Repor
     )
     step("Table 2")
     report.sections.append(table2_section(xy))
-    report.write(out)
+    report.write(out, force)
     return report
 
 
@@ -519,6 +557,7 @@ def mechanism_report(
     report = Report(
         f"flexnet report — {mech.name}",
         f"From <code>{html.escape(str(path))}</code> ({html.escape(settings)}).",
+        kind=f"the report of {mech.name}",
     )
     step("structure")
     section = dof_section({mech.name: mech}, {})
@@ -617,7 +656,10 @@ def mechanism_report(
 
             body.append(figure_html(cnmp_map_figure(study), "CNMP map"))
         else:
+            from .figures import cnmp_line_figure
+
             ((name, values),) = study.axes.items()
+            body.append(figure_html(cnmp_line_figure(study), "CNMP zeros along the grid"))
             body.append(
                 table_html([name, "CNMP zeros"], [[f"{v:.4g}", int(c)] for v, c in zip(values, study.cnmp)])
             )

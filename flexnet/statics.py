@@ -30,8 +30,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import root
-from scipy.sparse.linalg import splu
 
 from .errors import ConvergenceError
 from .kinematics import SPARSE_FROM, Assembly
@@ -136,6 +134,8 @@ def _sparse_system(assembly: Assembly, targets, patterns, loads, selector):
 
 
 def _sparse_solve(J, r: np.ndarray) -> np.ndarray:
+    from scipy.sparse.linalg import splu
+
     try:
         return splu(sparse.csc_matrix(J)).solve(r)
     except RuntimeError:  # exactly singular
@@ -162,6 +162,8 @@ def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg
 def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[np.ndarray, bool, int]:
     """MINPACK's hybrid method on load steps from rest (each schedule a number of
     steps) until one converges; returns (z, converged, evaluations)."""
+    from scipy.optimize import root  # imported here: most commands never need it
+
     used = 0
     for steps in schedules:
         z = np.zeros_like(z)

@@ -26,7 +26,6 @@ from os import PathLike
 from typing import Any
 
 import numpy as np
-from scipy import optimize, stats
 
 from . import analysis, paper
 from .elements import Parallelogram
@@ -276,7 +275,9 @@ def veering(
     notes = []
     if abs(pair[1] - pair[0]) != 1:
         notes.append("the tracked modes are not adjacent in sorted order at the closest approach")
-    res = optimize.minimize_scalar(
+    from scipy.optimize import minimize_scalar
+
+    res = minimize_scalar(
         sorted_gap, bounds=(min(lo, hi), max(lo, hi)), method="bounded", options={"xatol": xatol}
     )
     p_min = float(res.x)
@@ -309,8 +310,10 @@ def veering(
 # ------------------------------------------------------------- tolerance
 def wilson_interval(successes: np.ndarray, n: int, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
     """Wilson score interval of a binomial proportion (lower, upper)."""
+    from scipy.stats import norm
+
     k = np.asarray(successes, float)
-    z = stats.norm.ppf(0.5 + confidence / 2)
+    z = norm.ppf(0.5 + confidence / 2)
     denom = n + z**2
     center = (k + z**2 / 2) / denom
     half = z / denom * np.sqrt(k * (n - k) / n + z**2 / 4)
@@ -759,7 +762,7 @@ def table2_phase_drops(
     """Evaluate the three rows of Table 2 on the XY stage in ``path``.
 
     Each row's operating point and mass deviations are applied with this
-    project's labelling of the secondary stages (MODEL.md §6); the rows need
+    project's labelling of the secondary stages (docs/theory.md, section 11); the rows need
     not reproduce the paper's phase drops, because the paper's labelling is
     in its Fig. 1(a), which is not in its text.
 

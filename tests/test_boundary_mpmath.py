@@ -28,7 +28,7 @@ from .conftest import SR4DOF
 
 M_SECONDARY = 0.018  # kg, mechanisms/sr4dof.yaml (Table 3)
 POINTS_PER_EDGE = 250
-Y1O_VALUES = np.linspace(0.045, 0.095, 40)  # inside the band of MODEL.md §5
+Y1O_VALUES = np.linspace(0.045, 0.095, 40)  # inside the band of docs/paper-comparison.md, Reference values
 #: |D| relative to the sum of |terms| above which flexnet must commit to a class.
 #: A double real root splits by ~√ε ≈ 1.5e-8 under roundoff and flexnet calls
 #: pairs within 10√ε of the real axis indeterminate; D ~ (root gap)², so from

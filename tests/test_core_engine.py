@@ -11,7 +11,7 @@ from flexnet.elimination import velocity_map
 
 from .conftest import SR4DOF, XY_STAGE
 
-# Table 3 / MODEL.md §3: L, I, E' and the parallelogram stiffness k = 24 E' I / L³.
+# Table 3 / docs/theory.md (the bending modulus): L, I, E' and the parallelogram stiffness k = 24 E' I / L³.
 L = 0.0475
 K_PARALLELOGRAM = 24 * 69e9 / (1 - 0.33**2) * 0.509e-12 / L**3
 M1, M_SEC, M4 = 0.284, 0.018, 0.177
@@ -83,7 +83,7 @@ def test_secondary_stages_sit_at_half_the_operating_point():
     assert op.displacements["2.y"] == pytest.approx(y1 / 2, rel=1e-9)
     assert op.displacements["3.y"] == pytest.approx(y1 / 2, rel=1e-9)
     assert np.abs(mech.assembly.constraints(op.q)).max() < 1e-15
-    # every flexure deflects Y1o/2 and, pushed on stage 1, carries no axial force (MODEL.md §2)
+    # every flexure deflects Y1o/2 and, pushed on stage 1, carries no axial force (docs/theory.md, sections 2 and 4)
     assert all(abs(abs(t) - y1 / 2) < 1e-12 for t in op.deflections.values())
     assert all(abs(f) < 1e-9 for f in op.axial_forces.values())
     # holding force = stiffness of two parallel DPFM legs in series: F = (k/2)·2·y1/2... = k·y1
@@ -122,7 +122,7 @@ def test_xy_stage_modes_at_rest():
 
     model = flexnet.load(XY_STAGE, Ymso=0.0).linearize()
     f = np.sqrt(eigh(model.K, model.M, eigvals_only=True)) / (2 * np.pi)
-    # MODEL.md §6: two modes ≈ 25.4 Hz and eight between 157 and 160 Hz
+    # docs/paper-comparison.md, Reference values: two modes ≈ 25.4 Hz and eight between 157 and 160 Hz
     assert np.all(np.abs(f[:2] - 25.4) < 0.5)
     assert np.all((f[2:] > 150) & (f[2:] < 160))
 
@@ -142,7 +142,7 @@ def test_beam_geometry_gives_plate_modulus_stiffness():
     )
     mech = flexnet.loads(text)
     k = mech.elements[0].stiffness
-    # 24 E' I / L³ with E' = E/(1-ν²), I = H T³/12 = 0.5086 mm⁴ (MODEL.md §3: ≈ 8826 N/m)
+    # 24 E' I / L³ with E' = E/(1-ν²), I = H T³/12 = 0.5086 mm⁴ (docs/theory.md, the bending modulus: ≈ 8826 N/m)
     assert k == pytest.approx(24 * 69e9 / (1 - 0.33**2) * 0.025 * 0.000625**3 / 12 / L**3, rel=1e-12)
     plain = flexnet.loads(text.replace("nu: nu}", "nu: nu, modulus: plain}"))
     assert plain.elements[0].stiffness == pytest.approx(k * (1 - 0.33**2), rel=1e-12)

@@ -2,7 +2,7 @@
 discriminant of eq. (8), phase drop, state-space export, CLI contracts.
 
 Reference values are the paper's (through :mod:`flexnet.paper`) and the
-independent implementation recorded in MODEL.md §5; each tolerance says why
+independent implementation recorded in docs/paper-comparison.md (Reference values); each tolerance says why
 it is what it is.
 """
 
@@ -51,7 +51,7 @@ def assert_same_roots(actual, expected, rtol: float) -> None:
 
 
 # ------------------------------------------------------------------ Table 1
-# MODEL.md §5: the independent implementation's frequencies [Hz], given to
+# docs/paper-comparison.md (Reference values): the independent implementation's frequencies [Hz], given to
 # two decimals.
 MODEL_TABLE1_HZ = {0.0: (18.18, 27.61, 156.40, 157.31), 0.05: (18.17, 27.60, 153.16, 156.92)}
 
@@ -60,7 +60,7 @@ MODEL_TABLE1_HZ = {0.0: (18.18, 27.61, 156.40, 157.31), 0.05: (18.17, 27.60, 153
 def test_table1_frequencies_match_paper(dm23):
     f = modes(sr4dof(paper.TABLE1_Y1O, dm23)).frequencies_hz
     published = np.array(paper.TABLE1[dm23].frequencies_hz)
-    # MODEL.md §5: f1, f2 within 0.5 % of the paper; f3, f4 within 2.5 %
+    # docs/paper-comparison.md (Reference values): f1, f2 within 0.5 % of the paper; f3, f4 within 2.5 %
     # (the paper's secondary modes correspond to ≈18.6 g secondary masses).
     np.testing.assert_allclose(f[:2], published[:2], rtol=0.005)
     np.testing.assert_allclose(f[2:], published[2:], rtol=0.025)
@@ -83,7 +83,7 @@ def test_table1_eigenvectors_match_paper(dm23, tolerance):
     for j in range(4):
         # Eigenvectors are defined up to sign: compare with the closer one.
         diff = min(np.abs(shapes[:, j] - published[:, j]).max(), np.abs(shapes[:, j] + published[:, j]).max())
-        # MODEL.md §5: ±0.002 for Δm23 = 0, ±0.03 for Δm23 = 5 % (near veering
+        # docs/paper-comparison.md (Reference values): ±0.002 for Δm23 = 0, ±0.03 for Δm23 = 5 % (near veering
         # the shapes are sensitive to the ~2 % frequency offset).
         assert diff <= tolerance, (j + 1, shapes[:, j], published[:, j])
 
@@ -150,7 +150,7 @@ def test_symmetric_design_cancels_the_in_phase_secondary_mode():
 
 
 def test_symmetric_modes_cross_where_model_md_says():
-    """MODEL.md §5: with Δm23 = 0 modes 3 and 4 cross near Y1o ≈ 6.3 % at
+    """docs/paper-comparison.md (Reference values): with Δm23 = 0 modes 3 and 4 cross near Y1o ≈ 6.3 % at
     ≈ 155.7 Hz (paper Fig. 7(a): 6.6 %, 153 Hz)."""
     crossing = _crossing_y1o()
     f = modes(sr4dof(crossing, 0.0)).frequencies_hz
@@ -173,13 +173,13 @@ def test_asymmetric_design_has_one_cnmp_quartet():
     assert_same_roots(s.conj(), s, 1e-9)
     rhp = s[(s.real > 0) & (s.imag > 0)]
     assert rhp.size == 1
-    # MODEL.md §5: s/2π ≈ ±1.3 ± 155.6j Hz, quoted to 0.1 Hz: ±0.05 Hz.
+    # docs/paper-comparison.md (Reference values): s/2π ≈ ±1.3 ± 155.6j Hz, quoted to 0.1 Hz: ±0.05 Hz.
     assert rhp[0].real == pytest.approx(1.3, abs=0.05)
     assert rhp[0].imag == pytest.approx(155.6, abs=0.05)
 
 
 def test_cnmp_band_of_the_asymmetric_design():
-    """MODEL.md §5: at Δm23 = 5 % the CNMP band is roughly Y1o ≈ 4-9.5 %
+    """docs/paper-comparison.md (Reference values): at Δm23 = 5 % the CNMP band is roughly Y1o ≈ 4-9.5 %
     (measured with this model: 4.15-9.7 %); points clear of its edges."""
     mech = flexnet.load(SR4DOF, dm23=0.05)
     for y1o, quartets in [(0.0, 0), (0.02, 0), (0.035, 0), (0.05, 1), (0.07, 1), (0.09, 1), (0.1, 0)]:
@@ -251,7 +251,7 @@ def test_table2_rows_phase_drop_from_zeros_equals_frequency_response():
         assert r.measured_deg == pytest.approx(r.predicted_deg, abs=1.0), r.row
         assert r.predicted_deg == 180.0 * (r.classes["RNMP"] + r.classes["CNMP"])
         assert r.cnmp_zeros_hz.size == r.classes["CNMP"]
-    # What this project's a..h labelling (MODEL.md §6) gives, as recorded in
+    # What this project's a..h labelling (docs/theory.md, section 11, XY stage) gives, as recorded in
     # docs/paper-comparison.md: rows 1 and 2 give the paper's 0° and 360°,
     # row 3 gives 0° instead of 720° (the paper's labelling is not in its text).
     assert [r.predicted_deg for r in results] == [0.0, 360.0, 0.0]

@@ -1,8 +1,8 @@
 """Design studies: the CNMP map (paper Fig. 6), curve veering (Fig. 7),
 tolerance Monte Carlo and the asymmetric design that avoids CNMP zeros.
 
-Reference values are MODEL.md §5 (independent implementation) unless a test
-says otherwise.
+Reference values are those of docs/paper-comparison.md, section Reference
+values (an independent implementation), unless a test says otherwise.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def test_no_cnmp_zeros_without_positive_mass_asymmetry(cnmp_map):
 
 
 def test_cnmp_band_widens_with_positive_asymmetry(sr4dof):
-    # MODEL.md §5: at dm23 = 5 % the band is roughly Y1o = 4–9.5 %; the grid
+    # docs/paper-comparison.md, Reference values: at dm23 = 5 % the band is roughly Y1o = 4–9.5 %; the grid
     # step is 0.1 % and the stated tolerance on each edge is ±0.5 % of L.
     y = np.linspace(0.0, 0.10, 101)
     m = studies.cnmp_map(sr4dof, "P", "X1", {"Y1o": y, "dm23": [0.01, 0.03, 0.05]})
@@ -83,7 +83,7 @@ def symmetric_veering(sr4dof):
 
 def test_symmetric_modes_cross_near_reference(symmetric_veering):
     v = symmetric_veering
-    # MODEL.md §5: crossing near Y1o ≈ 6.3 % at ≈ 155.7 Hz (paper: 6.6 %, 153 Hz).
+    # docs/paper-comparison.md, Reference values: crossing near Y1o ≈ 6.3 % at ≈ 155.7 Hz (paper: 6.6 %, 153 Hz).
     # Tolerances: 0.05 % of L in Y1o (the reference is quoted to 0.1 %) and
     # 0.1 Hz in frequency (quoted to 0.1 Hz).
     assert v.kind == "crossing"
@@ -202,7 +202,7 @@ def test_cli_sweep_json_contract(run_json):
     assert data["axes"] == {"Y1o": [0.0, 0.05, 0.1], "dm23": [-0.05, 0.05]}
     assert data["points"] == 6
     assert np.array(data["cnmp"]).shape == (3, 2)
-    assert data["cnmp"][1] == [0, 2]  # MODEL.md §5: one CNMP quartet at Y1o = 5 %, dm23 = 5 %
+    assert data["cnmp"][1] == [0, 2]  # docs/paper-comparison.md: one CNMP quartet at Y1o = 5 %, dm23 = 5 %
     assert data["discriminant"][1][1] < 0 < data["discriminant"][1][0]
     assert data["elapsed_s"] >= 0
 
@@ -215,7 +215,7 @@ def test_cli_sweep_random_samples(run_json):
     assert data["points"] == 200
     assert len(data["samples"]["dm23"]) == 200
     assert all(-0.05 <= x <= 0.05 for x in data["samples"]["dm23"])
-    # CNMP only for positive asymmetry (MODEL.md §5)
+    # CNMP only for positive asymmetry (docs/paper-comparison.md, Reference values)
     assert all(x > 0 for x, c in zip(data["samples"]["dm23"], data["cnmp"]) if c)
 
 
@@ -248,7 +248,9 @@ def test_cli_veering_json_contract(run_json):
     data = run_json("veering", SR4DOF, "--path", "Y1o=0.04:0.08:17", "--modes", "3,4")
     assert data["kind"] == "crossing" and data["swapped"] is True
     assert data["modes"] == [3, 4]
-    assert data["minimum"]["parameter"] == pytest.approx(0.063, abs=5e-4)  # MODEL.md §5
+    assert data["minimum"]["parameter"] == pytest.approx(
+        0.063, abs=5e-4
+    )  # docs/paper-comparison.md, Reference values
     assert data["minimum"]["frequency_hz"] == pytest.approx(155.7, abs=0.1)
     assert np.array(data["frequencies_hz"]).shape == (17, 2)
     assert np.array(data["components"]).shape == (2, 17, 4)
@@ -281,3 +283,51 @@ def test_cli_figures_written(run_cli, tmp_path):
     assert (tmp_path / "map.png").stat().st_size > 0
     loaded = flexnet.sweep.SweepResult.load(str(tmp_path / "map.nc"))
     assert loaded.shape == (11, 11)
+
+
+@pytest.mark.parametrize(
+    ("grid", "cnmp"),
+    [
+        ({"Y1o": [0.04, 0.06], "dm23": [0.0, 0.05]}, True),  # 2 x 2
+        ({"Y1o": [0.05], "dm23": np.linspace(-0.05, 0.05, 5)}, True),  # 1 x N
+        ({"Y1o": np.linspace(0.0, 0.1, 4), "dm23": [-0.05, 0.0]}, False),  # no CNMP for dm23 <= 0
+    ],
+    ids=["2x2", "1xN", "no-cnmp"],
+)
+def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid, cnmp):
+    from flexnet.figures import cnmp_map_figure, save
+
+    study = studies.cnmp_map(flexnet.load(SR4DOF), "P", "X1", grid)
+    assert bool(study.region.any()) == cnmp
+    fig = cnmp_map_figure(study)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "operating point Y1o [% of L]"
+    assert ax.get_ylabel() == "mass asymmetry Δm23 = m2/m3 − 1 [%]"
+    legend = ax.get_legend().get_texts()[0].get_text()
+    assert legend == ("CNMP zeros (D < 0)" if cnmp else "no CNMP zeros on this grid")
+    if min(len(v) for v in grid.values()) < 3:  # drawn as cells: every cell has an area
+        from matplotlib.collections import QuadMesh
+
+        meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+        assert meshes
+        for mesh in meshes:
+            corners = mesh.get_coordinates()
+            assert np.ptp(corners[..., 0]) > 0 and np.ptp(corners[..., 1]) > 0
+    save(fig, tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 5_000
+
+
+def test_cnmp_line_figure_labels_its_axis_and_shades_the_cnmp_points(tmp_path):
+    from flexnet.figures import cnmp_line_figure, save
+
+    study = studies.cnmp_map(flexnet.load(SR4DOF, dm23=0.05), "P", "X1", {"Y1o": [0.0, 0.05, 0.1]})
+    assert study.region.tolist() == [
+        False,
+        True,
+        False,
+    ]  # docs/paper-comparison.md, Fig. 6: at dm23 = 5 % the band is Y1o ≈ 4–9.5 %
+    ax = cnmp_line_figure(study).axes[0]
+    assert ax.get_xlabel() == "operating point Y1o [% of L]"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["scaled D (eq. 8)", "CNMP zeros"]
+    save(ax.figure, tmp_path / "line.png")
+    assert (tmp_path / "line.png").stat().st_size > 5_000

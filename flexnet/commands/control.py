@@ -5,9 +5,6 @@ allow)."""
 
 from __future__ import annotations
 
-import numpy as np
-
-from .. import analysis
 from ..cli import UsageError, emit, load_from_args, note
 
 
@@ -47,6 +44,8 @@ def _complex_list(values) -> list[dict[str, float]]:
 def mimo_zeros_record(z) -> dict:
     """The JSON of ``flexnet zeros`` for a square set (the SISO keys ``zeros``,
     ``zeros_hz`` and ``classes`` mean the same)."""
+    from .. import analysis
+
     return {
         "inputs": z.inputs,
         "outputs": z.outputs,
@@ -61,6 +60,8 @@ def mimo_zeros_record(z) -> dict:
 
 
 def mimo_zeros_text(name: str, z) -> str:
+    import numpy as np
+
     lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
     labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
     lines.append("  s/2pi [Hz]                        class")
@@ -87,6 +88,9 @@ def run_mimo_zeros(args) -> None:
 
 
 def run_mimo_bode(args) -> None:
+    import numpy as np
+
+    from .. import analysis
     from ..control_figures import bode_matrix_figure
     from ..figures import pole_zero_figure, save
     from ..transmission import frequency_response_matrix, transmission_zeros

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import display
 from ..errors import ModelError
 from .roles import grid_points
 
@@ -154,6 +155,9 @@ class SweepResult:
             samples,
             float(header["elapsed_s"]),
         )
+
+    def _repr_html_(self) -> str:
+        return display.sweep_result_html(self)
 
     @classmethod
     def load(cls, path: str) -> SweepResult:
