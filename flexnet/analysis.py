@@ -40,6 +40,9 @@ __all__ = [
     "classify_batch",
     "class_counts",
     "modal_zeros_batch",
+    "relative_degree_batch",
+    "split_band",
+    "BAND_FACTOR",
     "cubic_discriminant",
     "discriminant",
     "discriminant_batch",
@@ -85,6 +88,19 @@ ORIGIN_TOLERANCE = 1e-12
 #: of :func:`zeros` sets the infinite zeros aside; shipped channels sit near
 #: 0.3-0.5.
 REGULAR_COSINE = 1e-3
+#: A Markov parameter c(M⁻¹K)ᵏM⁻¹Q at most this fraction of |c|·|M⁻¹Q|·‖M⁻¹K‖ᵏ
+#: is zero.  They are computed from the physical M, K, Q, c (not from modal
+#: residues), so a coupling the mechanism's structure rules out (output and
+#: input on different stages with no mass between them) comes out exactly 0;
+#: the rest carry roundoff near 1e-15.  Modal residues are not good enough:
+#: their sums carry eigenvector errors of ε·ω²_max/ω²_min (3e-12 for the SR4DOF
+#: of real beams), which would leave spurious zeros far above every mode.
+MARKOV_TOLERANCE = 1e-12
+#: Zeros beyond this multiple of the highest natural frequency lie outside the
+#: band any lumped model describes (and where its Markov parameters are at the
+#: level of roundoff or of the condensed beam mass): they are reported as
+#: ``out_of_band`` and not classified.
+BAND_FACTOR = 10.0
 
 
 # --------------------------------------------------------------------- modes
@@ -352,6 +368,11 @@ class ChannelZeros:
         180° × number of right-half-plane zeros.
     residues, frequencies_hz
         Modal data the zeros come from.
+    out_of_band
+        Zeros s [rad/s] beyond :data:`BAND_FACTOR` times the highest natural
+        frequency: listed, not classified.
+    relative_degree
+        ρ of G(u) = c(K + uM)⁻¹Q in u (:func:`relative_degree_batch`).
     """
 
     input: str
@@ -366,6 +387,8 @@ class ChannelZeros:
     residues: np.ndarray
     frequencies_hz: np.ndarray
     labels: list[str] = field(default_factory=list)
+    out_of_band: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    relative_degree: int = 1
 
     @property
     def zeros_hz(self) -> np.ndarray:
@@ -424,7 +447,62 @@ def _has_cluster(w2: np.ndarray) -> np.ndarray:
     return np.any(np.abs(gap) <= CLUSTER_TOLERANCE * np.maximum(np.abs(w2[..., 1:]), 1e-300), axis=-1)
 
 
-def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def relative_degree_batch(K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """ρ per point: the relative degree in u of G(u) = c(K + uM)⁻¹Q.
+
+    The first k ≥ 1 whose Markov parameter c(M⁻¹K)^(k-1)M⁻¹Q exceeds
+    :data:`MARKOV_TOLERANCE` of its largest possible size, from the physical
+    matrices.  G has k_retained - ρ finite zeros.
+
+    Parameters
+    ----------
+    K, M
+        (n × n) or (P × n × n) [N/m, kg].
+    Q, c
+        (n) or (P × n).
+    """
+    M = np.asarray(M, float)
+    M = M.reshape((-1, *M.shape[-2:]))
+    points, n = M.shape[0], M.shape[-1]
+    A = np.linalg.solve(M, np.broadcast_to(K, M.shape))
+    A = A / np.maximum(np.abs(A).sum(axis=1).max(axis=1), np.finfo(float).tiny)[:, None, None]  # ‖A‖₁ = 1
+    v = np.linalg.solve(M, np.broadcast_to(np.asarray(Q, float), (points, n))[..., None])[..., 0]
+    c = np.broadcast_to(np.asarray(c, float), (points, n))
+    size = np.linalg.norm(c, axis=1) * np.linalg.norm(v, axis=1)
+    rho = np.full(points, n)
+    open_ = np.ones(points, bool)
+    for k in range(n):
+        hit = open_ & (np.abs(np.einsum("pi,pi->p", c, v)) > MARKOV_TOLERANCE * size)
+        rho[hit] = k + 1
+        open_ &= ~hit
+        if not open_.any():
+            break
+        v = np.einsum("pij,pj->pi", A, v)
+    return rho
+
+
+def _zero_dynamics(w: np.ndarray, r: np.ndarray, rho: int) -> np.ndarray:
+    """The k - ρ zeros in u of G(u) = Σⱼ rⱼ/(u + wⱼ) with relative degree ρ ≥ 1, batched (R × k).
+
+    With F = -diag(w), b = r, c = 1ᵀ the zeros are the eigenvalues of the zero
+    dynamics Nᵀ(I - b cF^(ρ-1)/(cF^(ρ-1)b)) F N on the kernel N of
+    [c; cF; …; cF^(ρ-1)] (which that map leaves invariant), so no infinite
+    eigenvalue appears; u is scaled by the largest w.
+    """
+    scale = w.max(axis=1, keepdims=True)
+    F = -w / scale
+    rows = np.stack([F**j for j in range(rho)], axis=1)  # c F^j, (R × ρ × k)
+    N = orthogonal_complement(rows.swapaxes(1, 2))  # (R × k × k-ρ)
+    lead = rows[:, -1, :]
+    gain = np.einsum("rk,rk->r", lead, r)
+    PF = F[:, :, None] * np.eye(w.shape[1]) - r[:, :, None] * (lead * F)[:, None, :] / gain[:, None, None]
+    Z = N.swapaxes(1, 2) @ PF @ N
+    return scale * np.linalg.eigvals(Z)
+
+
+def modal_zeros_batch(
+    w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray, rho: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Zeros in u = s² of many SISO channels G(u) = Σⱼ rⱼ/(u + ωⱼ²), batched.
 
     The pencil of :func:`zeros` — the minimal modal form, A = diag(ωⱼ²),
@@ -443,6 +521,11 @@ def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tupl
     obs, ctrl
         c·φⱼ and φⱼ·Q of mass-normalized shapes, (points × n).
 
+    rho
+        Relative degree per point (:func:`relative_degree_batch`); points with
+        ρ ≥ 2 are solved by their zero dynamics (:func:`_zero_dynamics`).
+        Without it every point is taken as ρ = 1.
+
     Returns
     -------
     u, done
@@ -450,16 +533,20 @@ def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tupl
         points were solved here (the others are NaN throughout).
     """
     points, n = w2.shape
+    rho = np.ones(points, int) if rho is None else np.asarray(rho, int)
     r = obs * ctrl
     keep = np.abs(r) > CANCELLATION_TOLERANCE * _residue_scale(obs, ctrl)[:, None]
     kept = keep.sum(axis=1)
     u = np.full((points, max(n - 1, 0)), np.nan, complex)
     done = ~_has_cluster(w2) & (kept >= 1)
-    for k in np.unique(kept[done & (kept >= 2)]):
-        rows = np.flatnonzero(done & (kept == k))
+    for k, degree in {(int(k), int(d)) for k, d in zip(kept[done], rho[done]) if k > d}:
+        rows = np.flatnonzero(done & (kept == k) & (rho == degree))
         order = np.argsort(~keep[rows], axis=1, kind="stable")[:, :k]  # retained modes first, in order
         wk = np.take_along_axis(w2[rows], order, axis=1)
         rk = np.take_along_axis(r[rows], order, axis=1)
+        if degree > 1:
+            u[rows, : k - degree] = _zero_dynamics(wk, rk, degree)
+            continue
         regular = np.abs(rk.sum(axis=1)) > REGULAR_COSINE * np.linalg.norm(rk, axis=1) * np.sqrt(k)
         done[rows[~regular]] = False
         rows, wk, rk = rows[regular], wk[regular], rk[regular]
@@ -469,6 +556,16 @@ def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tupl
             NbT = Nb.swapaxes(-1, -2)
             u[rows, : k - 1] = np.linalg.eigvals(np.linalg.solve(NbT @ Nc, -(NbT @ (wk[:, :, None] * Nc))))
     return u, done
+
+
+def split_band(u: np.ndarray, w2_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Zeros in u within (BAND_FACTOR·ω_max)² and the count beyond, per point
+    (u: points × zeros, NaN-padded; beyond-band entries become NaN)."""
+    u = np.array(u, complex)
+    with np.errstate(invalid="ignore"):
+        far = np.isfinite(u) & (np.abs(u) > BAND_FACTOR**2 * np.asarray(w2_max, float)[:, None])
+    u[far] = np.nan
+    return u, far.sum(axis=1)
 
 
 def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
@@ -530,19 +627,21 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
     (2, 360.0)
     """
     m = modes(model)
-    obs = model.output_row(output) @ m.shapes
-    ctrl = m.shapes.T @ model.input_vector(input)
+    Q, c = model.input_vector(input), model.output_row(output)
+    obs, ctrl = c @ m.shapes, m.shapes.T @ Q
     w2, r, cancelled = _minimal_modal_channel(m, obs, ctrl)
     if r.size == 0:
         raise ModelError(f"the channel {input} → {output} has no observable and controllable mode")
-    if w2.size > 1:
-        # G(u) = Σ rⱼ/(u + ωⱼ²) = c(uI + Λ)⁻¹r with c = 1: n - ρ finite zeros
-        scale_u = float(w2.max())
-        rho = _relative_degree(-np.diag(w2) / scale_u, r, np.ones(w2.size))
+    rho = int(relative_degree_batch(model.K, model.M, Q, c)[0])
+    if w2.size > rho:
+        # G(u) = Σ rⱼ/(u + ωⱼ²) = c(uI + Λ)⁻¹r with c = 1: k - ρ finite zeros
         u = _smallest(pencil_zeros(np.diag(w2), -np.eye(w2.size), r, np.ones(w2.size)), w2.size - rho)
     else:
         u = np.zeros(0, complex)
     scale = float((m.omega**2).max(initial=1.0))
+    inside, _ = split_band(u[None], np.array([scale]))
+    far = u[~np.isfinite(inside[0])]
+    u = u[np.isfinite(inside[0])]
     classes, labels = classify_u(u, scale)
     residue = obs * ctrl
     disc, reliable = (None, True)
@@ -562,6 +661,8 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
         residue,
         m.frequencies_hz,
         labels,
+        _s_from_u(far),
+        rho,
     )
 
 

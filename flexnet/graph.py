@@ -108,6 +108,8 @@ class MechanismData:
     warnings: list[str] = field(default_factory=list)
     #: Element name → where it is defined in the file (``elements.3, line 41``).
     sources: dict[str, str] = field(default_factory=dict)
+    #: Element name → the path of its entry (``elements.3``).
+    origins: dict[str, str] = field(default_factory=dict)
 
     def where(self, element: str) -> str:
         """``name (elements.3, line 41)`` for messages."""
@@ -256,9 +258,9 @@ def _names(value: Any) -> set[str]:
         return set()
 
 
-def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[str, str]]:
-    """The elements, through the registry, and where each comes from in the
-    file (``elements.3, line 41``)."""
+def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[str, str], dict[str, str]]:
+    """The elements, through the registry, where each comes from in the file
+    (``elements.3, line 41``) and the path of its entry (``elements.3``)."""
     elements: list[Element] = []
     names: dict[str, str] = {}
     origin: dict[str, str] = {}
@@ -280,7 +282,7 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[
     for e in elements:  # a module's elements come from its entry
         line = line_of(dict(res.lines), origin[e.name])
         sources[e.name] = f"{origin[e.name]}, line {line}" if line is not None else origin[e.name]
-    return elements, sources
+    return elements, sources, origin
 
 
 _DEFAULT_PREFIX = {"parallelogram": "p", "dpfm": "dpfm", "spring": "k", "beam": "b"}
@@ -436,7 +438,7 @@ def build(
     res = _Resolver(lines or {}, file, spec.stages)
     _resolve_parameters(spec, overrides or {}, res)
     stages = res.stages = _stages(spec, res)
-    elements, sources = _elements(spec, res)
+    elements, sources, origins = _elements(spec, res)
     inputs = {
         n: _channel(n, c.stage, c.direction, f"inputs.{n}", res, "input") for n, c in spec.inputs.items()
     }
@@ -475,6 +477,7 @@ def build(
         damping=damping,
         file=file,
         sources=sources,
+        origins=origins,
     )
 
 

@@ -226,6 +226,17 @@ class Assembly:
                     out[e.name] = float(t)
         return out
 
+    def element_axial_forces(self, q: np.ndarray) -> dict[str, float]:
+        """Axial force [N] of every element that computes its own (beams), tension positive."""
+        P = self.poses(q)
+        out = {}
+        for grp in self._groups:
+            method = getattr(grp.cls, "axial_force_batch", None)
+            if method is not None:
+                for p, f in zip(grp.positions, method(grp.bank, P[grp.positions])):
+                    out[self.elements[p].name] = float(f)
+        return out
+
     # --- inertia ----------------------------------------------------------
     def masses(self) -> np.ndarray:
         """The stages' inertia on each coordinate: mass [kg] on x and y,
@@ -241,6 +252,13 @@ class Assembly:
         """Each element's mass matrix on its pose velocities, per unit of its
         :attr:`~flexnet.elements.Element.mass_value`, shape (E, 6, 6)."""
         return self._each_group("mass_batch", self.poses(q), (ENDS, ENDS))
+
+    def element_mass_term(self, q: np.ndarray, blocks: np.ndarray, index: int) -> np.ndarray:
+        """One element's mass matrix over the coordinates, Sₑᵀ Mₑ Sₑ, per unit of
+        its mass value (``blocks`` from :meth:`element_mass_blocks`)."""
+        rows = self._incidence[ENDS * index : ENDS * (index + 1)]
+        S = rows.toarray() if sparse.issparse(rows) else rows
+        return S.T @ blocks[index] @ S
 
     def has_element_mass(self) -> bool:
         """True when some element carries its own inertia (beams with mass)."""

@@ -45,10 +45,12 @@ VALIDITY_LIMIT = 0.10
 REACH_LIMIT = 1.0
 #: Accepted residual, relative: forces against the largest force scale, constraints against L.
 RESIDUAL_TOLERANCE = 1e-9
-#: Also accepted: a Newton correction below this, relative to L (rotations: in rad).  Stiff
-#: beams leave their forces a roundoff floor of ~ε·EA (1e-10 N for the Table 3 beams) that
-#: can exceed RESIDUAL_TOLERANCE N while the position is exact to 1e-12 L.
-STEP_TOLERANCE = 1e-12
+#: Also accepted: a remaining Newton correction below this, relative to L (rotations: in
+#: rad), i.e. coordinates within 5 pm of the solution for the Table 3 beams.  Stiff beams
+#: leave their forces a roundoff floor of ~ε·EA per beam (1e-10 to 4e-9 N for the SR4DOF
+#: of real beams), above RESIDUAL_TOLERANCE N, where the Newton correction stalls at
+#: 1e-13 to 1e-12 L.
+STEP_TOLERANCE = 1e-10
 
 
 @dataclass
@@ -312,15 +314,11 @@ def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterati
 
 
 def _axial_forces(assembly: Assembly, q: np.ndarray, lam: np.ndarray) -> dict[str, float]:
-    """Axial force [N] of each flexure: the arc-length multiplier, or a beam's own."""
-    axial = {}
-    P = assembly.poses(q)
+    """Axial force [N] of each flexure: a parallelogram's arc-length multiplier, or a beam's own."""
+    axial = assembly.element_axial_forces(q)
     for e in assembly.elements:
         if e.name in assembly.constraint_rows and "deflection" in e.supports:
             axial[e.name] = float(lam[assembly.constraint_rows[e.name]][0])
-        elif hasattr(type(e), "axial_force_batch"):
-            bank = type(e).bank([e])
-            axial[e.name] = float(type(e).axial_force_batch(bank, P[[assembly._positions[e.name]]])[0])
     return axial
 
 

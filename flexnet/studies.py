@@ -36,6 +36,7 @@ from .sweep import (
     _group,
     analyze_chunk,
     analyze_stage_masses,
+    fields_from_stage_masses,
     mass_matrices,
     stage_masses,
     sweep,
@@ -406,7 +407,7 @@ def _cnmp_counts(
     counts = np.zeros(designs, int)
     for s in range(n):  # a structural change: a new operating point, C and K per sample
         group = _group(with_flexure_stiffness(mech, stiffness_factors[s]), input, output)
-        M = mass_matrices(group, masses[:, s])
+        M = mass_matrices(group, fields_from_stage_masses(mech, group, masses[:, s]))
         counts += analyze_chunk(group.K, M, group.Q, group.c)["cnmp"] > 0
     return counts
 

@@ -61,7 +61,7 @@ def _reference_polynomial(group, stage_masses):
         for b, dm in enumerate(dm_nodes):
             masses = [mp.mpf(m) for m in stage_masses]
             masses[1] = mp.mpf(M_SECONDARY) * (1 + dm)  # stage "2"
-            coordinate_masses = [masses[s] for s in group.coordinate_stage]
+            coordinate_masses = [masses[s] for s in group.coordinate_field]
             values[a, b] = _bordered(group.K, group.C, group.Q, group.c, coordinate_masses, u)
     Vu = mp.matrix([[u**k for k in range(4)] for u in u_nodes])
     Vd = mp.matrix([[d**j for j in range(5)] for d in dm_nodes])
@@ -105,7 +105,7 @@ def boundary_set():
         dms = edge * (1 + offsets)
         masses = np.tile(stage_masses, (dms.size, 1))
         masses[:, group.stage_names.index("2")] = M_SECONDARY * (1 + dms)
-        M = np.einsum("ci,pc,cj->pij", group.C, masses[:, group.coordinate_stage], group.C)
+        M = np.einsum("ci,pc,cj->pij", group.C, masses[:, group.coordinate_field], group.C)
         ours = analyze_chunk(group.K, M, group.Q, group.c)
         for k, dm in enumerate(dms):
             value, size = _reference_discriminant(coef, dm)

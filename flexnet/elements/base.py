@@ -157,6 +157,8 @@ class Element:
     supports: ClassVar[frozenset[str]] = frozenset()
     #: Human-readable kind for messages and tables.
     kind: ClassVar[str] = "element"
+    #: The file field that sets :attr:`mass_value` (M is linear in it), or None.
+    mass_field: ClassVar[str | None] = None
 
     @property
     def stages(self) -> tuple[str, str]:

@@ -87,7 +87,7 @@ def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
     H : (..., 6, 6)
     """
     D = xj - xi
-    chord = np.hypot(D[..., 0], D[..., 1])
+    chord = np.sqrt(D[..., 0] ** 2 + D[..., 1] ** 2)
     c, s = D[..., 0] / chord, D[..., 1] / chord
     alpha = np.arctan2(c0[..., 0] * s - c0[..., 1] * c, c0[..., 0] * c + c0[..., 1] * s)
     ti, tj = phii - alpha, phij - alpha
@@ -95,32 +95,47 @@ def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
     N = EA * eps
     gi, gj = (4 * ti - tj) / 30, (4 * tj - ti) / 30
     bend = EI / l0
-    f = np.stack([N, N * l0 * gi + bend * (4 * ti + 2 * tj), N * l0 * gj + bend * (2 * ti + 4 * tj)], -1)
-    Hv = np.empty(chord.shape + (3, 3))
-    Hv[..., 0, 0] = EA / l0
-    Hv[..., 0, 1] = Hv[..., 1, 0] = EA * gi
-    Hv[..., 0, 2] = Hv[..., 2, 0] = EA * gj
-    Hv[..., 1, 1] = EA * l0 * gi * gi + N * l0 * 4 / 30 + 4 * bend
-    Hv[..., 2, 2] = EA * l0 * gj * gj + N * l0 * 4 / 30 + 4 * bend
-    Hv[..., 1, 2] = Hv[..., 2, 1] = EA * l0 * gi * gj - N * l0 / 30 + 2 * bend
-    zero, one = np.zeros_like(chord), np.ones_like(chord)
-    dl = np.stack([-c, -s, zero, c, s, zero], -1)
-    db = np.stack([s, -c, zero, -s, c, zero], -1) / chord[..., None]
-    B = np.stack([dl, np.stack([zero, zero, one, zero, zero, zero], -1) - db])
-    B = np.concatenate([B, (np.stack([zero, zero, zero, zero, zero, one], -1) - db)[None]])
-    B = np.moveaxis(B, 0, -2)  # (..., 3, 6)
-    z = np.stack([s, -c, zero, -s, c, zero], -1)  # n̂ᵀ ∂Δ/∂g
-    y = np.stack([-c, -s, zero, c, s, zero], -1)  # ĉᵀ ∂Δ/∂g
-    d2l = np.einsum("...i,...j->...ij", z, z) / chord[..., None, None]
-    # ∂²l = n̂n̂ᵀ/l and ∂²β = -(n̂ĉᵀ + ĉn̂ᵀ)/l² in Δ, with z = n̂ᵀ∂Δ/∂g and y = ĉᵀ∂Δ/∂g
-    d2b = (
-        -(np.einsum("...i,...j->...ij", z, y) + np.einsum("...i,...j->...ij", y, z))
-        / (chord * chord)[..., None, None]
+    fi = N * l0 * gi + bend * (4 * ti + 2 * tj)
+    fj = N * l0 * gj + bend * (2 * ti + 4 * tj)
+    # local Hessian over (l, θᵢ, θⱼ)
+    h00 = EA / l0
+    h01, h02 = EA * gi, EA * gj
+    h11 = EA * l0 * gi * gi + N * l0 * (4 / 30) + 4 * bend
+    h22 = EA * l0 * gj * gj + N * l0 * (4 / 30) + 4 * bend
+    h12 = EA * l0 * gi * gj - N * l0 / 30 + 2 * bend
+    # B = ∂(l, θᵢ, θⱼ)/∂g: ∂l = y = ĉᵀ∂Δ, ∂β = z/l with z = n̂ᵀ∂Δ, ∂θ = e_φ - ∂β
+    shape = chord.shape
+    y = np.zeros(shape + (6,))
+    y[..., 0], y[..., 1], y[..., 3], y[..., 4] = -c, -s, c, s
+    z = np.zeros(shape + (6,))
+    z[..., 0], z[..., 1], z[..., 3], z[..., 4] = s, -c, -s, c
+    db = z / chord[..., None]
+    Bi, Bj = -db, -db.copy()
+    Bi[..., 2] += 1.0
+    Bj[..., 5] += 1.0
+    g = N[..., None] * y + fi[..., None] * Bi + fj[..., None] * Bj
+
+    def outer(a, b):
+        return a[..., :, None] * b[..., None, :]
+
+    H = (
+        h00[..., None, None] * outer(y, y)
+        + h11[..., None, None] * outer(Bi, Bi)
+        + h22[..., None, None] * outer(Bj, Bj)
+    )
+    cross = (
+        h01[..., None, None] * outer(y, Bi)
+        + h02[..., None, None] * outer(y, Bj)
+        + h12[..., None, None] * outer(Bi, Bj)
+    )
+    H += cross + cross.swapaxes(-1, -2)
+    # ∂²l = n̂n̂ᵀ/l and ∂²β = -(n̂ĉᵀ + ĉn̂ᵀ)/l² in Δ
+    zz = outer(z, z)
+    zy = outer(z, y)
+    H += (N / chord)[..., None, None] * zz + ((fi + fj) / (chord * chord))[..., None, None] * (
+        zy + zy.swapaxes(-1, -2)
     )
     V = 0.5 * EA * l0 * eps * eps + bend * (2 * ti * ti + 2 * ti * tj + 2 * tj * tj)
-    g = np.einsum("...ki,...k->...i", B, f)
-    H = np.einsum("...ki,...kl,...lj->...ij", B, Hv, B)
-    H += f[..., 0, None, None] * d2l - (f[..., 1] + f[..., 2])[..., None, None] * d2b
     return V, g, H
 
 
@@ -162,6 +177,17 @@ class _Bank:
     arm_b: np.ndarray
     segments: int
     cache: dict = field(default_factory=dict)
+    #: Per sub-element (E × N): rest length, direction, EA, EI.
+    sub: tuple = ()
+
+    def __post_init__(self):
+        shape = (len(self.length), self.segments)
+        self.sub = (
+            np.broadcast_to((self.length / self.segments)[:, None], shape).copy(),
+            np.broadcast_to(self.c0[:, None, :], shape + (2,)).copy(),
+            np.broadcast_to(self.EA[:, None], shape).copy(),
+            np.broadcast_to(self.EI[:, None], shape).copy(),
+        )
 
 
 @dataclass(frozen=True)
@@ -197,6 +223,7 @@ class Beam(Element):
 
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection"})
     kind: ClassVar[str] = "beam"
+    mass_field: ClassVar[str] = "density"
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
     valid_deflection: ClassVar[float] = VALID_DEFLECTION
 
@@ -355,17 +382,7 @@ def _assemble_matrix(H: np.ndarray, E: int, N: int) -> np.ndarray:
 def _chain(bank: _Bank, x: np.ndarray, phi: np.ndarray):
     """Energies, gradient and tangent of the whole chain at node states x (E, N+1, 2), φ (E, N+1)."""
     E, N = x.shape[0], bank.segments
-    shape = (E, N)
-    V, g, H = sub_element(
-        x[:, :-1],
-        x[:, 1:],
-        phi[:, :-1],
-        phi[:, 1:],
-        np.broadcast_to((bank.length / N)[:, None], shape),
-        np.broadcast_to(bank.c0[:, None, :], shape + (2,)),
-        np.broadcast_to(bank.EA[:, None], shape),
-        np.broadcast_to(bank.EI[:, None], shape),
-    )
+    V, g, H = sub_element(x[:, :-1], x[:, 1:], phi[:, :-1], phi[:, 1:], *bank.sub)
     return V, _assemble_vector(g, E, N), _assemble_matrix(H, E, N)
 
 

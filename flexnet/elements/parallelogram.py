@@ -126,6 +126,7 @@ class Parallelogram(Element):
     n_constraints: ClassVar[int] = 1
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
     kind: ClassVar[str] = "parallelogram"
+    mass_field: ClassVar[str] = "beam_mass"
     #: |t|/L up to which the model is accurate, and beyond which it is refused.
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
     valid_deflection: ClassVar[float] = VALID_DEFLECTION

@@ -30,6 +30,7 @@ from .batched import (
     analyze_stage_masses,
     assemble_masses,
     batched_modes,
+    fields_from_stage_masses,
     mass_matrices,
     stage_masses,
 )
@@ -50,5 +51,6 @@ __all__ = [
     "assemble_masses",
     "batched_modes",
     "mass_matrices",
+    "fields_from_stage_masses",
     "MEMORY_BUDGET_BYTES",
 ]

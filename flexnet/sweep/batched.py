@@ -5,12 +5,19 @@ LAPACK calls (:func:`analyze_chunk`)."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..analysis import class_counts, classify_batch, discriminant_batch, modal_zeros_batch
+from ..analysis import (
+    class_counts,
+    classify_batch,
+    discriminant_batch,
+    modal_zeros_batch,
+    relative_degree_batch,
+    split_band,
+)
 from ..errors import ModelError
 from ..expressions import evaluate_array
 from ..mechanism import Mechanism
@@ -41,15 +48,30 @@ def _chunk_size(n: int) -> int:
 
 @dataclass
 class ChannelGroup:
-    """What a structural point fixes: K, C, Q, c and the stage→coordinate map."""
+    """What a structural point fixes: K, C, Q, c, and the mass model.
+
+    The mass matrix is linear in the mass fields (docs/theory.md, "The beams'
+    own mass"):
+
+        M = Cᵀ diag(m_coordinate) C + Σₑ μₑ Bₑ,
+
+    with m_coordinate the mass [kg] (x, y) or inertia [kg m²] (θ) of each
+    coordinate's stage, and for every element with a mass field (a
+    parallelogram's ``beam_mass``, a beam's ``density``) μₑ its value and
+    Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C its mass per unit value at the group's operating point.
+    """
 
     K: np.ndarray
     C: np.ndarray
     Q: np.ndarray
     c: np.ndarray
-    coordinate_stage: np.ndarray  # stage index of each coordinate
+    coordinate_field: np.ndarray  # index into ``mass_fields`` of each coordinate's mass or inertia
     stage_names: list[str]
-    mass_fields: list[Any]
+    mass_fields: list[Any]  # stage masses (one per stage, in order), then inertias of rotating stages
+    field_units: list[str] = field(default_factory=list)
+    element_fields: list[Any] = field(default_factory=list)  # expressions μₑ
+    element_units: list[str] = field(default_factory=list)
+    element_basis: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))  # Bₑ (T × n × n)
 
 
 Channel = str | Sequence[str]
@@ -66,19 +88,78 @@ def channel_vectors(model, input: Channel, output: Channel) -> tuple[np.ndarray,
     return channel_matrices(model, inputs, outputs)
 
 
+def _stage_fields(mech: Mechanism) -> tuple[list[Any], list[str], np.ndarray]:
+    """The stage mass fields (every stage's mass, then the inertia of each rotating
+    stage), their units, and the field of each coordinate."""
+    names = list(mech.stages)
+    fields = [mech.spec.stages[n].mass for n in names]
+    units = ["kg"] * len(names)
+    inertia = {}
+    for n in names:
+        if mech.stages[n].rotates:
+            inertia[n] = len(fields)
+            fields.append(mech.spec.stages[n].inertia)
+            units.append("kg*m^2")
+    index = []
+    for coordinate in mech.coordinates:
+        stage, _, axis = coordinate.rpartition(".")
+        index.append(inertia[stage] if axis == "theta" else names.index(stage))
+    return fields, units, np.array(index, int)
+
+
+def _element_terms(mech: Mechanism, model) -> tuple[list[Any], list[str], np.ndarray]:
+    """Mass fields of the elements that have one (not written as a plain 0) and
+    their basis matrices Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C at the model's operating point."""
+    assembly, q = mech.assembly, model.operating_point.q
+    chosen = []
+    for k, e in enumerate(assembly.elements):
+        if e.mass_field is None:
+            continue
+        entry = _spec_entry(mech, e)
+        value = getattr(entry, e.mass_field, None) if entry is not None else None
+        if value is None or (not isinstance(value, str) and float(value) == 0.0):
+            continue
+        chosen.append((k, value, "kg" if e.mass_field == "beam_mass" else "kg/m^3"))
+    if not chosen:
+        return [], [], np.zeros((0, model.dof, model.dof))
+    blocks = assembly.element_mass_blocks(q)
+    C = model.C
+    basis = np.stack([C.T @ assembly.element_mass_term(q, blocks, k) @ C for k, _, _ in chosen])
+    return [v for _, v, _ in chosen], [u for _, _, u in chosen], 0.5 * (basis + basis.swapaxes(1, 2))
+
+
+def _spec_entry(mech: Mechanism, element):
+    """The file entry an element was built from (``elements.3`` → the 4th entry)."""
+    path = mech.data.origins.get(element.name)
+    if mech.spec is None or path is None:
+        return None
+    return mech.spec.elements[int(path.rpartition(".")[2])]
+
+
 def _group(mech: Mechanism, input: Channel, output: Channel, model=None) -> ChannelGroup:
     model = model or mech.linearize()
-    names = list(mech.stages)
-    coord_stage = np.array([names.index(c.rpartition(".")[0]) for c in mech.coordinates])
-    fields = [mech.spec.stages[n].mass for n in names]
+    fields, units, coordinate_field = _stage_fields(mech)
+    element_fields, element_units, basis = _element_terms(mech, model)
     Q, c = channel_vectors(model, input, output)
-    return ChannelGroup(model.K, model.C, Q, c, coord_stage, names, fields)
+    return ChannelGroup(
+        model.K,
+        model.C,
+        Q,
+        c,
+        coordinate_field,
+        list(mech.stages),
+        fields,
+        units,
+        element_fields,
+        element_units,
+        basis,
+    )
 
 
-def _stage_masses(
-    mech: Mechanism, group: ChannelGroup, values: Mapping[str, np.ndarray], count: int
+def _evaluate_fields(
+    mech: Mechanism, fields, units, values: Mapping[str, np.ndarray], count: int
 ) -> np.ndarray:
-    """Stage masses [kg], shape (points, stages), evaluated vectorized."""
+    """Field expressions evaluated for ``count`` points, (points × fields) [SI]."""
     names: dict[str, np.ndarray] = {}
     raw = mech.spec.parameters
     for name in raw:  # parameters may use earlier ones
@@ -86,12 +167,25 @@ def _stage_masses(
     pending = [n for n in raw if n not in values and isinstance(raw[n], str) and _names(raw[n])]
     for name in pending:
         names[name] = np.broadcast_to(evaluate_array(raw[name], names), (count,))
-    masses = np.column_stack(
-        [np.broadcast_to(evaluate_array(f, names, "kg"), (count,)) for f in group.mass_fields]
+    if not fields:
+        return np.zeros((count, 0))
+    return np.column_stack(
+        [np.broadcast_to(evaluate_array(f, names, unit), (count,)) for f, unit in zip(fields, units)]
     )
-    if not np.all(masses > 0):
-        raise ModelError("some sweep points give a non-positive stage mass")
-    return masses
+
+
+def _stage_masses(
+    mech: Mechanism, group: ChannelGroup, values: Mapping[str, np.ndarray], count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mass fields of ``count`` points: stage masses and inertias (points ×
+    stage fields) and element mass values (points × element fields), SI."""
+    stage = _evaluate_fields(mech, group.mass_fields, group.field_units, values, count)
+    if not np.all(stage > 0):
+        raise ModelError("some sweep points give a non-positive stage mass or inertia")
+    element = _evaluate_fields(mech, group.element_fields, group.element_units, values, count)
+    if not np.all(element >= 0):
+        raise ModelError("some sweep points give a negative beam mass or density")
+    return stage, element
 
 
 def batched_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -108,24 +202,26 @@ def batched_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return np.clip(w2, 0.0, None), Linv.swapaxes(-1, -2) @ psi
 
 
-def mass_matrices(group: ChannelGroup, masses: np.ndarray) -> np.ndarray:
-    """Mass matrices [kg] of a batch of points at one structural point, (P × n × n).
+def mass_matrices(group: ChannelGroup, masses) -> np.ndarray:
+    """Mass matrices [kg, kg m, kg m²] of a batch of points at one structural point, (P × n × n).
 
-    M = Cᵀ diag(m) C (docs/theory.md §5) with m the mass of each coordinate's
-    stage and C the group's velocity map.  ``masses`` are the stage masses
-    [kg], (P × stages in ``group.stage_names`` order), the coefficients of
-    the mass-only parameters (see :func:`assemble_masses`).  The one place
-    the sweep assembles M: a mass model with more terms (beam mass, stage
-    inertia) replaces this function and :func:`_stage_masses`.
+    M = Cᵀ diag(m_coordinate) C + Σₑ μₑ Bₑ (see :class:`ChannelGroup`).
+    ``masses`` is what :func:`_stage_masses` returns, or just the stage fields
+    (points × stage fields) when no element carries mass.  The one place the
+    sweep assembles M.
     """
-    coordinate_masses = np.asarray(masses)[:, group.coordinate_stage]
-    return np.einsum("ci,pc,cj->pij", group.C, coordinate_masses, group.C)
+    stage, element = masses if isinstance(masses, tuple) else (masses, None)
+    coordinate_masses = np.asarray(stage)[:, group.coordinate_field]
+    M = np.einsum("ci,pc,cj->pij", group.C, coordinate_masses, group.C)
+    if element is not None and element.shape[1]:
+        M = M + np.einsum("pt,tij->pij", element, group.element_basis)
+    return M
 
 
 def assemble_masses(
     mech: Mechanism, group: ChannelGroup, values: Mapping[str, np.ndarray], count: int
 ) -> np.ndarray:
-    """M [kg] (P × n × n) for ``count`` points whose mass-only parameters take ``values``."""
+    """M (P × n × n) for ``count`` points whose mass-only parameters take ``values``."""
     return mass_matrices(group, _stage_masses(mech, group, values, count))
 
 
@@ -176,17 +272,26 @@ def analyze_chunk(
     Q, c = channel_shapes(Q, c, n)
     CP, PQ = c @ phi, phi.swapaxes(-1, -2) @ Q  # CΦ (P × p × n), ΦᵀQ (P × n × p)
     p = CP.shape[1]
+    infinite = np.zeros(points, int)  # zeros at infinity beyond the first (relative degree - 1)
     if p == 1:
-        u, done = modal_zeros_batch(w2, CP[:, 0], PQ[:, :, 0])
+        rho = relative_degree_batch(
+            K, M, Q[:, 0] if Q.ndim == 2 else Q[..., 0], c[0] if c.ndim == 2 else c[:, 0]
+        )
+        u, done = modal_zeros_batch(w2, CP[:, 0], PQ[:, :, 0], rho)
+        infinite = rho - 1
     else:
         u, done = mimo_zeros_batch(w2, CP, PQ)
+    cancelled = (
+        u.shape[1] - np.isfinite(u).sum(axis=1) - infinite
+    )  # each retained mode beyond p gives one zero
+    u, far = split_band(u, w2.max(axis=1))
     counts = class_counts(classify_batch(u, w2.max(axis=1)))
-    cancelled = u.shape[1] - np.isfinite(u).sum(axis=1)  # each retained mode beyond p gives one zero
     out["cnmp"] = counts["CNMP"]
     out["rnmp"] = counts["RNMP"]
     out["mmp"] = counts["MMP"] + 2 * cancelled
     out["indeterminate"] = counts["indeterminate"]
     out["zero_channel"] = np.zeros(points, bool)
+    out["out_of_band"] = far
     out["u"] = u
     if n == 4 and p == 1:
         out["discriminant"], out["discriminant_reliable"] = discriminant_batch(CP[:, 0] * PQ[:, :, 0], w2)
@@ -232,6 +337,7 @@ def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:
     out["rnmp"][k] = z.classes["RNMP"]
     out["mmp"][k] = z.classes["MMP"] + 2 * len(z.cancellations)
     out["indeterminate"][k] = z.classes["indeterminate"]
+    out["out_of_band"][k] = getattr(z, "out_of_band", np.zeros(0)).size // 2
     out["u"][k] = np.nan
     out["u"][k, : z.u.size] = z.u
 
@@ -245,10 +351,23 @@ def stage_masses(mech: Mechanism, values: Mapping[str, np.ndarray] | None = None
     """
     values = {k: np.atleast_1d(np.asarray(v, float)) for k, v in (values or {}).items()}
     count = max((v.size for v in values.values()), default=1)
-    names = list(mech.stages)
-    fields = [mech.spec.stages[n].mass for n in names]
-    group = ChannelGroup(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, int), names, fields)
-    return _stage_masses(mech, group, values, count)
+    fields = [mech.spec.stages[n].mass for n in mech.stages]
+    masses = _evaluate_fields(mech, fields, ["kg"] * len(fields), values, count)
+    if not np.all(masses > 0):
+        raise ModelError("some sweep points give a non-positive stage mass")
+    return masses
+
+
+def fields_from_stage_masses(mech: Mechanism, group: ChannelGroup, masses: np.ndarray):
+    """Mass fields of points whose stage masses are set directly: the inertia of a
+    rotating stage scales with its mass (the same body, heavier), element masses
+    stay at the file's values."""
+    nominal_stage, nominal_element = _stage_masses(mech, group, {}, 1)
+    stages = len(group.stage_names)
+    inertia_of = [group.stage_names.index(n) for n in group.stage_names if mech.stages[n].rotates]
+    ratio = masses[:, inertia_of] / nominal_stage[:, inertia_of]
+    stage = np.column_stack([masses, nominal_stage[:, stages:] * ratio])
+    return stage, np.broadcast_to(nominal_element, (masses.shape[0], nominal_element.shape[1]))
 
 
 def analyze_stage_masses(
@@ -284,6 +403,6 @@ def analyze_stage_masses(
     chunk = chunk_size or _chunk_size(mech.dof)
     parts = []
     for start in range(0, masses.shape[0], chunk):
-        M = mass_matrices(group, masses[start : start + chunk])
+        M = mass_matrices(group, fields_from_stage_masses(mech, group, masses[start : start + chunk]))
         parts.append(analyze_chunk(group.K, M, group.Q, group.c, shapes))
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

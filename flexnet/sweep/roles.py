@@ -56,16 +56,28 @@ def _names(value: str) -> set[str]:
         return set()
 
 
+#: Fields the mass matrix is linear in (and nothing else uses): a sweep over
+#: parameters only they use re-assembles M from basis matrices.
+_MASS_FIELDS = {"stages": ("mass", "inertia"), "elements": ("beam_mass", "density")}
+
+
+def _is_mass_field(path: str) -> bool:
+    section, _, rest = path.partition(".")
+    return section in _MASS_FIELDS and rest.rpartition(".")[2] in _MASS_FIELDS[section]
+
+
 def _parameter_roles(mech: Mechanism) -> dict[str, set[str]]:
     """For each parameter, which kinds of field depend on it (directly or
-    through other parameters): ``mass`` (stage masses), ``operating``
-    (the ``operating_point`` section) or ``structure`` (everything else)."""
+    through other parameters): ``mass`` (the fields M is linear in: stage
+    masses and inertias, the beams' ``beam_mass`` and ``density``),
+    ``operating`` (the ``operating_point`` section) or ``structure``
+    (everything else)."""
     spec = mech.spec.model_dump(by_alias=True)
     params = spec.pop("parameters", {})
     uses = {p: _names(v) if isinstance(v, str) else set() for p, v in params.items()}
     roles: dict[str, set[str]] = {p: set() for p in params}
     for path, value in _numeric_leaves(spec):
-        if path.startswith("stages.") and path.endswith(".mass"):
+        if _is_mass_field(path):
             role = "mass"
         elif path.startswith("operating_point."):
             role = "operating"
@@ -84,7 +96,7 @@ def _parameter_roles(mech: Mechanism) -> dict[str, set[str]]:
 
 
 def mass_only_parameters(mech: Mechanism) -> set[str]:
-    """Parameters that only stage masses depend on (directly or through other parameters)."""
+    """Parameters that only mass fields depend on (directly or through other parameters)."""
     return {p for p, r in _parameter_roles(mech).items() if r <= {"mass"}}
 
 
