@@ -105,10 +105,12 @@ Examples
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import sys
+import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -134,6 +136,7 @@ __all__ = [
     "ShiftPoint",
     "opensees",
     "fe_parts",
+    "with_beam_mass",
     "bending_stiffness",
     "build_fe_model",
     "solve_operating_point",
@@ -145,6 +148,10 @@ __all__ = [
     "fe_zeros",
     "compare_frequencies",
     "compare_zeros",
+    "FECnmpMap",
+    "fe_cnmp_map",
+    "fe_point_zeros",
+    "cnmp_bands",
     "dpfm_axial_shift",
     "ELEMENTS_PER_BEAM",
     "AXIAL_STIFFNESS_RATIO",
@@ -178,6 +185,10 @@ _MAX_ITERATIONS = 50
 _OUTER_TOLERANCE = 1e-10
 #: Relative frequency gap below which FE modes count as one repeated mode (for the MAC).
 _REPEATED = 1e-6
+#: A zero u within this relative distance of an FE pole -ω² cancels it (the
+#: mode is uncontrollable or unobservable); exact cancellations of a
+#: mirror-symmetric mesh come out at ~1e-10.
+_CANCELLED = 1e-8
 _DOF = {"x": 1, "y": 2, "theta": 3}
 _HOLDERS = 2  # load pattern (and time series) tag of the holding forces
 
@@ -290,6 +301,24 @@ def _equivalent_beam(p: Parallelogram, positions: dict[str, tuple], axial_ratio:
         EI=EI,
         mass_per_length=float(getattr(p, "beam_mass", 0.0)) / p.length,
     )
+
+
+def with_beam_mass(mech: Mechanism, beam_mass: float) -> Mechanism:
+    """``mech`` with every parallelogram's ``beam_mass`` set to ``beam_mass``
+    [kg, the total mass of its beams, e.g. 2 ρ H T L for a pair].
+
+    A bridge for mechanism files that cannot give beam mass yet; the
+    parameters (and overrides) stay those of ``mech``, so studies that move
+    the operating point or the stage masses keep the beam mass.
+    """
+    if not (beam_mass >= 0 and np.isfinite(beam_mass)):
+        raise ModelError(f"the beam mass must be >= 0 kg, got {beam_mass:g}", file=mech.data.file)
+    from .mechanism import Mechanism
+
+    elements = [
+        replace(e, beam_mass=float(beam_mass)) if isinstance(e, Parallelogram) else e for e in mech.elements
+    ]
+    return Mechanism(replace(mech.data, elements=elements), mech.spec, mech.overrides)
 
 
 def fe_parts(
@@ -502,6 +531,11 @@ class FEZeros:
         their class counts.
     beyond_limit
         How many zeros u lie beyond ``limit_hz`` (counted, not listed).
+    cancelled_hz
+        Zeros s/2π [Hz] that coincide with an FE pole (among the lowest
+        ``n_coordinates`` modes): pole-zero cancellations of a mode the
+        input does not excite or the output does not see; left out of the
+        lists and counts above, as the lumped model leaves the mode out.
     condensed
         Whether the pencil was condensed onto the stage coordinates.
     """
@@ -517,6 +551,7 @@ class FEZeros:
     internal_classes: dict[str, int]
     limit_hz: float
     beyond_limit: int
+    cancelled_hz: np.ndarray
     condensed: bool
 
     @property
@@ -563,6 +598,7 @@ class ZeroComparison:
             "fe_beam_internal_classes": fe.internal_classes,
             "fe_beam_internal_limit_hz": fe.limit_hz,
             "fe_zeros_beyond_limit": fe.beyond_limit,
+            "fe_cancelled_zeros_hz": fe.cancelled_hz,
             "fe_condensed": fe.condensed,
         }
 
@@ -1272,8 +1308,11 @@ def fe_zeros(
         raise ModelError(f"the band edge must be positive, got {band_edge_hz:g} Hz", file=lin.parts.file)
     u = analysis.pencil_zeros(lin.K, -lin.M, lin.input_vector(input), lin.output_row(output))
     u = u[np.argsort(np.abs(u))]
+    poles = -_lowest_modes(lin, len(lin.coordinates))[0]
+    cancelled = np.array([np.abs(poles - z).min() <= _CANCELLED * abs(z) for z in u], bool).reshape(u.shape)
     size = np.sqrt(np.abs(u)) / (2 * np.pi)
-    band, internal = size < band_edge_hz, (size >= band_edge_hz) & (size < limit * band_edge_hz)
+    band = (size < band_edge_hz) & ~cancelled
+    internal = (size >= band_edge_hz) & (size < limit * band_edge_hz) & ~cancelled
     scale = (2 * np.pi * band_edge_hz) ** 2
     classes, labels = analysis.classify_u(u[band], scale)
     internal_classes, _ = analysis.classify_u(u[internal], scale)
@@ -1288,7 +1327,8 @@ def fe_zeros(
         _s_hz(u[internal]),
         internal_classes,
         float(limit * band_edge_hz),
-        int(np.count_nonzero(size >= limit * band_edge_hz)),
+        int(np.count_nonzero((size >= limit * band_edge_hz) & ~cancelled)),
+        _s_hz(u[cancelled]),
         lin.condensed,
     )
 
@@ -1419,6 +1459,174 @@ def compare_zeros(
     finally:
         opensees().wipe()
     return _zero_comparison(mech, lin, input, output, lumped_hz)
+
+
+# --- CNMP maps -------------------------------------------------------------------------
+
+
+@dataclass
+class FECnmpMap:
+    """FE CNMP zeros of a channel over a parameter grid.
+
+    Attributes
+    ----------
+    axes
+        Parameter → values (grid order; the last axis varies fastest).
+    cnmp
+        FE CNMP zeros in the band at each point (grid shape).
+    band_edge_hz
+        The band edge at each point: :data:`BAND_FACTOR` × the lumped
+        model's highest natural frequency [Hz] (grid shape).
+    zeros_hz
+        The FE zeros s/2π [Hz] in the band, one array per point (flat grid order).
+    elapsed_s
+        Wall time [s].
+    """
+
+    axes: dict[str, np.ndarray]
+    cnmp: np.ndarray
+    band_edge_hz: np.ndarray
+    zeros_hz: list[np.ndarray]
+    elapsed_s: float
+
+
+class _PointZeros:
+    """FE zeros at parameter points of one mechanism, reusing the operating
+    point and K of the previous point when only stage masses changed."""
+
+    def __init__(self, mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps):
+        self.mech, self.input, self.output, self.beam_mass = mech, input, output, beam_mass
+        self.settings = (elements_per_beam, axial_stiffness_ratio, steps)
+        self.last: tuple[FEParts, FELinear] | None = None
+
+    def mechanism(self, point: dict[str, float]) -> Mechanism:
+        mech = self.mech.with_parameters(**point)
+        return mech if self.beam_mass is None else with_beam_mass(mech, self.beam_mass)
+
+    def __call__(self, point: dict[str, float]) -> FEZeros:
+        mech = self.mechanism(point)
+        elements, ratio, steps = self.settings
+        parts = fe_parts(mech, ratio)
+        key = parts.with_unit_stage_masses()
+        if self.last is not None and self.last[0] == key:
+            lin = self.last[1].with_stage_masses(parts)
+        else:
+            fe = build_fe_model(parts, elements)
+            try:
+                solve_operating_point(fe, steps)
+                lin = linearize(fe)
+            finally:
+                opensees().wipe()
+            self.last = (key, lin)
+        edge = _band_edge(analysis.modes(mech.linearize()).frequencies_hz)
+        return fe_zeros(lin, self.input, self.output, edge)
+
+
+def fe_point_zeros(
+    mech: Mechanism,
+    input: str,
+    output: str,
+    point: dict[str, float],
+    beam_mass: float | None = None,
+    elements_per_beam: int = ELEMENTS_PER_BEAM,
+    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
+    steps: int = LOAD_STEPS,
+) -> FEZeros:
+    """The FE zeros of one point of :func:`fe_cnmp_map` (same arguments)."""
+    return _PointZeros(mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps)(point)
+
+
+def fe_cnmp_map(
+    mech: Mechanism,
+    input: str,
+    output: str,
+    grid: dict[str, Iterable[float]],
+    beam_mass: float | None = None,
+    elements_per_beam: int = ELEMENTS_PER_BEAM,
+    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
+    steps: int = LOAD_STEPS,
+    progress=None,
+) -> FECnmpMap:
+    """FE CNMP zero counts of ``input`` → ``output`` over a parameter grid.
+
+    Each point is ``mech.with_parameters(**point)`` (with every
+    parallelogram's ``beam_mass`` set to ``beam_mass`` [kg] when given),
+    solved by the beam FE model and its zeros found by :func:`fe_zeros` in
+    the band of the lumped model at that point.  Consecutive points that
+    differ only in stage masses share the FE operating point and tangent.
+
+    Parameters
+    ----------
+    progress
+        Called as ``progress(done, total)`` after each point.
+    """
+    t0 = time.perf_counter()
+    axes = {k: np.asarray(list(v), float) for k, v in grid.items()}
+    points = [dict(zip(axes, map(float, values))) for values in itertools.product(*axes.values())]
+    at = _PointZeros(mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps)
+    results = []
+    for k, point in enumerate(points, start=1):
+        results.append(at(point))
+        if progress is not None:
+            progress(k, len(points))
+    shape = tuple(v.size for v in axes.values())
+    return FECnmpMap(
+        axes,
+        np.array([z.cnmp for z in results]).reshape(shape),
+        np.array([z.band_edge_hz for z in results]).reshape(shape),
+        [z.zeros_hz for z in results],
+        time.perf_counter() - t0,
+    )
+
+
+def cnmp_bands(values, counts, count_at, tolerance: float) -> list[tuple[float, float]]:
+    """Intervals of a parameter where a channel has CNMP zeros, edges refined.
+
+    Parameters
+    ----------
+    values, counts
+        Sampled parameter values (ascending) and the CNMP count at each.
+    count_at
+        ``count_at(value)`` → the CNMP count at any value.
+    tolerance
+        Each edge between two samples of different state is bisected until
+        its bracket is narrower than ``tolerance``; an edge at the ends of
+        ``values`` is reported there unrefined.
+
+    Returns
+    -------
+    list of (low, high)
+        The bands, each edge the middle of its final bracket.
+    """
+    inside = np.asarray(counts) > 0
+    values = np.asarray(values, float)
+    bands: list[tuple[float, float]] = []
+    k = 0
+    while k < values.size:
+        if not inside[k]:
+            k += 1
+            continue
+        end = k
+        while end + 1 < values.size and inside[end + 1]:
+            end += 1
+        low = values[0] if k == 0 else _edge(values[k - 1], values[k], count_at, tolerance)
+        high = (
+            values[-1] if end == values.size - 1 else _edge(values[end + 1], values[end], count_at, tolerance)
+        )
+        bands.append((float(low), float(high)))
+        k = end + 1
+    return bands
+
+
+def _edge(outside: float, inside: float, count_at, tolerance: float) -> float:
+    """Bisect between a value without and one with CNMP zeros."""
+    while abs(inside - outside) > tolerance:
+        middle = 0.5 * (inside + outside)
+        if count_at(middle) > 0:
+            inside = middle
+        else:
+            outside = middle
+    return 0.5 * (inside + outside)
 
 
 # --- the 3/5 arc-length law in a single DPFM -----------------------------------------

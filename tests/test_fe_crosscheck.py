@@ -36,8 +36,10 @@ def _opensees_problem() -> str | None:
     return None
 
 
-_PROBLEM = _opensees_problem()
-needs_opensees = pytest.mark.skipif(_PROBLEM is not None, reason=f"OpenSeesPy cannot be imported: {_PROBLEM}")
+OPENSEES_PROBLEM = _opensees_problem()
+needs_opensees = pytest.mark.skipif(
+    OPENSEES_PROBLEM is not None, reason=f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}"
+)
 pytestmark = pytest.mark.fe
 
 #: The issue's acceptance bound on |f_FE / f_lumped - 1| (issue 6).
@@ -77,8 +79,8 @@ INDEPENDENT_TOLERANCE = 0.0005
 @pytest.fixture(scope="module")
 def sr4dof_comparisons():
     """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
-    if _PROBLEM is not None:
-        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
     from flexnet.fe import compare_frequencies
 
     return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
@@ -273,8 +275,8 @@ def _elastica_shortening_ratio(t_over_L: float) -> float:
 
 @pytest.fixture(scope="module")
 def dpfm_shifts():
-    if _PROBLEM is not None:
-        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
     from flexnet.fe import dpfm_axial_shift
 
     return dpfm_axial_shift([*PUSHES, 0.20])

@@ -1,12 +1,13 @@
-"""``fe-check``: the lumped model's frequencies against corotational beam
-finite elements (OpenSeesPy), for any mechanism of parallelograms."""
+"""``fe-check``: the lumped model's frequencies (and, for a channel, its
+zeros) against corotational beam finite elements (OpenSeesPy), for any
+mechanism of parallelograms."""
 
 from __future__ import annotations
 
 import atexit
 import os
 
-from ..cli import add_common, command, emit, load_from_args, parse_assignments
+from ..cli import UsageError, add_common, command, emit, load_from_args, parse_assignments
 
 
 def _positive_int(text: str) -> int:
@@ -45,8 +46,49 @@ def _text(result, overrides) -> str:
     )
     for c, force in result.lumped_holding.items():
         lines.append(f"holding force on {c}: lumped {force:.6g} N, FE {result.fe_holding[c]:.6g} N")
-    lines.append(f"next FE mode: {result.next_fe_hz:.6g} Hz (axial; outside the lumped model)")
+    lines.append(
+        f"next FE mode: {result.next_fe_hz:.6g} Hz (axial or beam-internal; outside the lumped model)"
+    )
+    if result.beam_mass:
+        lines.append(f"beams carry {result.beam_mass:.6g} kg in all (consistent mass; full FE pencil)")
+    if result.zeros is not None:
+        lines += _zeros_text(result.zeros)
     return "\n".join(lines)
+
+
+def _hz(z: complex) -> str:
+    return f"{z.real:+.4f} {z.imag:+.4f}j"
+
+
+def _upper(zeros_hz):
+    """One of each ± pair: the zeros with Im ≥ 0 (their negatives complete the list)."""
+    return [z for z in zeros_hz if z.imag >= 0]
+
+
+def _counts(classes: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in classes.items() if v) or "none"
+
+
+def _zeros_text(z) -> list[str]:
+    fe = z.fe
+    lines = [
+        f"zeros {z.input} -> {z.output} [Hz] in the lumped band |s|/2pi < {fe.band_edge_hz:.4g} Hz "
+        f"(+/- each, Im >= 0 shown; FE pencil {'condensed onto the stages' if fe.condensed else 'over every DOF'}):",
+        f"  lumped: {', '.join(_hz(s) for s in _upper(z.lumped_zeros_hz)) or 'none'}",
+        f"  FE:     {', '.join(_hz(s) for s in _upper(fe.zeros_hz)) or 'none'}",
+        f"  CNMP zeros: lumped {z.lumped_classes['CNMP']}, FE {fe.cnmp}",
+        f"FE zeros beyond the band up to {fe.limit_hz:.4g} Hz (beam-internal): {_counts(fe.internal_classes)}",
+    ]
+    if fe.cancelled_hz.size:
+        lines.append(
+            f"  FE zeros on FE poles (cancelled modes): {', '.join(_hz(s) for s in _upper(fe.cancelled_hz))}"
+        )
+    lowest = _upper(fe.internal_zeros_hz)[:6]
+    if lowest:
+        lines.append(f"  lowest: {', '.join(_hz(s) for s in lowest)}")
+    if fe.beyond_limit:
+        lines.append(f"  and {fe.beyond_limit} FE zeros (in u = s^2) beyond {fe.limit_hz:.4g} Hz, not listed")
+    return lines
 
 
 @command(
@@ -77,11 +119,21 @@ def _fe_check(parser):
         metavar="R",
         help=f"beam EA/L over its transverse stiffness 12EI/L^3 (default {AXIAL_STIFFNESS_RATIO:g})",
     )
+    parser.add_argument(
+        "--input", metavar="NAME", help="also compare the zeros of the channel INPUT -> OUTPUT"
+    )
+    parser.add_argument("--output", metavar="NAME", help="output of the channel (with --input)")
 
     def run(args):
         from ..fe import compare_frequencies, opensees
 
+        if (args.input is None) != (args.output is None):
+            raise UsageError("fe-check: give --input and --output together")
         mech = load_from_args(args)
+        if args.input is not None:
+            model = mech.linearize()
+            model.input_vector(args.input)  # unknown channel names end here, before any FE work
+            model.output_row(args.output)
         opensees()  # a clear error (exit 2) before any work if OpenSeesPy is missing
         if not _BANNER["silenced"]:
             atexit.register(_silence_exit_banner)
@@ -91,6 +143,8 @@ def _fe_check(parser):
             elements_per_beam=args.elements_per_beam,
             axial_stiffness_ratio=args.axial_stiffness_ratio,
             steps=args.steps,
+            input=args.input,
+            output=args.output,
         )
         emit(args, result.as_dict(), lambda: _text(result, parse_assignments(args.set)))
 

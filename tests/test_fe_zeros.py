@@ -1,0 +1,197 @@
+"""Zeros of the beam FE model and ``flexnet fe-check --input/--output``.
+
+The reference quartets are recorded in docs/validation-fe.md ("Zeros"): an
+independent beam FE with distributed mass (and a consistent-mass lumped
+model) at Y1o = 5 %, dm23 = 5 %, channel P → X1.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import flexnet
+
+from .conftest import SR4DOF
+from .test_fe_beam_mass import BEAM_MASS
+from .test_fe_crosscheck import OPENSEES_PROBLEM, needs_opensees
+
+pytestmark = pytest.mark.fe
+
+#: Independent beam FE with mass: the CNMP quartet s/2π = ±re ± im·j [Hz].
+FE_QUARTET = (1.01, 144.97)
+#: flexnet's massless lumped model at the same point (docs/validation-fe.md).
+LUMPED_QUARTET = (1.29, 155.61)
+
+
+def _quartet(zeros_hz: np.ndarray) -> tuple[float, float]:
+    """(|Re|, |Im|) of the one complex quartet among ``zeros_hz`` [Hz]."""
+    complex_ = zeros_hz[np.abs(zeros_hz.real) > 1e-6]
+    assert complex_.size == 4
+    np.testing.assert_allclose(np.abs(complex_.real), abs(complex_[0].real), rtol=1e-9)
+    np.testing.assert_allclose(np.abs(complex_.imag), abs(complex_[0].imag), rtol=1e-9)
+    return abs(complex_[0].real), abs(complex_[0].imag)
+
+
+def _upper(zeros_hz: np.ndarray) -> np.ndarray:
+    """The zeros with Im > 0, by imaginary part (one of each ± pair)."""
+    z = zeros_hz[zeros_hz.imag > 0]
+    return z[np.argsort(z.imag)]
+
+
+@pytest.fixture(scope="module")
+def asymmetric():
+    """Y1o = 5 %, dm23 = 5 %: zero comparisons with and without beam mass (≈ 2 s)."""
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
+    from flexnet.fe import compare_zeros, with_beam_mass
+
+    mech = flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05)
+    return {
+        "massless": compare_zeros(mech, "P", "X1"),
+        "mass": compare_zeros(with_beam_mass(mech, BEAM_MASS), "P", "X1"),
+    }
+
+
+@needs_opensees
+def test_beam_fe_with_mass_has_the_independent_cnmp_quartet(asymmetric):
+    # The reference is rounded to 0.01 Hz: measured ±1.0150 ± 144.9654j Hz;
+    # tolerance 0.01 Hz on the real part, 0.05 % (the frequency tolerance of
+    # test_fe_beam_mass.py) on the imaginary part.
+    z = asymmetric["mass"]
+    assert not z.fe.condensed
+    assert z.fe.cnmp == 2 and z.lumped_classes["CNMP"] == 2
+    re, im = _quartet(z.fe.zeros_hz)
+    assert re == pytest.approx(FE_QUARTET[0], abs=0.01)
+    assert im == pytest.approx(FE_QUARTET[1], rel=5e-4)
+    # one more in-band zero pair: the real (MMP) pair just below mode 2
+    assert z.fe.classes["MMP"] == 2 and z.fe.zeros_hz.size == 6
+
+
+@needs_opensees
+def test_the_lumped_zeros_are_those_of_the_massless_lumped_model(asymmetric):
+    # Lumped model of the file (massless): ±1.2914 ± 155.6147j Hz, rounded
+    # to 0.01 Hz in the reference.
+    re, im = _quartet(asymmetric["mass"].lumped_zeros_hz)
+    assert re == pytest.approx(LUMPED_QUARTET[0], abs=0.005)
+    assert im == pytest.approx(LUMPED_QUARTET[1], abs=0.005)
+
+
+@needs_opensees
+def test_massless_fe_zeros_follow_the_lumped_ones(asymmetric):
+    # Massless beams: the FE quartet sits where the lumped one is, stiffened
+    # like the frequencies (+0.097 % at Y1o = 5 %, measured +0.097 % on Im and
+    # +0.05 % on Re); 0.5 % is the frequency bound of test_fe_crosscheck.py.
+    z = asymmetric["massless"]
+    assert z.fe.condensed and z.fe.cnmp == 2
+    fe, lumped = _quartet(z.fe.zeros_hz), _quartet(z.lumped_zeros_hz)
+    assert fe[1] / lumped[1] - 1 == pytest.approx(0.00097, abs=1e-4)
+    assert fe[0] == pytest.approx(lumped[0], rel=5e-3)
+    np.testing.assert_allclose(np.abs(_upper(z.fe.zeros_hz)), np.abs(_upper(z.lumped_zeros_hz)), rtol=5e-3)
+
+
+@needs_opensees
+def test_beam_internal_zeros_are_kept_apart(asymmetric):
+    # Beyond twice the lumped band's top frequency the FE has zeros of its
+    # own (the beams' bending modes from 1.5 kHz); they are listed up to 100×
+    # the band edge with their classes and never counted in the band.
+    fe = asymmetric["mass"].fe
+    assert fe.band_edge_hz == pytest.approx(2 * 156.92, rel=1e-3)  # lumped f4 = 156.92 Hz
+    sizes = np.abs(fe.internal_zeros_hz)
+    assert sizes.size and sizes.min() > 1500 and sizes.max() < fe.limit_hz
+    assert fe.internal_classes["CNMP"] >= 2  # measured: quartets near 1.58 and 4.19 kHz
+    assert fe.beyond_limit > 0
+
+
+@needs_opensees
+def test_condensed_and_full_pencils_give_the_same_zeros_for_massless_beams():
+    # The condensed DOFs carry no mass, input or output, so condensing them
+    # keeps the zeros exactly; only roundoff differs (measured 1e-8).
+    from flexnet.fe import (
+        _full_linear,
+        build_fe_model,
+        fe_parts,
+        fe_zeros,
+        linearize,
+        opensees,
+        solve_operating_point,
+    )
+
+    fe = build_fe_model(fe_parts(flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05)))
+    try:
+        solve_operating_point(fe)
+        condensed = fe_zeros(linearize(fe), "P", "X1", 314.0)
+        full = fe_zeros(_full_linear(fe), "P", "X1", 314.0)
+    finally:
+        opensees().wipe()
+    assert condensed.classes == full.classes
+    np.testing.assert_allclose(_upper(full.zeros_hz), _upper(condensed.zeros_hz), rtol=1e-7)
+
+
+@needs_opensees
+def test_symmetric_stages_cancel_modes_as_in_the_lumped_model():
+    # dm23 = 0: the lumped model removes modes 2 and 4 (uncontrollable or
+    # unobservable); in the FE the same modes meet a zero to ~1e-10 and are
+    # listed as cancelled, leaving one real pair next to the lumped one.
+    from flexnet.analysis import modes
+    from flexnet.fe import compare_zeros
+
+    mech = flexnet.load(SR4DOF, Y1o=0.05)
+    z = compare_zeros(mech, "P", "X1")
+    f = modes(mech.linearize()).frequencies_hz
+    cancelled = np.abs(_upper(z.fe.cancelled_hz))
+    assert cancelled[:2] == pytest.approx([f[1], f[3]], rel=5e-3)  # FE modes 2 and 4
+    assert z.fe.cnmp == 0 and z.lumped_classes["CNMP"] == 0
+    np.testing.assert_allclose(np.abs(_upper(z.fe.zeros_hz)), np.abs(_upper(z.lumped_zeros_hz)), rtol=5e-3)
+
+
+@needs_opensees
+def test_fe_check_json_reports_both_zero_sets(run_cli):
+    code, out, err = run_cli(
+        "fe-check",
+        SR4DOF,
+        "--set",
+        "Y1o=0.05",
+        "--set",
+        "dm23=0.05",
+        "--input",
+        "P",
+        "--output",
+        "X1",
+        "--json",
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["lumped_cnmp"] == 2 and data["fe_cnmp"] == 2
+    fe = np.array([complex(z["re"], z["im"]) for z in data["fe_zeros_hz"]])
+    lumped = np.array([complex(z["re"], z["im"]) for z in data["lumped_zeros_hz"]])
+    assert _quartet(fe)[1] / _quartet(lumped)[1] - 1 == pytest.approx(0.00097, abs=1e-4)
+    assert data["band_edge_hz"] == pytest.approx(2 * max(data["lumped_hz"]))
+    # massless beams: beyond the band only a real pair near the axial modes (±7.38 kHz)
+    assert data["fe_beam_internal_classes"]["MMP"] == len(data["fe_beam_internal_zeros_hz"]) == 2
+    assert len(data["relative_difference"]) == 4  # the frequency comparison is still there
+
+
+@needs_opensees
+def test_fe_check_text_shows_the_zeros(run_cli):
+    code, out, err = run_cli("fe-check", SR4DOF, "--set", "dm23=0.05", "--input", "P", "--output", "X1")
+    assert code == 0, err
+    assert "CNMP zeros: lumped 2, FE 2" in out
+    assert "beam-internal" in out and "lumped band" in out
+    code, out, _ = run_cli("fe-check", SR4DOF, "--set", "dm23=0.05")
+    assert code == 0 and "zeros" not in out  # without a channel: as before
+
+
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--input", "P"], "--input and --output together"),
+        (["--input", "Q", "--output", "X1"], "no input `Q`"),
+    ],
+)
+def test_fe_check_rejects_a_half_or_unknown_channel(run_cli, flags, message):
+    code, out, err = run_cli("fe-check", SR4DOF, *flags)
+    assert code == 2 and out == ""
+    assert message in err and "Traceback" not in err
