@@ -144,8 +144,9 @@ def test_sr4dof_with_beam_mass_matches_the_independent_fe(with_mass_20, y1o):
 def test_the_lowest_beam_internal_mode_is_a_clamped_beam_bending_mode(with_mass_20):
     # Far above the stage modes each beam vibrates with its ends all but
     # still: the first clamped-clamped bending mode (λ = 4.7300) of one beam,
-    # f = λ²/(2π L²) √(E'I/ρA) with E'I = k L³/24, is 1525.3 Hz; the FE's next
-    # mode is measured 0.02 % above it.
+    # f = λ²/(2π L²) √(E'I/ρA) with E'I = k L³/24, is 1525.4 Hz; the FE's next
+    # mode is measured 0.013 % above it (tolerance 0.1 %: the stage ends do
+    # move a little).
     params = flexnet.load(SR4DOF).parameters
     EI = params["k"] * L**3 / 24
     clamped = 4.730040745**2 / (2 * np.pi * L**2) * np.sqrt(EI / (RHO * H * T))
