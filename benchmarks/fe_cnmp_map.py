@@ -10,7 +10,8 @@ in Y1o are then refined by bisection at a few values of dm23.  The lumped maps
 come from flexnet.studies.cnmp_map on the same mechanism: once without beam
 mass, and once with the beam mass the FE model uses (today the lumped model
 ignores ``beam_mass``; when it stops doing so this script compares with it
-unchanged).
+unchanged).  The band edges are also found for the FE model with massless
+beams, which tells the beam mass's share of the difference.
 
 Run by hand (about 5 minutes on 2 cores; prints progress and wall time)::
 
@@ -143,7 +144,9 @@ def _lumped_maps(mech, beam_mass, args, axes) -> dict[str, tuple[np.ndarray, flo
 
 
 def _edges(mech, beam_mass, args, axes, fe_counts, lumped) -> dict[str, dict]:
-    """Band edges along the first axis at each value of --edges-at, FE and lumped."""
+    """Band edges along the first axis at each value of --edges-at: the FE
+    model with beam mass, the FE model with massless beams (its column of
+    the grid computed here), and the lumped maps."""
     (first, values), (second, others) = axes.items()
     edges = {}
     for text in args.edges_at.split(","):
@@ -151,20 +154,21 @@ def _edges(mech, beam_mass, args, axes, fe_counts, lumped) -> dict[str, dict]:
         column = int(np.argmin(np.abs(others - at)))
         if abs(others[column] - at) > 1e-12:
             raise SystemExit(f"--edges-at {at:g} is not on the {second} grid")
+        row = {}
+        for name, mass in (("fe", beam_mass), ("fe_massless", 0.0)):
 
-        def fe_count(value, at=at):
-            point = {first: value, second: at}
-            return fe_point_zeros(
-                mech, args.input, args.output, point, beam_mass, args.elements_per_beam
-            ).cnmp
+            def count(value, at=at, mass=mass):
+                point = {first: value, second: at}
+                return fe_point_zeros(mech, args.input, args.output, point, mass, args.elements_per_beam).cnmp
 
-        row = {"fe": cnmp_bands(values, fe_counts[:, column], fe_count, args.edge_tolerance)}
+            counts = fe_counts[:, column] if name == "fe" else [count(v) for v in values]
+            row[name] = cnmp_bands(values, counts, count, args.edge_tolerance)
         for name, (counts, mass) in lumped.items():
-            count = _lumped_count(mech, mass, args.input, args.output)
+            lumped_count = _lumped_count(mech, mass, args.input, args.output)
             row[name] = cnmp_bands(
                 values,
                 counts[:, column],
-                lambda v, at=at, c=count: c({first: v, second: at}),
+                lambda v, at=at, c=lumped_count: c({first: v, second: at}),
                 args.edge_tolerance,
             )
         edges[f"{at:g}"] = row

@@ -289,7 +289,10 @@ def _equivalent_beam(p: Parallelogram, positions: dict[str, tuple], axial_ratio:
     (from b's position backwards when a is ground)."""
     EI = bending_stiffness(p)
     d = np.asarray(p.direction, float)
-    start = np.asarray(positions[p.a] if p.a != GROUND else np.asarray(positions[p.b]) - p.length * d, float)
+    if p.a == GROUND:
+        start = np.asarray(positions[p.b], float) - p.length * d
+    else:
+        start = np.asarray(positions[p.a], float)
     end = start + p.length * d
     return FEBeam(
         p.name,
@@ -301,6 +304,20 @@ def _equivalent_beam(p: Parallelogram, positions: dict[str, tuple], axial_ratio:
         EI=EI,
         mass_per_length=float(getattr(p, "beam_mass", 0.0)) / p.length,
     )
+
+
+def _element_parts(
+    e, positions: dict[str, tuple], rotating: set[str], axial_ratio: float, tie_ratio: float
+) -> list[FEBeam | FESpring | FETie]:
+    """What one element of a mechanism is in the FE model: a spring, or a
+    parallelogram's equivalent beam and, when a stage at either end
+    rotates, its rotation tie of ``tie_ratio`` × 12 EI/L [N m/rad]."""
+    if isinstance(e, Spring):
+        return [FESpring(e.name, e.a, e.b, (float(e.axis[0]), float(e.axis[1])), float(e.stiffness))]
+    beam = _equivalent_beam(e, positions, axial_ratio)
+    if not {e.a, e.b} & rotating:
+        return [beam]
+    return [beam, FETie(f"{e.name}.tie", e.a, e.b, tie_ratio * 12.0 * beam.EI / beam.length)]
 
 
 def with_beam_mass(mech: Mechanism, beam_mass: float) -> Mechanism:
@@ -359,17 +376,12 @@ def fe_parts(
     stages = tuple(_fe_stage(s) for s in mech.stages.values())
     positions = {s.name: s.position for s in stages}
     rotating = {s.name for s in stages if s.rotates}
-    beams, springs, ties = [], [], []
-    for e in mech.elements:
-        if isinstance(e, Spring):
-            springs.append(
-                FESpring(e.name, e.a, e.b, (float(e.axis[0]), float(e.axis[1])), float(e.stiffness))
-            )
-            continue
-        beam = _equivalent_beam(e, positions, axial_stiffness_ratio)
-        beams.append(beam)
-        if {e.a, e.b} & rotating:
-            ties.append(FETie(f"{e.name}.tie", e.a, e.b, tie_stiffness_ratio * 12.0 * beam.EI / beam.length))
+    pieces = [
+        part
+        for e in mech.elements
+        for part in _element_parts(e, positions, rotating, axial_stiffness_ratio, tie_stiffness_ratio)
+    ]
+    beams, springs, ties = ([p for p in pieces if isinstance(p, kind)] for kind in (FEBeam, FESpring, FETie))
     thetas = tuple(f"{s}.theta" for s in sorted(rotating) if f"{s}.theta" not in mech.coordinates)
     data = mech.data
     return FEParts(

@@ -165,24 +165,6 @@ def test_beam_mass_frequencies_converge_with_the_mesh():
 
 
 @needs_opensees
-def test_full_pencil_equals_the_condensed_one_for_massless_beams():
-    # Massless interior DOFs condense exactly: the full (K_t, M) eigenproblem
-    # solved as M φ = (1/ω²) K φ gives the condensed frequencies to roundoff,
-    # which is largest (measured 6e-8) in mode 1, set by the springs k4, k5
-    # against the stiff axial DOFs (~1e-7, see test_fe_crosscheck.py).
-    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees, solve_operating_point
-
-    fe = build_fe_model(fe_parts(flexnet.load(SR4DOF, Y1o=0.1, dm23=0.05)))
-    try:
-        solve_operating_point(fe)
-        condensed, _ = fe_frequencies(fe, "condensed")
-        full, _ = fe_frequencies(fe, "full")
-    finally:
-        opensees().wipe()
-    np.testing.assert_allclose(full, condensed, rtol=2e-7)
-
-
-@needs_opensees
 def test_beams_with_mass_cannot_be_condensed():
     from flexnet.errors import ModelError
     from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees

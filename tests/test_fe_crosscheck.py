@@ -158,8 +158,14 @@ def test_condensed_tangent_matches_opensees_eigen():
         solve_operating_point(fe)
         condensed, shapes = fe_frequencies(fe, "condensed")
         own, own_shapes = fe_frequencies(fe, "opensees")
+        full, _ = fe_frequencies(fe, "full")
     finally:
         opensees().wipe()
+    # The full (K_t, M) eigenproblem, solved as M φ = (1/ω²) K φ, equals the
+    # condensed one to roundoff (massless interior DOFs condense exactly); the
+    # roundoff is largest in mode 1, set by the springs k4, k5 against the
+    # stiff axial DOFs (measured 6e-8; ~1e-7, see the undeformed state).
+    np.testing.assert_allclose(full, condensed, rtol=2e-7)
     # Same tangent, two eigen-solvers.  OpenSees's dense QZ works on the full
     # matrix with a singular mass matrix and condition ~1e10, so it is good
     # to ~1e-6 only (repeated calls scatter by 3e-6; measured up to 5e-6
