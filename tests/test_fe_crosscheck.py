@@ -36,8 +36,10 @@ def _opensees_problem() -> str | None:
     return None
 
 
-_PROBLEM = _opensees_problem()
-needs_opensees = pytest.mark.skipif(_PROBLEM is not None, reason=f"OpenSeesPy cannot be imported: {_PROBLEM}")
+OPENSEES_PROBLEM = _opensees_problem()
+needs_opensees = pytest.mark.skipif(
+    OPENSEES_PROBLEM is not None, reason=f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}"
+)
 pytestmark = pytest.mark.fe
 
 #: The issue's acceptance bound on |f_FE / f_lumped - 1| (issue 6).
@@ -77,8 +79,8 @@ INDEPENDENT_TOLERANCE = 0.0005
 @pytest.fixture(scope="module")
 def sr4dof_comparisons():
     """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
-    if _PROBLEM is not None:
-        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
     from flexnet.fe import compare_frequencies
 
     return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
@@ -156,8 +158,14 @@ def test_condensed_tangent_matches_opensees_eigen():
         solve_operating_point(fe)
         condensed, shapes = fe_frequencies(fe, "condensed")
         own, own_shapes = fe_frequencies(fe, "opensees")
+        full, _ = fe_frequencies(fe, "full")
     finally:
         opensees().wipe()
+    # The full (K_t, M) eigenproblem, solved as M φ = (1/ω²) K φ, equals the
+    # condensed one to roundoff (massless interior DOFs condense exactly); the
+    # roundoff is largest in mode 1, set by the springs k4, k5 against the
+    # stiff axial DOFs (measured 6e-8; ~1e-7, see the undeformed state).
+    np.testing.assert_allclose(full, condensed, rtol=2e-7)
     # Same tangent, two eigen-solvers.  OpenSees's dense QZ works on the full
     # matrix with a singular mass matrix and condition ~1e10, so it is good
     # to ~1e-6 only (repeated calls scatter by 3e-6; measured up to 5e-6
@@ -273,8 +281,8 @@ def _elastica_shortening_ratio(t_over_L: float) -> float:
 
 @pytest.fixture(scope="module")
 def dpfm_shifts():
-    if _PROBLEM is not None:
-        pytest.skip(f"OpenSeesPy cannot be imported: {_PROBLEM}")
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
     from flexnet.fe import dpfm_axial_shift
 
     return dpfm_axial_shift([*PUSHES, 0.20])
