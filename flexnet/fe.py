@@ -110,16 +110,16 @@ import os
 import sys
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
 from . import analysis
-from .elements import ARC_LENGTH_COEFFICIENT, Parallelogram, Spring
+from .elements import ARC_LENGTH_COEFFICIENT
 from .errors import ConvergenceError, FlexnetError, ModelError
-from .fedata import GROUND, FEBeam, FEChannel, FEParts, FEPrescription, FESpring, FEStage, FETie
+from .fedata import GROUND, FEBeam, FEChannel, FEContext, FEParts, FEPrescription, FESpring, FEStage, FETie
 
 if TYPE_CHECKING:
     from .mechanism import Mechanism
@@ -136,8 +136,6 @@ __all__ = [
     "ShiftPoint",
     "opensees",
     "fe_parts",
-    "with_beam_mass",
-    "bending_stiffness",
     "build_fe_model",
     "solve_operating_point",
     "tangent_stiffness",
@@ -243,24 +241,6 @@ def _quiet():
 # --- the adapter from a Mechanism ------------------------------------------------
 
 
-def bending_stiffness(p: Parallelogram) -> float:
-    """E'·(count·I) [N·m²] of the equivalent beam of parallelogram ``p``.
-
-    From the section when the file gave beam geometry; otherwise from the
-    transverse stiffness k = 12 E'(count·I) / L³ (= 24 E' I / L³ for a pair).
-
-    Examples
-    --------
-    >>> p = Parallelogram("p", "A", "B", length=0.0475, stiffness=8826.0)
-    >>> round(bending_stiffness(p), 5)
-    0.07882
-    """
-    if p.section is not None:
-        modulus, inertia, count = p.section
-        return modulus * count * inertia
-    return p.stiffness * p.length**3 / 12.0
-
-
 def _wrench(direction) -> tuple[float, float, float]:
     """A 2- or 3-component direction as (fx, fy, moment)."""
     values = [float(v) for v in direction]
@@ -283,61 +263,6 @@ def _fe_stage(stage) -> FEStage:
     )
 
 
-def _equivalent_beam(p: Parallelogram, positions: dict[str, tuple], axial_ratio: float) -> FEBeam:
-    """The one beam standing for parallelogram ``p``: summed EI, the beams'
-    mass spread over its length, laid from stage a's position along d
-    (from b's position backwards when a is ground)."""
-    EI = bending_stiffness(p)
-    d = np.asarray(p.direction, float)
-    if p.a == GROUND:
-        start = np.asarray(positions[p.b], float) - p.length * d
-    else:
-        start = np.asarray(positions[p.a], float)
-    end = start + p.length * d
-    return FEBeam(
-        p.name,
-        p.a,
-        p.b,
-        (float(start[0]), float(start[1])),
-        (float(end[0]), float(end[1])),
-        EA=axial_ratio * 12.0 * EI / p.length**2,
-        EI=EI,
-        mass_per_length=float(getattr(p, "beam_mass", 0.0)) / p.length,
-    )
-
-
-def _element_parts(
-    e, positions: dict[str, tuple], rotating: set[str], axial_ratio: float, tie_ratio: float
-) -> list[FEBeam | FESpring | FETie]:
-    """What one element of a mechanism is in the FE model: a spring, or a
-    parallelogram's equivalent beam and, when a stage at either end
-    rotates, its rotation tie of ``tie_ratio`` × 12 EI/L [N m/rad]."""
-    if isinstance(e, Spring):
-        return [FESpring(e.name, e.a, e.b, (float(e.axis[0]), float(e.axis[1])), float(e.stiffness))]
-    beam = _equivalent_beam(e, positions, axial_ratio)
-    if not {e.a, e.b} & rotating:
-        return [beam]
-    return [beam, FETie(f"{e.name}.tie", e.a, e.b, tie_ratio * 12.0 * beam.EI / beam.length)]
-
-
-def with_beam_mass(mech: Mechanism, beam_mass: float) -> Mechanism:
-    """``mech`` with every parallelogram's ``beam_mass`` set to ``beam_mass``
-    [kg, the total mass of its beams, e.g. 2 ρ H T L for a pair].
-
-    A bridge for mechanism files that cannot give beam mass yet; the
-    parameters (and overrides) stay those of ``mech``, so studies that move
-    the operating point or the stage masses keep the beam mass.
-    """
-    if not (beam_mass >= 0 and np.isfinite(beam_mass)):
-        raise ModelError(f"the beam mass must be >= 0 kg, got {beam_mass:g}", file=mech.data.file)
-    from .mechanism import Mechanism
-
-    elements = [
-        replace(e, beam_mass=float(beam_mass)) if isinstance(e, Parallelogram) else e for e in mech.elements
-    ]
-    return Mechanism(replace(mech.data, elements=elements), mech.spec, mech.overrides)
-
-
 def fe_parts(
     mech: Mechanism,
     axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
@@ -345,13 +270,14 @@ def fe_parts(
 ) -> FEParts:
     """The FE parts of a mechanism: the only place that looks at element types.
 
-    Each :class:`~flexnet.elements.Parallelogram` becomes its equivalent
-    beam (see the module notes) with EA/L = ``axial_stiffness_ratio`` ×
-    12 EI/L³ and ``mass_per_length = beam_mass / L``, plus a rotation tie of
+    Every element describes itself (``Element.fe_parts``, the elements
+    declaring ``"fe"`` in their ``supports``): an ideal parallelogram is its
+    equivalent beam (see the module notes) with EA/L = ``axial_stiffness_ratio``
+    × 12 EI/L³ and ``mass_per_length = beam_mass / L``, plus a rotation tie of
     ``tie_stiffness_ratio`` × 12 EI/L [N m/rad] when a stage at either end
-    rotates; each :class:`~flexnet.elements.Spring` an :class:`FESpring`;
-    each stage an :class:`FEStage` (its ``inertia`` if it has one, its
-    position or the origin).
+    rotates; a beam is itself; a spring an :class:`FESpring`.  Each stage is
+    an :class:`FEStage` (its ``inertia`` if it has one, its position or the
+    origin).
 
     Raises
     ------
@@ -366,21 +292,21 @@ def fe_parts(
             f"and {tie_stiffness_ratio:g}",
             file=mech.data.file,
         )
-    unsupported = [e for e in mech.elements if not isinstance(e, Parallelogram | Spring)]
+    unsupported = [e for e in mech.elements if "fe" not in e.supports]
     if unsupported:
-        names = ", ".join(f"`{e.name}` ({type(e).__name__})" for e in unsupported)
+        names = ", ".join(f"`{e.name}` ({e.kind})" for e in unsupported)
         raise FEUnsupportedError(
-            f"the beam finite-element model handles parallelograms, springs and bearings only; cannot model {names}",
-            file=mech.data.file,
+            f"the beam finite-element model has no description of {names}", file=mech.data.file
         )
     stages = tuple(_fe_stage(s) for s in mech.stages.values())
-    positions = {s.name: s.position for s in stages}
-    rotating = {s.name for s in stages if s.rotates}
-    pieces = [
-        part
-        for e in mech.elements
-        for part in _element_parts(e, positions, rotating, axial_stiffness_ratio, tie_stiffness_ratio)
-    ]
+    context = FEContext(
+        {s.name: s.position for s in stages},
+        frozenset(s.name for s in stages if s.rotates),
+        axial_stiffness_ratio,
+        tie_stiffness_ratio,
+    )
+    rotating = context.rotating
+    pieces = [part for e in mech.elements for part in e.fe_parts(context)]
     beams, springs, ties = ([p for p in pieces if isinstance(p, kind)] for kind in (FEBeam, FESpring, FETie))
     thetas = tuple(f"{s}.theta" for s in sorted(rotating) if f"{s}.theta" not in mech.coordinates)
     data = mech.data
@@ -1513,7 +1439,9 @@ class _PointZeros:
 
     def mechanism(self, point: dict[str, float]) -> Mechanism:
         mech = self.mech.with_parameters(**point)
-        return mech if self.beam_mass is None else with_beam_mass(mech, self.beam_mass)
+        if self.beam_mass is not None:
+            raise ModelError("give the beam mass through the file (beam_mass, or the shipped files' rho)")
+        return mech
 
     def __call__(self, point: dict[str, float]) -> FEZeros:
         mech = self.mechanism(point)

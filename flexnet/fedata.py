@@ -62,6 +62,7 @@ __all__ = [
     "FEChannel",
     "FEPrescription",
     "FEParts",
+    "FEContext",
     "free_coordinates",
 ]
 
@@ -184,6 +185,20 @@ class FETie:
     a: str
     b: str
     stiffness: float
+
+
+@dataclass(frozen=True)
+class FEContext:
+    """What an element needs to describe itself in the FE model
+    (``Element.fe_parts``): every stage's position [m] (the origin when the
+    file gives none), the stages that rotate, and the stiffness ratios of the
+    idealizations (an equivalent beam's EA/L over its 12 EI/L³; a rotation
+    tie's stiffness over 12 EI/L)."""
+
+    positions: dict
+    rotating: frozenset
+    axial_ratio: float
+    tie_ratio: float
 
 
 @dataclass(frozen=True)

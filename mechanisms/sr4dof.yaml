@@ -15,6 +15,8 @@ parameters:
   # Transverse stiffness of a parallelogram (two beams) with the plate modulus
   # E/(1-nu^2): 8826 N/m (docs/theory.md, section 2, the bending modulus).
   k: "24*E/(1-nu**2)*I/L**3"
+  rho: 0                # beam density [kg/m^3]: 0 is the paper's massless beams,
+                        # 2700 aluminium (4.0 g per parallelogram, docs/theory.md)
   m_secondary: 0.018    # nominal secondary stage mass [kg]
   Y1o: 0.05             # operating point: Y displacement of stage 1 as a fraction of L
   dm23: 0.0             # mass asymmetry m2/m3 - 1
@@ -28,11 +30,11 @@ stages:
 
 elements:
   # DPFM 1-2-4: stage 1 -> secondary 2 along -x, 2 -> intermediate 4 along +x
-  - {type: parallelogram, name: "12", from: "1", to: "2", direction: -x, length: L, stiffness: k}
-  - {type: parallelogram, name: "24", from: "2", to: "4", direction: +x, length: L, stiffness: k}
+  - {type: parallelogram, name: "12", from: "1", to: "2", direction: -x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: parallelogram, name: "24", from: "2", to: "4", direction: +x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
   # DPFM 1-3-5: stage 1 -> secondary 3 along +x, 3 -> intermediate 5 along -x
-  - {type: parallelogram, name: "13", from: "1", to: "3", direction: +x, length: L, stiffness: k}
-  - {type: parallelogram, name: "35", from: "3", to: "5", direction: -x, length: L, stiffness: k}
+  - {type: parallelogram, name: "13", from: "1", to: "3", direction: +x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: parallelogram, name: "35", from: "3", to: "5", direction: -x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
   - {type: spring, name: k4, from: "4", axis: x, stiffness: 4.4 kN/m}
   - {type: spring, name: k5, from: "5", axis: x, stiffness: 4.4 kN/m}
 

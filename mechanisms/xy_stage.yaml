@@ -7,11 +7,14 @@ name: xy_stage
 description: Large-range XY nanopositioning flexure stage with eight DPFMs (13 stages, 16 parallelograms)
 
 parameters:
-  L: 47.5 mm
+  L: 47.5 mm            # beam length (Table 3)
+  H: 25 mm              # beam height (Table 3)
+  T: 0.625 mm           # beam thickness (Table 3)
   E: 69 GPa
   nu: 0.33
   I: 0.509 mm^4
   k: "24*E/(1-nu**2)*I/L**3"   # parallelogram transverse stiffness, plate modulus [N/m]
+  rho: 0                        # beam density [kg/m^3]: 0 massless (the paper), 2700 aluminium
   m_secondary: 0.018            # nominal secondary stage mass [kg]
   Ymso: 0.0                     # operating point: Y of the motion stage as a fraction of L
   dma: 0.0                      # fractional deviation of secondary mass a
@@ -40,14 +43,14 @@ stages:
 
 elements:
   # DPFM: primary -> secondary along `direction`, secondary -> reference along its opposite
-  - {type: dpfm, name: a, primary: ms, secondary: a, reference: xl, direction: -x, length: L, stiffness: k}
-  - {type: dpfm, name: b, primary: ms, secondary: b, reference: xr, direction: +x, length: L, stiffness: k}
-  - {type: dpfm, name: c, primary: ms, secondary: c, reference: yb, direction: -y, length: L, stiffness: k}
-  - {type: dpfm, name: d, primary: ms, secondary: d, reference: yt, direction: +y, length: L, stiffness: k}
-  - {type: dpfm, name: e, primary: xl, secondary: e, reference: ground, direction: +y, length: L, stiffness: k}
-  - {type: dpfm, name: f, primary: xr, secondary: f, reference: ground, direction: -y, length: L, stiffness: k}
-  - {type: dpfm, name: g, primary: yb, secondary: g, reference: ground, direction: +x, length: L, stiffness: k}
-  - {type: dpfm, name: h, primary: yt, secondary: h, reference: ground, direction: -x, length: L, stiffness: k}
+  - {type: dpfm, name: a, primary: ms, secondary: a, reference: xl, direction: -x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: b, primary: ms, secondary: b, reference: xr, direction: +x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: c, primary: ms, secondary: c, reference: yb, direction: -y, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: d, primary: ms, secondary: d, reference: yt, direction: +y, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: e, primary: xl, secondary: e, reference: ground, direction: +y, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: f, primary: xr, secondary: f, reference: ground, direction: -y, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: g, primary: yb, secondary: g, reference: ground, direction: +x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
+  - {type: dpfm, name: h, primary: yt, secondary: h, reference: ground, direction: -x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}
 
 inputs:
   Fx: {stage: xl, direction: +x}    # X actuator force [N]

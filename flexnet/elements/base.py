@@ -226,6 +226,12 @@ class Element:
         """Transverse deflection [m] of each element (elements that support ``deflection``)."""
         return np.zeros(len(P))
 
+    # --- capabilities ----------------------------------------------------
+    def fe_parts(self, context) -> list:
+        """The element in the beam finite-element model (``"fe"`` in :attr:`supports`):
+        :mod:`flexnet.fedata` parts, given a :class:`~flexnet.fedata.FEContext`."""
+        raise NotImplementedError(f"{type(self).__name__} has no finite-element description")
+
     # --- one element -----------------------------------------------------
     def _one(self, method: str, pose: np.ndarray) -> np.ndarray:
         return getattr(type(self), method)(type(self).bank([self]), np.asarray(pose, float).reshape(1, ENDS))[

@@ -259,6 +259,23 @@ class Beam(Element):
     def group_key(self) -> tuple:
         return (type(self), self.segments)
 
+    def fe_parts(self, context) -> list:
+        """The beam itself, at its real geometry, with its consistent mass."""
+        from ..fedata import FEBeam
+
+        return [
+            FEBeam(
+                self.name,
+                self.a,
+                self.b,
+                (float(self.start[0]), float(self.start[1])),
+                (float(self.end[0]), float(self.end[1])),
+                EA=self.axial_stiffness,
+                EI=self.bending_stiffness,
+                mass_per_length=self.density * self.height * self.thickness,
+            )
+        ]
+
     def scaled(self, factor: float) -> Beam:
         """The same beam with its thickness times ``factor`` (tolerance studies)."""
         from dataclasses import replace

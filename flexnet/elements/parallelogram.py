@@ -148,6 +148,50 @@ class Parallelogram(Element):
     def length_scale(self) -> float:
         return self.length
 
+    @property
+    def bending_stiffness(self) -> float:
+        """E'·(count·I) [N m²] of the equivalent beam: from the section when the
+        file gave beam geometry, else from k = 12 E'(count·I)/L³ (= 24 E'I/L³ for a pair).
+
+        Examples
+        --------
+        >>> p = Parallelogram("p", "A", "B", length=0.0475, stiffness=8826.0)
+        >>> round(p.bending_stiffness, 5)
+        0.07882
+        """
+        if self.section is not None:
+            modulus, inertia, count = self.section
+            return modulus * count * inertia
+        return self.stiffness * self.length**3 / 12.0
+
+    def fe_parts(self, context) -> list:
+        """One equivalent beam of summed EI (two beams whose ends cannot rotate
+        deform alike), the beams' mass spread along it, laid from stage a's
+        position along d (from b's backwards when a is ground); plus a rotation
+        tie when a stage at either end rotates (flexnet.fe module notes)."""
+        from ..fedata import FEBeam, FETie
+
+        EI = self.bending_stiffness
+        d = np.asarray(self.direction, float)
+        if self.a == "ground":
+            start = np.asarray(context.positions[self.b], float) - self.length * d
+        else:
+            start = np.asarray(context.positions[self.a], float)
+        end = start + self.length * d
+        beam = FEBeam(
+            self.name,
+            self.a,
+            self.b,
+            (float(start[0]), float(start[1])),
+            (float(end[0]), float(end[1])),
+            EA=context.axial_ratio * 12.0 * EI / self.length**2,
+            EI=EI,
+            mass_per_length=self.beam_mass / self.length,
+        )
+        if not {self.a, self.b} & context.rotating:
+            return [beam]
+        return [beam, FETie(f"{self.name}.tie", self.a, self.b, context.tie_ratio * 12.0 * EI / self.length)]
+
     def scaled(self, factor: float) -> Parallelogram:
         """The same flexure with its transverse stiffness times ``factor`` (tolerance studies)."""
         from dataclasses import replace

@@ -34,6 +34,13 @@ class Spring(Element):
         """a over (x, y, θ)."""
         return np.array([0.0, 0.0, 1.0]) if self.axis is None else np.array([*self.axis, 0.0])
 
+    def fe_parts(self, context) -> list:
+        """A zero-length spring between the two stage nodes."""
+        from ..fedata import FESpring
+
+        axis = None if self.axis is None else (float(self.axis[0]), float(self.axis[1]))
+        return [FESpring(self.name, self.a, self.b, axis, float(self.stiffness))]
+
     def scaled(self, factor: float) -> Spring:
         from dataclasses import replace
 
