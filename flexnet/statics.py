@@ -148,7 +148,10 @@ def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg
     """Plain Newton steps with the analytic Jacobian from a nearby solution
     (continuation) at load factor ``load``; returns (z, scaled residual at z, iterations)."""
     for k in range(max_iterations + 1):
-        r, J = fun(z, load)
+        try:
+            r, J = fun(z, load)
+        except ConvergenceError:  # an element cannot follow this trial state (a beam's interior)
+            return z, np.inf, k
         residual = scaled(r, J)
         if residual < RESIDUAL_TOLERANCE or k == max_iterations:
             return z, residual, k
@@ -171,7 +174,11 @@ def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[
         z = np.zeros_like(z)
         ok = True
         for s in np.linspace(0, 1, steps + 1)[1:]:
-            sol = root(lambda v, s=s: dense(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            try:
+                sol = root(lambda v, s=s: dense(v, s), z, jac=True, method="hybr", options={"xtol": 1e-13})
+            except ConvergenceError:  # an element cannot follow a trial state (a beam's interior)
+                ok = False
+                break
             used += int(sol.nfev)
             if not np.all(np.isfinite(sol.x)):
                 ok = False

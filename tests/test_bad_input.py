@@ -52,9 +52,7 @@ def _assert_one_clear_error(code, out, err, path, field=None, line=None, says=()
 
 # --- the file as text: (text, field path, needle locating the line or None, phrases)
 SPRING_LINE = '- {type: spring, name: k4, from: "4", axis: x, stiffness: 4.4 kN/m}'
-FIRST_ELEMENT = (
-    '- {type: parallelogram, name: "12", from: "1", to: "2", direction: -x, length: L, stiffness: k}'
-)
+FIRST_ELEMENT = '- {type: parallelogram, name: "12", from: "1", to: "2", direction: -x, length: L, stiffness: k, beam_mass: "2*rho*H*T*L"}'
 PRESCRIBED = '- {coordinate: 1.y, value: "Y1o*L"}'
 
 
@@ -76,7 +74,7 @@ TEXT_CASES = {
     "tab indentation": (_replace('  "1": {mass', '\t"1": {mass'), None, '\t"1"', [r"malformed YAML", r"\\t"]),
     "unknown top-level key": (BASE + "colour: red\n", "colour", "colour: red", [r"unknown key"]),
     "unknown element key": (
-        _in_first_element("stiffness: k}", "stiffness: k, colour: red}"),
+        _in_first_element("stiffness: k,", "stiffness: k, colour: red,"),
         "elements.0.colour",
         "colour: red",
         [r"unknown key"],
@@ -220,7 +218,7 @@ TEXT_CASES = {
         [r"circular definition"],
     ),
     "Poisson's ratio out of range": (
-        _in_first_element("stiffness: k}", "beam: {thickness: T, height: H, E: E, nu: 0.7}}"),
+        _in_first_element("stiffness: k,", "beam: {thickness: T, height: H, E: E, nu: 0.7},"),
         "elements.0.beam.nu",
         "nu: 0.7",
         [r"Poisson's ratio must lie in"],
@@ -286,7 +284,7 @@ BAD_NUMBERS = {
 }
 NUMBER_FIELDS = {
     "mass": ("mass: 0.284", "mass: VALUE", "stages.1.mass"),
-    "length": ("length: L, stiffness: k}", "length: VALUE, stiffness: k}", "elements.0.length"),
+    "length": ("length: L, stiffness: k,", "length: VALUE, stiffness: k,", "elements.0.length"),
     "stiffness": ("stiffness: 4.4 kN/m", "stiffness: VALUE", "elements.4.stiffness"),
 }
 for _field, (_old, _new, _path) in NUMBER_FIELDS.items():

@@ -24,18 +24,27 @@ def paper_eq5(Y1o: float, dm23: float):
     m1, m2, m3, m4, m5 = M1, M_SEC * (1 + dm23), M_SEC, M4, M4
     k12 = k24 = k13 = k35 = K_PARALLELOGRAM
     k4 = k5 = K_SPRING
-    M = np.array([
-        [m1 + m2 + m3 + m4 + m5, a * (m2 + m4 - m3 - m5), -a * (m2 + 2 * m4), a * (m3 + 2 * m5)],
-        [a * (m2 + m4 - m3 - m5), m1 + a**2 * (m2 + m3 + m4 + m5), -(a**2) * (m2 + 2 * m4), -(a**2) * (m3 + 2 * m5)],
-        [-a * (m2 + 2 * m4), -(a**2) * (m2 + 2 * m4), m2 + a**2 * m2 + 4 * a**2 * m4, 0],
-        [a * (m3 + 2 * m5), -(a**2) * (m3 + 2 * m5), 0, m3 + a**2 * m3 + 4 * a**2 * m5],
-    ])
-    K = np.array([
-        [k4 + k5, a * (k4 - k5), -2 * a * k4, 2 * a * k5],
-        [a * (k4 - k5), k12 + k13 + a**2 * (k4 + k5), -2 * a**2 * k4 - k12, -2 * a**2 * k5 - k13],
-        [-2 * a * k4, -2 * a**2 * k4 - k12, 4 * a**2 * k4 + k24 + k12, 0],
-        [2 * a * k5, -2 * a**2 * k5 - k13, 0, 4 * a**2 * k5 + k13 + k35],
-    ])
+    M = np.array(
+        [
+            [m1 + m2 + m3 + m4 + m5, a * (m2 + m4 - m3 - m5), -a * (m2 + 2 * m4), a * (m3 + 2 * m5)],
+            [
+                a * (m2 + m4 - m3 - m5),
+                m1 + a**2 * (m2 + m3 + m4 + m5),
+                -(a**2) * (m2 + 2 * m4),
+                -(a**2) * (m3 + 2 * m5),
+            ],
+            [-a * (m2 + 2 * m4), -(a**2) * (m2 + 2 * m4), m2 + a**2 * m2 + 4 * a**2 * m4, 0],
+            [a * (m3 + 2 * m5), -(a**2) * (m3 + 2 * m5), 0, m3 + a**2 * m3 + 4 * a**2 * m5],
+        ]
+    )
+    K = np.array(
+        [
+            [k4 + k5, a * (k4 - k5), -2 * a * k4, 2 * a * k5],
+            [a * (k4 - k5), k12 + k13 + a**2 * (k4 + k5), -2 * a**2 * k4 - k12, -2 * a**2 * k5 - k13],
+            [-2 * a * k4, -2 * a**2 * k4 - k12, 4 * a**2 * k4 + k24 + k12, 0],
+            [2 * a * k5, -2 * a**2 * k5 - k13, 0, 4 * a**2 * k5 + k13 + k35],
+        ]
+    )
     Q = np.array([1, a, -2 * a, 0])
     return M, K, Q
 
@@ -64,7 +73,9 @@ def test_graph_has_stages_as_nodes_and_flexures_as_edges():
     assert element.length == pytest.approx(L)
 
 
-@pytest.mark.parametrize("Y1o, dm23", [(0.0, 0.0), (0.02, 0.0), (0.05, 0.0), (0.05, 0.05), (0.08, -0.04), (0.1, 0.03)])
+@pytest.mark.parametrize(
+    "Y1o, dm23", [(0.0, 0.0), (0.02, 0.0), (0.05, 0.0), (0.05, 0.05), (0.08, -0.04), (0.1, 0.03)]
+)
 def test_sr4dof_equals_paper_eq5(Y1o, dm23):
     model = flexnet.load(SR4DOF, Y1o=Y1o, dm23=dm23).linearize()
     M, K, Q = paper_eq5(Y1o, dm23)
@@ -107,13 +118,15 @@ def _transfer(model, u):
 
 
 def test_transfer_function_is_independent_of_the_chosen_coordinates():
-    text = SR4DOF.read_text().replace("independent: [1.x, 1.y, 2.y, 3.y]", "independent: [4.x, 1.y, 2.y, 3.y]")
+    text = SR4DOF.read_text().replace(
+        "independent: [1.x, 1.y, 2.y, 3.y]", "independent: [4.x, 1.y, 2.y, 3.y]"
+    )
     default = flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05).linearize()
     other_mech = flexnet.loads(text, Y1o=0.05, dm23=0.05)
     assert other_mech.independent != default.independent
     assert "4.x" in other_mech.independent
     other = other_mech.linearize()
-    for u in (-(2 * np.pi * 10) ** 2, -(2 * np.pi * 150) ** 2, 1e3, (2 * np.pi * 300) ** 2):
+    for u in (-((2 * np.pi * 10) ** 2), -((2 * np.pi * 150) ** 2), 1e3, (2 * np.pi * 300) ** 2):
         assert _transfer(other, u) == pytest.approx(_transfer(default, u), rel=1e-9)
 
 
@@ -137,9 +150,7 @@ def test_velocity_map_spans_the_constraint_null_space():
 
 
 def test_beam_geometry_gives_plate_modulus_stiffness():
-    text = SR4DOF.read_text().replace(
-        "stiffness: k}", "beam: {thickness: T, height: H, E: E, nu: nu}}"
-    )
+    text = SR4DOF.read_text().replace("stiffness: k,", "beam: {thickness: T, height: H, E: E, nu: nu},")
     mech = flexnet.loads(text)
     k = mech.elements[0].stiffness
     # 24 E' I / L³ with E' = E/(1-ν²), I = H T³/12 = 0.5086 mm⁴ (docs/theory.md, the bending modulus: ≈ 8826 N/m)

@@ -57,9 +57,11 @@ SEGMENTS = 8
 #: is the square of this (quadratic convergence), far below roundoff.
 _INNER_TOLERANCE = 1e-10
 _INNER_ITERATIONS = 30
-#: |t|/L up to which the beam model is validated against beam finite elements,
-#: and beyond which it is refused (docs/theory.md).
-ACCURATE_DEFLECTION = 0.10
+#: |t|/L up to which the eight-segment chain is accurate (frequencies within
+#: 0.15 %, parasitic rotation within 0.25 % of a 32-segment chain, which
+#: converges to the elastica; docs/theory.md, "Beams") and beyond which it is
+#: refused (0.23 % and 0.28 % at 40 %: the limit of what was measured).
+ACCURATE_DEFLECTION = 0.20
 VALID_DEFLECTION = 0.40
 
 

@@ -61,11 +61,14 @@ BEAM_MASS_AXIAL = np.array([[1 / 3, 1 / 6], [1 / 6, 1 / 3]])
 BEAM_MASS_TRANSVERSE = np.array([[13 / 35, 9 / 70], [9 / 70, 13 / 35]])
 #: κ of the (t/L)² ṫ² term the arc-length motion adds: ∫S² - (12/25) = 162/1925.
 BEAM_MASS_DEFLECTION = 162 / 1925
-#: Transverse deflection |t|/L up to which the 3/5 law is accurate (within
-#: 0.35 % of the exact elastica, docs/validation-fe.md) ...
+#: Transverse deflection |t|/L up to which the 3/5 law is accurate (its
+#: shortening within 0.33 % of the exact elastica; frequencies within 0.4 % of
+#: beam finite elements, docs/validation-fe.md) ...
 ACCURATE_DEFLECTION = 0.10
-#: ... and beyond which the ideal model is refused (docs/theory.md).
-VALID_DEFLECTION = 0.30
+#: ... and beyond which the ideal model is refused: at 25 % the 3/5 law's
+#: shortening is 2.2 % short of the elastica's, and the error grows as (t/L)²
+#: (3.2 % at 30 %, 9.3 % at 50 %; docs/theory.md).
+VALID_DEFLECTION = 0.25
 
 
 def normal_of(direction: np.ndarray) -> np.ndarray:
