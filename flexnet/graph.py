@@ -439,6 +439,7 @@ def build(
     _resolve_parameters(spec, overrides or {}, res)
     stages = res.stages = _stages(spec, res)
     elements, sources, origins = _elements(spec, res)
+    elements = _independent_rotation_ties(elements, stages)
     inputs = {
         n: _channel(n, c.stage, c.direction, f"inputs.{n}", res, "input") for n, c in spec.inputs.items()
     }
@@ -479,6 +480,31 @@ def build(
         sources=sources,
         origins=origins,
     )
+
+
+def _independent_rotation_ties(elements: list[Element], stages: Mapping[str, Stage]) -> list[Element]:
+    """Keep the rotational ties (θ_b - θ_a = 0 of ideal parallelograms) that form
+    a forest over the rotating stages, with every stage that does not rotate
+    (and ground) as one node: a tie closing a loop is implied by the others, and
+    keeping it would make the constraints redundant."""
+    parent: dict[str, str] = {}
+
+    def root(name: str) -> str:
+        name = name if name in stages and stages[name].rotates else GROUND
+        while parent.get(name, name) != name:
+            name = parent[name]
+        return name
+
+    kept = []
+    for e in elements:
+        if e.ties_rotation:
+            a, b = root(e.a), root(e.b)
+            if a == b:
+                e = e.untied()
+            else:
+                parent[a] = b
+        kept.append(e)
+    return kept
 
 
 def _check_grounded(graph: nx.MultiGraph, stages: Mapping[str, Stage], res: _Resolver) -> None:

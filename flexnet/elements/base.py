@@ -170,6 +170,15 @@ class Element:
         return self.n_constraints
 
     @property
+    def ties_rotation(self) -> bool:
+        """True when the element constrains θ_b - θ_a = 0 (a rigid rotational tie)."""
+        return False
+
+    def untied(self) -> Element:
+        """The element without its rotational tie, when other ties already imply it."""
+        return self
+
+    @property
     def mass_value(self) -> float:
         """The scale of the element's own inertia (0: massless); the mass matrix is
         :meth:`mass_batch` times this value."""

@@ -498,9 +498,10 @@ def _section(spec, path: str, ctx) -> tuple[float, float, float, float]:
 
 def _arm(ctx, stage: str, point: np.ndarray) -> np.ndarray:
     """``point`` minus the stage's reference point, for stages that rotate."""
-    if not ctx.rotates(stage):
+    position = ctx.position(stage)
+    if not ctx.rotates(stage) or position is None:  # a missing position is reported with the stage
         return np.zeros(2)
-    return point - ctx.position(stage)
+    return point - position
 
 
 def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:

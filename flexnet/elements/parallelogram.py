@@ -139,6 +139,15 @@ class Parallelogram(Element):
         return 2 if self.holds_rotation else 1
 
     @property
+    def ties_rotation(self) -> bool:
+        return self.holds_rotation
+
+    def untied(self) -> Parallelogram:
+        from dataclasses import replace
+
+        return replace(self, holds_rotation=False)
+
+    @property
     def normal(self) -> np.ndarray:
         """Unit normal n = d rotated by +90°."""
         return normal_of(self.direction)
@@ -335,11 +344,11 @@ def _ideal(name, a, b, d, length, k, section, beam_mass, ctx) -> Parallelogram:
     is the far end, or with `to` ground the `from` stage's is the near end)."""
     rotates = ctx.rotates(a) or ctx.rotates(b)
     arm_a, arm_b = np.zeros(2), np.zeros(2)
-    if rotates:
-        pa, pb = ctx.position(a), ctx.position(b)
+    pa, pb = ctx.position(a), ctx.position(b)
+    if rotates and (pa is not None or pb is not None):  # a missing position is reported with the stage
         near, far = (pb - length * d, pb) if pb is not None else (pa, pa + length * d)
-        arm_a = near - pa if ctx.rotates(a) else arm_a
-        arm_b = far - pb if ctx.rotates(b) else arm_b
+        arm_a = near - pa if ctx.rotates(a) and pa is not None else arm_a
+        arm_b = far - pb if ctx.rotates(b) and pb is not None else arm_b
     return Parallelogram(
         name,
         a,
