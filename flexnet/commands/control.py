@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import analysis
-from ..cli import UsageError, emit, load_from_args, note
+from ..cli import UsageError, add_common, command, emit, load_from_args, note
+from ..limits import DEFAULT_EPSILON
 
 
 def channel_names(text: str, flag: str) -> list[str]:
@@ -120,3 +121,90 @@ def run_mimo_bode(args) -> None:
         },
     }
     emit(args, data, lambda: f"wrote {args.out}" + (f" and {args.pzmap}" if args.pzmap else ""))
+
+
+# ------------------------------------------------------------- limits
+def check_epsilon(value: float, flag: str = "--epsilon") -> float:
+    if not 0 < value < 1:
+        raise UsageError(f"{flag} must be between 0 and 1 (exclusive), got {value:g}")
+    return value
+
+
+def check_peak(value: float, flag: str) -> float:
+    if not value > 1:
+        raise UsageError(f"{flag} must exceed 1 (a sensitivity peak ‖S‖∞ is at least 1), got {value:g}")
+    return value
+
+
+def limits_record(result) -> dict:
+    """The JSON contract of ``flexnet limits``."""
+    return {
+        "rhp_zeros_hz": _complex_list(result.rhp_zeros_hz),
+        "band_hz": result.band_hz,
+        "epsilon": result.epsilon,
+        "sensitivity_peak_min": result.sensitivity_peak_min,
+        "peak": result.peak,
+        "max_band_hz": result.max_band_hz,
+        "indeterminate_zeros": result.indeterminate,
+        "units": {"rhp_zeros_hz": "Hz", "band_hz": "Hz", "max_band_hz": "Hz", "sensitivity_peak_min": "-"},
+    }
+
+
+def _limits_text(name: str, label: str, result) -> str:
+    lines = [
+        f"{name}: Freudenberg-Looze bound for {label} (undamped zeros, |S| <= {result.epsilon:g} on the band)"
+    ]
+    if result.rhp_zeros_hz.size:
+        zeros = ", ".join(f"{z.real:.4g}{z.imag:+.6g}j" for z in result.rhp_zeros_hz)
+        lines.append(f"right-half-plane zeros s/2pi [Hz]: {zeros}")
+    else:
+        lines.append("right-half-plane zeros: none (no limit from zeros)")
+    if result.band_hz is not None:
+        lines.append(f"band 0..{result.band_hz:g} Hz: ||S||inf >= {result.sensitivity_peak_min:.6g}")
+    else:
+        band = "not limited by zeros" if result.max_band_hz is None else f"{result.max_band_hz:.6g} Hz"
+        lines.append(f"largest band with ||S||inf <= {result.peak:g}: {band}")
+    if result.indeterminate:
+        lines.append(
+            f"note: {result.indeterminate} zeros too close to a double real root to classify (left out)"
+        )
+    return "\n".join(lines)
+
+
+@command("limits", "bandwidth that right-half-plane zeros allow: the Freudenberg-Looze sensitivity bound")
+def _limits(parser):
+    add_common(parser)
+    from .dynamics import add_channel
+
+    add_channel(parser)
+    target = parser.add_mutually_exclusive_group(required=True)
+    target.add_argument("--band", type=float, metavar="HZ", help="band [Hz] over which |S| <= epsilon")
+    target.add_argument("--peak", type=float, metavar="MS", help="allowed sensitivity peak ||S||inf (> 1)")
+    parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=DEFAULT_EPSILON,
+        metavar="E",
+        help="|S| <= E on the band (default 0.5)",
+    )
+
+    def run(args):
+        from ..limits import channel_limits
+        from ..transmission import transmission_zeros
+
+        check_epsilon(args.epsilon)
+        if args.peak is not None:
+            check_peak(args.peak, "--peak")
+        if args.band is not None and args.band < 0:
+            raise UsageError(f"--band must be non-negative, got {args.band:g}")
+        inputs, outputs = channel_set(args)
+        model = load_from_args(args).linearize()
+        if isinstance(inputs, str):
+            z = analysis.zeros(model, inputs, outputs)
+        else:
+            z = transmission_zeros(model, inputs, outputs)
+        result = channel_limits(z.zeros, z.labels, z.u, args.band, args.peak, args.epsilon)
+        label = f"{args.input} -> {args.output}"
+        emit(args, limits_record(result), lambda: _limits_text(model.name, label, result))
+
+    return run

@@ -97,6 +97,22 @@ def _sweep(parser):
     _add_seed(parser, 1000)
     parser.add_argument("--out", metavar="RESULT", help="save the result (.nc, .json or .csv)")
     parser.add_argument("--plot", metavar="PNG", help="CNMP map (2-D grid) or D along a 1-D grid")
+    parser.add_argument(
+        "--limit-peak",
+        type=float,
+        metavar="MS",
+        help="also map the largest band [Hz] right-half-plane zeros allow with ||S||inf <= MS",
+    )
+    parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.5,
+        metavar="E",
+        help="with --limit-peak: |S| <= E on the band (0.5)",
+    )
+    parser.add_argument(
+        "--limit-plot", metavar="PNG", help="with --limit-peak: map of the band limit (2-D grid)"
+    )
     parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
     parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
 
@@ -116,10 +132,14 @@ def _sweep(parser):
         if args.scheduler and args.backend != "dask":
             raise UsageError("--scheduler needs --backend dask")
         inputs, outputs = control.channel_set(args)
+        limit = _limit_option(args, grid)
         mech = load_from_args(args)
         _check_parameters(mech, list(grid) + [r[0] for r in randoms], "--grid/--random")
         options = dict(
-            backend=args.backend, scheduler=args.scheduler, progress=None if args.verbose else False
+            backend=args.backend,
+            scheduler=args.scheduler,
+            progress=None if args.verbose else False,
+            limit=limit,
         )
         if grid:
             cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
@@ -137,12 +157,26 @@ def _sweep(parser):
             result.save(args.out)
         if args.plot:
             _sweep_plot(cmap, args.plot)
+        if args.limit_plot:
+            from ..control_figures import band_limit_map_figure
+            from ..figures import save
+
+            save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
         data = result.to_json()
         data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
         data["out"], data["plot"] = args.out, args.plot
         emit(args, data, lambda: _sweep_text(result, args))
 
     return run
+
+
+def _limit_option(args, grid) -> tuple[float, float] | None:
+    """(MS, ε) of --limit-peak/--epsilon, checked; None without --limit-peak."""
+    if args.limit_plot and (args.limit_peak is None or len(grid) != 2):
+        raise UsageError("--limit-plot needs --limit-peak and a grid of two parameters")
+    if args.limit_peak is None:
+        return None
+    return control.check_peak(args.limit_peak, "--limit-peak"), control.check_epsilon(args.epsilon)
 
 
 def _sweep_plot(cmap, path) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 from ..analysis import class_counts, classify_batch, discriminant_batch, modal_zeros_batch
 from ..errors import ModelError
 from ..expressions import evaluate_array
+from ..limits import max_band_batch, rhp_zeros_from_u
 from ..mechanism import Mechanism
 from ..transmission import channel_matrices, mimo_zeros_batch, transmission_zeros
 from .roles import _names
@@ -142,6 +143,7 @@ def analyze_chunk(
     c: np.ndarray,
     shapes: bool = False,
     zeros: bool = False,
+    limit: tuple[float, float] | None = None,
 ) -> dict[str, np.ndarray]:
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
     P × n × n), inputs Q (n × p, P × n × p, or a vector n for p = 1) and
@@ -167,8 +169,11 @@ def analyze_chunk(
         zeros are defined), ``discriminant`` (scaled D, P; NaN unless n = 4
         and p = 1), ``discriminant_reliable`` (bool), ``phase_drop_deg``
         (180° per right-half-plane zero), and on request the zeros ``u``
-        (P × n-p, complex, rad²/s², NaN-padded; ``zeros=True``) and
-        ``shapes`` (P × n × n, unit-norm).
+        (P × n-p, complex, rad²/s², NaN-padded; ``zeros=True``),
+        ``shapes`` (P × n × n, unit-norm) and, with ``limit=(MS, ε)``,
+        ``band_limit_hz`` (P): the largest band [Hz] with |S| ≤ ε and
+        ‖S‖∞ ≤ MS the point's right-half-plane zeros allow
+        (:func:`flexnet.limits.max_band_batch`; NaN: not limited).
     """
     w2, phi = batched_modes(K, M)
     points, n = w2.shape
@@ -197,6 +202,9 @@ def analyze_chunk(
     for k in np.flatnonzero(~done):
         _classify_singular_point(out, k, Ks[k], M[k], Qs[k], cs[k])
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
+    if limit is not None:
+        codes = classify_batch(out["u"], w2.max(axis=1))
+        out["band_limit_hz"] = max_band_batch(rhp_zeros_from_u(out["u"], codes), *limit)
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     if not zeros:

@@ -41,8 +41,8 @@ def _progress(total: int, enabled: bool | None):
     return tqdm(total=total, unit="pt", unit_scale=True, mininterval=0.5, delay=2.0, file=sys.stderr)
 
 
-def _chunk_task(K, M, Q, c, shapes):
-    return analyze_chunk(K, M, Q, c, shapes)
+def _chunk_task(K, M, Q, c, options):
+    return analyze_chunk(K, M, Q, c, **options)
 
 
 def channel_label(names: Channel) -> str:
@@ -57,6 +57,7 @@ def sweep(
     grid: Mapping[str, Iterable[float]] | None = None,
     samples: Mapping[str, np.ndarray] | None = None,
     shapes: bool = False,
+    limit: tuple[float, float] | None = None,
     backend: str = "local",
     scheduler: str | None = None,
     progress: bool | None = None,
@@ -80,6 +81,11 @@ def sweep(
         Parameter name → values (equal lengths): one point per index.
     shapes
         Also return unit-norm mode shapes.
+    limit
+        ``(MS, ε)``: also return ``band_limit_hz``, the largest band [Hz]
+        over which |S| ≤ ε is compatible with ‖S‖∞ ≤ MS given each point's
+        right-half-plane zeros (:func:`flexnet.limits.max_band_batch`; NaN:
+        no zero limits it).
     backend
         ``"local"`` (in-process) or ``"dask"`` (a local ``dask.distributed``
         cluster, or ``scheduler``'s address; needs the ``dask`` extra).
@@ -115,6 +121,7 @@ def sweep(
     inverse = np.asarray(inverse).ravel()
     n = mech.dof
     chunk = chunk_size or _chunk_size(n)
+    options = {"shapes": shapes, "limit": limit}
     runner = _Runner(backend, scheduler, client)
     bar = _progress(total, progress)
     pieces: list[tuple[np.ndarray, Any]] = []
@@ -149,9 +156,9 @@ def sweep(
                 M = mass_matrices(group, stage_m)
                 batch.add(idx, group, M)
                 if batch.size >= chunk:
-                    pieces.append(batch.submit(runner, shapes, bar))
+                    pieces.append(batch.submit(runner, options, bar))
         if batch.size:
-            pieces.append(batch.submit(runner, shapes, bar))
+            pieces.append(batch.submit(runner, options, bar))
         data = _assemble(pieces, runner, total, bar)
     finally:
         runner.close()
@@ -212,7 +219,7 @@ class _Batch:
         self.parts.append((idx, group, M))
         self.size += idx.size
 
-    def submit(self, runner, shapes: bool, bar):
+    def submit(self, runner, options: dict, bar):
         idx = np.concatenate([p[0] for p in self.parts])
         M = np.concatenate([p[2] for p in self.parts])
         if len(self.parts) == 1:
@@ -229,7 +236,7 @@ class _Batch:
             channels = [channel_shapes(g.Q, g.c, n) for _, g, _ in self.parts]
             K = per_point([g.K for _, g, _ in self.parts])
             Q, c = per_point([q for q, _ in channels]), per_point([r for _, r in channels])
-        handle = runner.submit(K, M, Q, c, shapes)
+        handle = runner.submit(K, M, Q, c, options)
         if bar is not None and runner.local:
             bar.update(idx.size)
         self.parts, self.size = [], 0
@@ -280,10 +287,10 @@ class _Runner:
                 )
                 self.client, self._own = Client(cluster), True
 
-    def submit(self, K, M, Q, c, shapes):
+    def submit(self, K, M, Q, c, options):
         if self.local:
-            return _chunk_task(K, M, Q, c, shapes)
-        return self.client.submit(_chunk_task, K, M, Q, c, shapes, pure=False)
+            return _chunk_task(K, M, Q, c, options)
+        return self.client.submit(_chunk_task, K, M, Q, c, options, pure=False)
 
     def result(self, handle):
         return handle if self.local else handle.result()

@@ -51,6 +51,11 @@ class SweepResult:
             "cnmp": self.data["cnmp"].tolist(),
             "discriminant": None if np.all(np.isnan(disc)) else np.where(np.isnan(disc), None, disc).tolist(),
             "phase_drop_deg": self.data["phase_drop_deg"].tolist(),
+            **(
+                {"band_limit_hz": np.where(np.isnan(b), None, b).tolist()}
+                if (b := self.data.get("band_limit_hz")) is not None
+                else {}
+            ),
             "frequencies_hz": self.data["frequencies_hz"].tolist(),
             "samples": {k: v.tolist() for k, v in self.samples.items()},
             "points": self.points,
