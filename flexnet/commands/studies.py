@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import studies
 from ..cli import UsageError, add_common, command, emit, load_from_args, note
-from ..sweep import sweep
+from ..sweep import SweepInterrupted, sweep
 from . import control
 from .dynamics import add_channel
 
@@ -95,7 +95,14 @@ def _sweep(parser):
         help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid)",
     )
     _add_seed(parser, 1000)
-    parser.add_argument("--out", metavar="RESULT", help="save the result (.nc, .json or .csv)")
+    parser.add_argument(
+        "--out",
+        metavar="RESULT",
+        help="save the result (.nc, .json or .csv); an interrupted sweep leaves a partial result there",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="finish the partial result in --out of an interrupted sweep"
+    )
     parser.add_argument("--plot", metavar="PNG", help="CNMP map (2-D grid) or D along a 1-D grid")
     parser.add_argument(
         "--limit-peak",
@@ -131,6 +138,8 @@ def _sweep(parser):
             raise UsageError("--plot needs a grid of one or two parameters")
         if args.scheduler and args.backend != "dask":
             raise UsageError("--scheduler needs --backend dask")
+        if args.resume and not args.out:
+            raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
         inputs, outputs = control.channel_set(args)
         limit = _limit_option(args, grid)
         mech = load_from_args(args)
@@ -140,17 +149,28 @@ def _sweep(parser):
             scheduler=args.scheduler,
             progress=None if args.verbose else False,
             limit=limit,
+            checkpoint=args.out,
+            resume=args.resume,
         )
-        if grid:
-            cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
-            result = cmap.result
-        else:
-            rng = np.random.default_rng(args.seed)
-            samples = {
-                name: rng.normal(a, b, args.samples) if kind == "normal" else rng.uniform(a, b, args.samples)
-                for name, kind, a, b in randoms
-            }
-            result = sweep(mech, inputs, outputs, samples=samples, **options)
+        try:
+            if grid:
+                cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
+                result = cmap.result
+            else:
+                rng = np.random.default_rng(args.seed)
+                samples = {
+                    name: rng.normal(a, b, args.samples)
+                    if kind == "normal"
+                    else rng.uniform(a, b, args.samples)
+                    for name, kind, a, b in randoms
+                }
+                result = sweep(mech, inputs, outputs, samples=samples, **options)
+        except SweepInterrupted as stop:
+            where = (
+                f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
+            )
+            note(args, f"interrupted after {stop.done} of {stop.total} points: {where}")
+            raise
         for remark in result.notes:
             note(args, remark)
         if args.out:

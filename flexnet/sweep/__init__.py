@@ -33,7 +33,7 @@ from .batched import (
     mass_matrices,
     stage_masses,
 )
-from .driver import sweep
+from .driver import SweepInterrupted, sweep
 from .results import SweepResult
 from .roles import grid_points, mass_only_parameters, operating_only_parameters
 
@@ -41,6 +41,7 @@ __all__ = [
     "SweepResult",
     "ChannelGroup",
     "sweep",
+    "SweepInterrupted",
     "analyze_chunk",
     "mass_only_parameters",
     "operating_only_parameters",

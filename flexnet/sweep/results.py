@@ -21,6 +21,11 @@ class SweepResult:
     first); arrays in ``data`` have shape ``shape`` (+ trailing mode axes).
     For random samples ``axes`` is ``{"sample": 0..N-1}`` and ``samples``
     holds the drawn parameter values.
+
+    A partial result (an interrupted sweep, see :func:`flexnet.sweep.sweep`'s
+    ``checkpoint``) has ``data["done"]``, True for the points computed; the
+    others hold NaN (0 for counts, False for flags).  ``fingerprint``
+    identifies the sweep that made it, so that resuming checks it is the same.
     """
 
     mechanism: str
@@ -31,6 +36,18 @@ class SweepResult:
     samples: dict[str, np.ndarray] = field(default_factory=dict)
     elapsed_s: float = 0.0
     notes: list[str] = field(default_factory=list)
+    fingerprint: str = ""
+
+    @property
+    def done(self) -> np.ndarray:
+        """Which points are computed (all of them unless the result is partial)."""
+        if "done" not in self.data:
+            return np.ones(self.shape, bool)
+        return np.asarray(self.data["done"]).astype(bool)
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.done.all())
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -61,6 +78,9 @@ class SweepResult:
             "points": self.points,
             "elapsed_s": self.elapsed_s,
             "notes": self.notes,
+            "complete": self.complete,
+            **({"done": self.done.tolist()} if not self.complete else {}),
+            "fingerprint": self.fingerprint,
         }
 
     def to_xarray(self):
@@ -80,7 +100,11 @@ class SweepResult:
             variables[f"sample_{name}"] = (dims, values)
         ds = xr.Dataset(variables, coords={k: v for k, v in self.axes.items()})
         ds.attrs.update(
-            mechanism=self.mechanism, input=self.input, output=self.output, elapsed_s=self.elapsed_s
+            mechanism=self.mechanism,
+            input=self.input,
+            output=self.output,
+            elapsed_s=self.elapsed_s,
+            fingerprint=self.fingerprint,
         )
         ds["frequencies_hz"].attrs["units"] = "Hz"
         ds["phase_drop_deg"].attrs["units"] = "deg"
@@ -109,7 +133,7 @@ class SweepResult:
         with open(path, "w", newline="") as fh:
             fh.write(
                 f"# flexnet sweep; mechanism={self.mechanism}; input={self.input}; output={self.output}; "
-                f"axes={','.join(self.axes)}; elapsed_s={self.elapsed_s!r}\n"
+                f"axes={','.join(self.axes)}; elapsed_s={self.elapsed_s!r}; fingerprint={self.fingerprint}\n"
             )
             writer = csv.writer(fh)
             writer.writerow(columns + [f"f{i + 1}_hz" for i in range(modes)])
@@ -158,6 +182,7 @@ class SweepResult:
             data,
             samples,
             float(header["elapsed_s"]),
+            fingerprint=header.get("fingerprint", ""),
         )
 
     @classmethod
@@ -186,6 +211,7 @@ class SweepResult:
                 data,
                 samples,
                 float(ds.attrs["elapsed_s"]),
+                fingerprint=str(ds.attrs.get("fingerprint", "")),
             )
         with open(path) as fh:
             raw = json.load(fh)
@@ -204,4 +230,5 @@ class SweepResult:
             samples,
             raw["elapsed_s"],
             raw.get("notes", []),
+            raw.get("fingerprint", ""),
         )
