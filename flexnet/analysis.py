@@ -464,20 +464,21 @@ def modal_zeros_batch(w2: np.ndarray, obs: np.ndarray, ctrl: np.ndarray) -> tupl
     return u, done
 
 
-def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
-    """Retained poles ω² and residues of the minimal realization, plus the
-    cancelled modes.  Within a cluster of repeated eigenvalues only the
+def minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
+    """Retained poles ω² and residues of the minimal realization, the cancelled
+    modes, and the (0-based) mode standing for each retained pole.  Within a cluster of repeated eigenvalues only the
     combined residue is meaningful (its eigenvectors are arbitrary)."""
     w2 = m.omega**2
     r = obs * ctrl
     rmax = float(_residue_scale(obs[None], ctrl[None])[0])
     omax = max(np.abs(obs).max(initial=0.0), np.finfo(float).tiny)
     cmax = max(np.abs(ctrl).max(initial=0.0), np.finfo(float).tiny)
-    kept_w2, kept_r, cancelled = [], [], []
+    kept_w2, kept_r, cancelled, kept_modes = [], [], [], []
     for group in _clusters(w2):
         total = r[group].sum()
         keep = abs(total) > CANCELLATION_TOLERANCE * rmax
         if keep:
+            kept_modes.append(group[0])
             kept_w2.append(w2[group].mean())
             kept_r.append(total)
         dropped = group[1:] if keep else group
@@ -501,7 +502,7 @@ def _minimal_modal_channel(m: Modes, obs: np.ndarray, ctrl: np.ndarray):
                     "zero_hz": complex(0.0, float(m.frequencies_hz[i])),
                 }
             )
-    return np.array(kept_w2), np.array(kept_r), cancelled
+    return np.array(kept_w2), np.array(kept_r), cancelled, kept_modes
 
 
 def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
@@ -525,7 +526,7 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
     m = modes(model)
     obs = model.output_row(output) @ m.shapes
     ctrl = m.shapes.T @ model.input_vector(input)
-    w2, r, cancelled = _minimal_modal_channel(m, obs, ctrl)
+    w2, r, cancelled, _ = minimal_modal_channel(m, obs, ctrl)
     if r.size == 0:
         raise ModelError(f"the channel {input} → {output} has no observable and controllable mode")
     if w2.size > 1:
@@ -572,7 +573,7 @@ def damped_zeros(model: LinearModel, input: str, output: str, ratio: float | Non
     if not np.any(Q) or not np.any(c):
         raise ModelError(f"the channel {input} → {output} is empty")
     m = modes(model)
-    if _minimal_modal_channel(m, c @ m.shapes, m.shapes.T @ Q)[1].size == 0:
+    if minimal_modal_channel(m, c @ m.shapes, m.shapes.T @ Q)[1].size == 0:
         raise ModelError(
             f"the channel {input} → {output} is identically zero (no mode is both excited and observed): "
             "it has no zeros"

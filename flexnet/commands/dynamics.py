@@ -129,7 +129,12 @@ def _zeros(parser):
         _warn_operating_point(args, model)
         z = analysis.zeros(model, args.input, args.output)
         measured = analysis.measured_phase_drop(analysis.frequency_response(model, args.input, args.output))
-        emit(args, zeros_record(model, z, measured), lambda: _zeros_text(model, z, measured))
+        residues = control.residue_record(model, z)
+        emit(
+            args,
+            {**zeros_record(model, z, measured), **residues},
+            lambda: _zeros_text(model, z, measured) + "\n" + control.residue_text(residues),
+        )
 
     return run
 
