@@ -24,6 +24,7 @@ nav:
   - Theory:
       - Model and analysis: theory.md
       - Symbolic model: theory-symbolic.md
+      - "CNMP zeros: cause, veering, control": cnmp-physics.md
   - Results:
       - Comparison with the paper: paper-comparison.md
       - Validation against beam FE: validation-fe.md

@@ -479,7 +479,9 @@ def _module_section(module: str, path: Path) -> list[str]:
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             defined[node.target.id] = node
         elif isinstance(node, ast.ImportFrom) and node.level >= 1:
-            base = "flexnet" + (f".{node.module}" if node.module else "")
+            package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+            package = package[: len(package) - (node.level - 1)]
+            base = ".".join(package) + (f".{node.module}" if node.module else "")
             for alias in node.names:
                 imported[alias.asname or alias.name] = base
     names = [n for n in _all_names(tree) if not n.startswith("__")]
