@@ -28,7 +28,7 @@ from flexnet.limits import (
 )
 from flexnet.sweep import sweep
 
-from .conftest import SR4DOF
+from .conftest import SR4DOF, XY_STAGE
 
 ZEROS = [3.0 + 40.0j, 0.5 + 900.0j, 25.0 + 0.0j, 8.1 + 8.0j]  # rad/s, right half plane
 
@@ -198,3 +198,13 @@ def test_cli_sweep_maps_the_band_limit(run_cli, tmp_path):
         "sweep", SR4DOF, "--input", "P", "--output", "X1", "--grid", "Y1o=0.03:0.08:6", "--limit-plot", png
     )
     assert code == 2 and "--limit-plot" in err
+
+
+def test_cli_limits_of_the_square_xy_plant(run_json):
+    """The 2 × 2 XY plant has no right-half-plane transmission zero here
+    (docs/cnmp-physics.md), though its Fx → Xms channel has a CNMP pair."""
+    common = ("limits", XY_STAGE, "--set", "Ymso=0.0954", "--set", "dmb=0.05", "--set", "dme=-0.03")
+    mimo = run_json(*common, "--input", "Fx,Fy", "--output", "Xms,Yms", "--peak", "2")
+    assert mimo["rhp_zeros_hz"] == [] and mimo["max_band_hz"] is None
+    siso = run_json(*common, "--input", "Fx", "--output", "Xms", "--peak", "2")
+    assert len(siso["rhp_zeros_hz"]) >= 1 and siso["max_band_hz"] > 0

@@ -21,6 +21,11 @@ from flexnet.sweep import SweepInterrupted, SweepResult, sweep
 
 from .conftest import SR4DOF, XY_STAGE
 
+needs_distributed = pytest.mark.skipif(
+    importlib.util.find_spec("distributed") is None,
+    reason="dask.distributed is not installed (the optional `dask` extra)",
+)
+
 #: Y1o only moves the operating point (continuation path), dm23 only the masses.
 GRID = {"Y1o": np.linspace(0.02, 0.09, 8), "dm23": np.linspace(-0.05, 0.05, 7)}
 CHUNK = 10
@@ -195,10 +200,7 @@ def test_cli_interrupted_sweep_exits_130_and_resume_finishes(run_cli, tmp_path, 
 
 
 # ------------------------------------------------------------------ Dask
-@pytest.mark.skipif(
-    importlib.util.find_spec("distributed") is None,
-    reason="dask.distributed is not installed (the optional `dask` extra)",
-)
+@needs_distributed
 def test_dask_sweep_that_loses_a_worker_equals_the_local_one(sr4dof, uninterrupted):
     """A worker is killed after the first chunk comes back; with no allowed
     failures the scheduler reports its running chunks as lost (KilledWorker)
@@ -236,10 +238,7 @@ def test_dask_sweep_that_loses_a_worker_equals_the_local_one(sr4dof, uninterrupt
     _assert_identical(result, uninterrupted)
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("distributed") is None,
-    reason="dask.distributed is not installed (the optional `dask` extra)",
-)
+@needs_distributed
 def test_the_driver_submits_a_lost_chunk_again(sr4dof):
     """Whether the scheduler reschedules a killed worker's chunks itself or
     reports them lost depends on timing; here a chunk deterministically comes

@@ -240,6 +240,14 @@ def _sweep_text(result, args) -> str:
     for name, values in result.axes.items():
         if name != "sample":
             lines.append(f"  {name}: {values[0]:g} .. {values[-1]:g} ({values.size} values)")
+    band = result.data.get("band_limit_hz")
+    if band is not None:
+        limited = np.isfinite(band)
+        smallest = f", smallest band {np.nanmin(band):.4g} Hz" if limited.any() else ""
+        lines.append(
+            f"points whose band right-half-plane zeros limit (||S||inf <= {args.limit_peak:g}): "
+            f"{int(limited.sum())}{smallest}"
+        )
     if args.out:
         lines.append(f"wrote {args.out}")
     if args.plot:
