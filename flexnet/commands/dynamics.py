@@ -205,7 +205,12 @@ def _zeros(parser):
         z = analysis.zeros(model, args.input, args.output)
         measured = analysis.measured_phase_drop(analysis.frequency_response(model, args.input, args.output))
         damped = damped_rhp_zeros(model, z)
-        emit(args, zeros_record(model, z, measured, damped), lambda: _zeros_text(model, z, measured, damped))
+        residues = control.residue_record(model, z)
+        emit(
+            args,
+            {**zeros_record(model, z, measured, damped), **residues},
+            lambda: _zeros_text(model, z, measured, damped) + "\n" + control.residue_text(residues),
+        )
 
     return run
 

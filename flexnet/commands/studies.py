@@ -98,8 +98,31 @@ def _sweep(parser):
         help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid)",
     )
     _add_seed(parser, 1000)
-    parser.add_argument("--out", metavar="RESULT", help="save the result (.nc, .json or .csv)")
+    parser.add_argument(
+        "--out",
+        metavar="RESULT",
+        help="save the result (.nc, .json or .csv); an interrupted sweep leaves a partial result there",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="finish the partial result in --out of an interrupted sweep"
+    )
     parser.add_argument("--plot", metavar="PNG", help="CNMP map (2-D grid) or D along a 1-D grid")
+    parser.add_argument(
+        "--limit-peak",
+        type=float,
+        metavar="MS",
+        help="also map the largest band [Hz] right-half-plane zeros allow with ||S||inf <= MS",
+    )
+    parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.5,
+        metavar="E",
+        help="with --limit-peak: |S| <= E on the band (0.5)",
+    )
+    parser.add_argument(
+        "--limit-plot", metavar="PNG", help="with --limit-peak: map of the band limit (2-D grid)"
+    )
     parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
     parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
 
@@ -107,7 +130,7 @@ def _sweep(parser):
         import numpy as np
 
         from .. import studies
-        from ..sweep import sweep
+        from ..sweep import SweepInterrupted, sweep
         from . import control
 
         grid = _ranges(args.grid, "--grid")
@@ -124,35 +147,68 @@ def _sweep(parser):
             raise UsageError("--plot needs a grid of one or two parameters")
         if args.scheduler and args.backend != "dask":
             raise UsageError("--scheduler needs --backend dask")
+        if args.resume and not args.out:
+            raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
         inputs, outputs = control.channel_set(args)
         _require_extras(args)
+        limit = _limit_option(args, grid)
         mech = load_from_args(args)
         _check_parameters(mech, list(grid) + [r[0] for r in randoms], "--grid/--random")
         options = dict(
-            backend=args.backend, scheduler=args.scheduler, progress=None if args.verbose else False
+            backend=args.backend,
+            scheduler=args.scheduler,
+            progress=None if args.verbose else False,
+            limit=limit,
+            checkpoint=args.out,
+            resume=args.resume,
         )
-        if grid:
-            cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
-            result = cmap.result
-        else:
-            rng = np.random.default_rng(args.seed)
-            samples = {
-                name: rng.normal(a, b, args.samples) if kind == "normal" else rng.uniform(a, b, args.samples)
-                for name, kind, a, b in randoms
-            }
-            result = sweep(mech, inputs, outputs, samples=samples, **options)
+        try:
+            if grid:
+                cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
+                result = cmap.result
+            else:
+                rng = np.random.default_rng(args.seed)
+                samples = {
+                    name: rng.normal(a, b, args.samples)
+                    if kind == "normal"
+                    else rng.uniform(a, b, args.samples)
+                    for name, kind, a, b in randoms
+                }
+                result = sweep(mech, inputs, outputs, samples=samples, **options)
+        except SweepInterrupted as stop:
+            where = (
+                f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
+            )
+            note(args, f"interrupted after {stop.done} of {stop.total} points: {where}")
+            raise
         for remark in result.notes:
             note(args, remark)
         if args.out:
             result.save(args.out)
         if args.plot:
             _sweep_plot(cmap, args.plot)
+        if args.limit_plot:
+            from ..control_figures import band_limit_map_figure
+            from ..figures import save
+
+            save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
         data = result.to_json()
         data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
         data["out"], data["plot"] = args.out, args.plot
         emit(args, data, lambda: _sweep_text(result, args))
 
     return run
+
+
+def _limit_option(args, grid) -> tuple[float, float] | None:
+    """(MS, ε) of --limit-peak/--epsilon, checked; None without --limit-peak."""
+    from . import control
+
+    if args.limit_plot and (args.limit_peak is None or len(grid) != 2):
+        raise UsageError("--limit-plot needs --limit-peak and a grid of two parameters")
+    if args.limit_peak is None:
+        return None
+    return control.check_peak(args.limit_peak, "--limit-peak"), control.check_epsilon(args.epsilon)
 
 
 def _require_extras(args) -> None:
@@ -183,6 +239,14 @@ def _sweep_text(result, args) -> str:
     for name, values in result.axes.items():
         if name != "sample":
             lines.append(f"  {name}: {values[0]:g} .. {values[-1]:g} ({values.size} values)")
+    band = result.data.get("band_limit_hz")
+    if band is not None:
+        limited = np.isfinite(band)
+        smallest = f", smallest band {np.nanmin(band):.4g} Hz" if limited.any() else ""
+        lines.append(
+            f"points whose band right-half-plane zeros limit (||S||inf <= {args.limit_peak:g}): "
+            f"{int(limited.sum())}{smallest}"
+        )
     if args.out:
         lines.append(f"wrote {args.out}")
     if args.plot:

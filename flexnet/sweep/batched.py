@@ -20,6 +20,7 @@ from ..analysis import (
 )
 from ..errors import ModelError
 from ..expressions import evaluate_array
+from ..limits import max_band_batch, rhp_zeros_from_u
 from ..mechanism import Mechanism
 from ..transmission import channel_matrices, mimo_zeros_batch, transmission_zeros
 from .roles import _names
@@ -238,6 +239,7 @@ def analyze_chunk(
     c: np.ndarray,
     shapes: bool = False,
     zeros: bool = False,
+    limit: tuple[float, float] | None = None,
 ) -> dict[str, np.ndarray]:
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
     P × n × n), inputs Q (n × p, P × n × p, or a vector n for p = 1) and
@@ -263,8 +265,11 @@ def analyze_chunk(
         zeros are defined), ``discriminant`` (scaled D, P; NaN unless n = 4
         and p = 1), ``discriminant_reliable`` (bool), ``phase_drop_deg``
         (180° per right-half-plane zero), and on request the zeros ``u``
-        (P × n-p, complex, rad²/s², NaN-padded; ``zeros=True``) and
-        ``shapes`` (P × n × n, unit-norm).
+        (P × n-p, complex, rad²/s², NaN-padded; ``zeros=True``),
+        ``shapes`` (P × n × n, unit-norm) and, with ``limit=(MS, ε)``,
+        ``band_limit_hz`` (P): the largest band [Hz] with |S| ≤ ε and
+        ‖S‖∞ ≤ MS the point's right-half-plane zeros allow
+        (:func:`flexnet.limits.max_band_batch`; NaN: not limited).
     """
     w2, phi = batched_modes(K, M)
     points, n = w2.shape
@@ -302,6 +307,9 @@ def analyze_chunk(
     for k in np.flatnonzero(~done):
         _classify_singular_point(out, k, Ks[k], M[k], Qs[k], cs[k])
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
+    if limit is not None:
+        codes = classify_batch(out["u"], w2.max(axis=1))
+        out["band_limit_hz"] = max_band_batch(rhp_zeros_from_u(out["u"], codes), *limit)
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     if not zeros:
@@ -327,7 +335,7 @@ def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:
     try:
         z = zeros(model, "in0", "out0") if p == 1 else transmission_zeros(model, list(inputs), list(outputs))
     except ModelError:
-        for key in ("cnmp", "rnmp", "mmp", "indeterminate"):
+        for key in ("cnmp", "rnmp", "mmp", "indeterminate", "out_of_band"):
             out[key][k] = 0
         out["zero_channel"][k] = True
         out["discriminant"][k] = np.nan

@@ -14,6 +14,10 @@ from .roles import grid_points
 __all__ = ["SweepResult"]
 
 
+#: Result arrays that count zeros (integers in every file format).
+COUNT_KEYS = ("cnmp", "rnmp", "mmp", "indeterminate", "out_of_band")
+
+
 @dataclass
 class SweepResult:
     """Labelled results of a sweep.
@@ -22,6 +26,11 @@ class SweepResult:
     first); arrays in ``data`` have shape ``shape`` (+ trailing mode axes).
     For random samples ``axes`` is ``{"sample": 0..N-1}`` and ``samples``
     holds the drawn parameter values.
+
+    A partial result (an interrupted sweep, see :func:`flexnet.sweep.sweep`'s
+    ``checkpoint``) has ``data["done"]``, True for the points computed; the
+    others hold NaN (0 for counts, False for flags).  ``fingerprint``
+    identifies the sweep that made it, so that resuming checks it is the same.
     """
 
     mechanism: str
@@ -32,6 +41,18 @@ class SweepResult:
     samples: dict[str, np.ndarray] = field(default_factory=dict)
     elapsed_s: float = 0.0
     notes: list[str] = field(default_factory=list)
+    fingerprint: str = ""
+
+    @property
+    def done(self) -> np.ndarray:
+        """Which points are computed (all of them unless the result is partial)."""
+        if "done" not in self.data:
+            return np.ones(self.shape, bool)
+        return np.asarray(self.data["done"]).astype(bool)
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.done.all())
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -52,11 +73,19 @@ class SweepResult:
             "cnmp": self.data["cnmp"].tolist(),
             "discriminant": None if np.all(np.isnan(disc)) else np.where(np.isnan(disc), None, disc).tolist(),
             "phase_drop_deg": self.data["phase_drop_deg"].tolist(),
+            **(
+                {"band_limit_hz": np.where(np.isnan(b), None, b).tolist()}
+                if (b := self.data.get("band_limit_hz")) is not None
+                else {}
+            ),
             "frequencies_hz": self.data["frequencies_hz"].tolist(),
             "samples": {k: v.tolist() for k, v in self.samples.items()},
             "points": self.points,
             "elapsed_s": self.elapsed_s,
             "notes": self.notes,
+            "complete": self.complete,
+            **({"done": self.done.tolist()} if not self.complete else {}),
+            "fingerprint": self.fingerprint,
         }
 
     def to_xarray(self):
@@ -76,7 +105,11 @@ class SweepResult:
             variables[f"sample_{name}"] = (dims, values)
         ds = xr.Dataset(variables, coords={k: v for k, v in self.axes.items()})
         ds.attrs.update(
-            mechanism=self.mechanism, input=self.input, output=self.output, elapsed_s=self.elapsed_s
+            mechanism=self.mechanism,
+            input=self.input,
+            output=self.output,
+            elapsed_s=self.elapsed_s,
+            fingerprint=self.fingerprint,
         )
         ds["frequencies_hz"].attrs["units"] = "Hz"
         ds["phase_drop_deg"].attrs["units"] = "deg"
@@ -105,7 +138,7 @@ class SweepResult:
         with open(path, "w", newline="") as fh:
             fh.write(
                 f"# flexnet sweep; mechanism={self.mechanism}; input={self.input}; output={self.output}; "
-                f"axes={','.join(self.axes)}; elapsed_s={self.elapsed_s!r}\n"
+                f"axes={','.join(self.axes)}; elapsed_s={self.elapsed_s!r}; fingerprint={self.fingerprint}\n"
             )
             writer = csv.writer(fh)
             writer.writerow(columns + [f"f{i + 1}_hz" for i in range(modes)])
@@ -139,7 +172,7 @@ class SweepResult:
             raw = [r[column] for r in rows]
             if raw[0] in ("True", "False"):
                 data[column] = np.array([v == "True" for v in raw]).reshape(shape)
-            elif column in ("cnmp", "rnmp", "mmp", "indeterminate"):
+            elif column in COUNT_KEYS:
                 data[column] = np.array([int(float(v)) for v in raw]).reshape(shape)
             else:
                 data[column] = np.array([float(v) for v in raw]).reshape(shape)
@@ -154,6 +187,7 @@ class SweepResult:
             data,
             samples,
             float(header["elapsed_s"]),
+            fingerprint=header.get("fingerprint", ""),
         )
 
     def _repr_html_(self) -> str:
@@ -185,14 +219,12 @@ class SweepResult:
                 data,
                 samples,
                 float(ds.attrs["elapsed_s"]),
+                fingerprint=str(ds.attrs.get("fingerprint", "")),
             )
         with open(path) as fh:
             raw = json.load(fh)
         axes = {k: np.asarray(v) for k, v in raw["axes"].items()}
-        data = {
-            k: np.asarray(v, dtype=float if k not in ("cnmp", "rnmp", "mmp", "indeterminate") else int)
-            for k, v in raw["data"].items()
-        }
+        data = {k: np.asarray(v, dtype=int if k in COUNT_KEYS else float) for k, v in raw["data"].items()}
         samples = {k: np.asarray(v) for k, v in raw.get("samples", {}).items()}
         return cls(
             raw["mechanism"],
@@ -203,4 +235,5 @@ class SweepResult:
             samples,
             raw["elapsed_s"],
             raw.get("notes", []),
+            raw.get("fingerprint", ""),
         )
