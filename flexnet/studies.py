@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from . import analysis, paper
-from .elements import Parallelogram
 from .errors import ModelError
 from .mechanism import Mechanism, load
 from .sweep import (
@@ -54,6 +53,7 @@ __all__ = [
     "mac",
     "wilson_interval",
     "with_flexure_stiffness",
+    "toleranced_flexures",
     "Table2Result",
     "table2_phase_drops",
 ]
@@ -335,19 +335,28 @@ def _deviations(rng: np.random.Generator, distribution: str, sigma: float, shape
     raise ModelError(f"unknown distribution `{distribution}`: use normal or uniform")
 
 
-def with_flexure_stiffness(mech: Mechanism, factors: Sequence[float]) -> Mechanism:
-    """``mech`` with each parallelogram's transverse stiffness scaled by ``factors``.
+def toleranced_flexures(mech: Mechanism) -> list[int]:
+    """Positions in ``mech.elements`` of the flexures a tolerance study perturbs:
+    the elements that declare ``"tolerance"`` (ideal parallelograms, each
+    parallelogram of a DPFM and each beam on its own)."""
+    return [k for k, e in enumerate(mech.elements) if "tolerance" in e.supports]
 
-    One factor per parallelogram in ``mech.elements`` order (a DPFM is two
-    parallelograms, each perturbed on its own).  The operating point is
+
+def with_flexure_stiffness(mech: Mechanism, factors: Sequence[float]) -> Mechanism:
+    """``mech`` with each flexure's transverse stiffness scaled by ``factors``.
+
+    One factor per flexure of :func:`toleranced_flexures`, in ``mech.elements``
+    order; each element applies it its own way (``Element.scaled``: an ideal
+    parallelogram's stiffness k, a beam's thickness by the cube root, so that
+    its bending stiffness EI scales by the factor).  The operating point is
     solved anew for the perturbed mechanism when it is linearized.
     """
-    flexures = [k for k, e in enumerate(mech.elements) if isinstance(e, Parallelogram)]
+    flexures = toleranced_flexures(mech)
     if len(factors) != len(flexures):
         raise ModelError(f"expected {len(flexures)} stiffness factors, got {len(factors)}")
     elements = list(mech.elements)
     for k, factor in zip(flexures, factors):
-        elements[k] = dataclasses.replace(elements[k], stiffness=elements[k].stiffness * float(factor))
+        elements[k] = elements[k].scaled(float(factor))
     return Mechanism(dataclasses.replace(mech.data, elements=elements), mech.spec)
 
 
@@ -415,7 +424,7 @@ def _cnmp_counts(
 def _draws(mech, samples, mass_sigma, stiffness_sigma, distribution, seed):
     rng = np.random.default_rng(seed)
     mass_dev = _deviations(rng, distribution, mass_sigma, (samples, len(mech.stages)))
-    flexures = sum(isinstance(e, Parallelogram) for e in mech.elements)
+    flexures = len(toleranced_flexures(mech))
     factors = None
     if stiffness_sigma:
         factors = 1.0 + _deviations(rng, distribution, stiffness_sigma, (samples, flexures))
@@ -432,7 +441,8 @@ def _method_notes(samples: int, stiffness_sigma: float, distribution: str) -> li
     ]
     if stiffness_sigma:
         notes.append(
-            "every parallelogram stiffness is perturbed independently and the operating point is "
+            "every flexure's stiffness (a parallelogram's k, a beam's EI through its thickness) is "
+            "perturbed independently and the operating point is "
             "solved per sample (one nonlinear solve and linearization per sample and operating point)"
         )
     return notes

@@ -52,17 +52,19 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from .elements import ARC_LENGTH_COEFFICIENT, Element, Parallelogram, Spring
+from .elements import ARC_LENGTH_COEFFICIENT, Element
 from .errors import ModelError
 from .graph import AXES, coordinate_name
 from .linear import LinearModel
 
-__all__ = ["SymbolicModel", "symbolic_model", "COUPLING_MODES", "AXIAL_FORCE_MODES"]
+__all__ = ["SymbolicModel", "symbolic_model", "COUPLING_MODES", "AXIAL_FORCE_MODES", "BEAM_MASS_MODES"]
 
 #: Ways to choose the coupling aₑ of each parallelogram.
 COUPLING_MODES = ("auto", "shared", "per-flexure", "deflections")
 #: Ways to treat the constraint forces λₑ.
 AXIAL_FORCE_MODES = ("auto", "symbols", "none")
+#: Ways to treat the beams' own mass μₑ.
+BEAM_MASS_MODES = ("auto", "symbols", "none")
 
 #: 2·(3/5) = 6/5, exact: the slope factor of the linearized arc-length law.
 _SLOPE = 2 * sp.nsimplify(ARC_LENGTH_COEFFICIENT)
@@ -91,11 +93,12 @@ class SymbolicModel:
         Output name → row c over the independent coordinates [-].
     coordinates, independent
         All coordinate names and the independent ones (order of M and K).
-    masses, stiffnesses, lengths, couplings, axial_forces, deflections
+    masses, stiffnesses, lengths, couplings, axial_forces, deflections, beam_masses
         The expression used for each stage mass [kg], element stiffness
         [N/m], parallelogram length [m], coupling aₑ [-], constraint force
-        λₑ [N] (0 where it was dropped) and, with ``couplings="deflections"``,
-        transverse deflection tₑ [m].
+        λₑ [N] (0 where it was dropped), with ``couplings="deflections"``
+        transverse deflection tₑ [m], and the mass of each parallelogram's
+        beams μₑ [kg] (none for massless beams).
     meanings
         Symbol → (what it is, SI unit) for the symbols the builder created.
     notes
@@ -121,6 +124,7 @@ class SymbolicModel:
     couplings: dict[str, sp.Expr]
     axial_forces: dict[str, sp.Expr]
     deflections: dict[str, sp.Expr] = field(default_factory=dict)
+    beam_masses: dict[str, sp.Expr] = field(default_factory=dict)
     meanings: dict[sp.Symbol, tuple[str, str]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     name: str = "mechanism"
@@ -215,7 +219,7 @@ class SymbolicModel:
         """(label, expression, value [SI], tolerance) for every represented quantity."""
         op = mech.operating_point()
         elements = {e.name: e for e in mech.elements}
-        flexures = [e for e in mech.elements if isinstance(e, Parallelogram)]
+        flexures = [e for e in mech.elements if e.constraint_count]
         force_scale = max((e.stiffness * e.length for e in flexures), default=1.0)
         out = []
         for stage, expr in self.masses.items():
@@ -224,6 +228,9 @@ class SymbolicModel:
         for name, expr in self.stiffnesses.items():
             k = elements[name].stiffness
             out.append((f"stiffness of {name}", expr, k, PARAMETER_TOLERANCE * k))
+        for name, expr in self.beam_masses.items():
+            value = elements[name].beam_mass
+            out.append((f"beam mass of {name}", expr, value, PARAMETER_TOLERANCE * max(value, 1e-30)))
         for name, expr in self.lengths.items():
             length = elements[name].length
             out.append((f"length of {name}", expr, length, PARAMETER_TOLERANCE * length))
@@ -504,13 +511,49 @@ def _signed_factor(expr: sp.Expr) -> sp.Expr:
 _FACTOR_TERMS = 12
 
 
-def _element_stiffness(element, stiffness, length, axial_force) -> sp.Matrix:
-    """∂²V/∂r² + λ ∂²g/∂r² of one element [N/m] (2 × 2)."""
-    if isinstance(element, Parallelogram):
-        n = _rotated(_unit_vector(element.direction))
-        return (stiffness + axial_force * _SLOPE / length) * n * n.T
-    axis = _unit_vector(element.axis)
-    return stiffness * axis * axis.T
+def _check_symbolic(mech) -> None:
+    """The closed form covers the paper's model: stages that translate, elements with a symbolic form."""
+    rotating = [name for name, stage in mech.stages.items() if stage.rotates]
+    if rotating:
+        raise ModelError(
+            f"the closed form covers stages that translate (the paper's model); {', '.join(rotating)} "
+            "rotate (they have an `inertia`): use the numeric model (flexnet modes, zeros, matrices)",
+            file=mech.data.file,
+        )
+    for e in mech.elements:
+        torsional = getattr(e, "axis", 0) is None
+        if "symbolic" not in e.supports or torsional:
+            raise ModelError(
+                f"element {mech.data.where(e.name)} ({e.kind}) has no closed form: the closed form covers "
+                "ideal parallelograms, DPFMs and translational springs",
+                file=mech.data.file,
+            )
+
+
+def _beam_masses(mech, flexures, mode, namer) -> dict[str, sp.Expr]:
+    """μₑ for the flexures whose beams carry mass [kg] (see :func:`symbolic_model`)."""
+    names = [e.name for e in flexures if e.mass_field]
+    if isinstance(mode, Mapping):
+        return _user_or_default(mode, names, lambda n: namer("mb", n))
+    if mode not in BEAM_MASS_MODES:
+        raise ModelError(
+            f"beam_masses must be one of {', '.join(BEAM_MASS_MODES)} or a mapping, got {mode!r}"
+        )
+    if mode == "none":
+        return {}
+    masses = {e.name: e.mass_value for e in flexures}
+    return {n: namer("mb", n) for n in names if mode == "symbols" or masses[n] > 0}
+
+
+def _incidence_ends(element, index: Mapping[str, int]) -> sp.Matrix:
+    """(u_a; u_b) = B q, 4 × coordinates (ground and bearings contribute 0)."""
+    B = sp.zeros(4, len(index))
+    for end, stage in enumerate((element.a, element.b)):
+        for k, axis in enumerate(("x", "y")):
+            i = index.get(coordinate_name(stage, axis))
+            if i is not None:
+                B[2 * end + k, i] = 1
+    return B
 
 
 def symbolic_model(
@@ -521,6 +564,7 @@ def symbolic_model(
     lengths: Mapping[str, Any] | None = None,
     couplings: str | Mapping[str, Any] = "auto",
     axial_forces: str | Mapping[str, Any] = "auto",
+    beam_masses: str | Mapping[str, Any] = "auto",
 ) -> SymbolicModel:
     """The closed-form linear model of ``mech`` (the paper's eq. (5) for SR4DOF).
 
@@ -549,6 +593,12 @@ def symbolic_model(
         ``"auto"`` (a symbol λₑ [N] only where the operating point's constraint
         force is not zero; none if the file turns geometric stiffness off),
         ``"symbols"`` (every flexure), ``"none"`` (no load term), or a mapping.
+    beam_masses
+        ``"auto"`` (a symbol μₑ [kg], default ``mb12``, for each parallelogram
+        whose ``beam_mass`` is not zero), ``"symbols"`` (every parallelogram),
+        ``"none"`` (massless beams, the paper's model), or a mapping.  Each
+        adds μₑ Bₑᵀ M_b(aₑ) Bₑ to M, the consistent mass of the guided-beam
+        velocity field (flexnet.elements.parallelogram; docs/theory.md).
 
     Returns
     -------
@@ -563,24 +613,27 @@ def symbolic_model(
     """
     notes: list[str] = []
     namer = _Namer()
-    for e in mech.elements:
-        if not isinstance(e, (Parallelogram, Spring)):
-            raise ModelError(f"element {e.name} ({type(e).__name__}) has no symbolic form")
-    flexures = [e for e in mech.elements if isinstance(e, Parallelogram)]
+    _check_symbolic(mech)
+    flexures = [e for e in mech.elements if e.constraint_count]
     mass = _user_or_default(masses, list(mech.stages), lambda s: namer("m", s))
     stiffness = _user_or_default(stiffnesses, [e.name for e in mech.elements], lambda n: namer("k", n))
     length = _lengths(flexures, lengths, namer)
     coupling, deflection = _couplings(mech, flexures, length, couplings, namer, notes)
     axial = _axial_forces(mech, flexures, axial_forces, namer, notes)
+    beam_mass = _beam_masses(mech, flexures, beam_masses, namer)
 
     index = {c: i for i, c in enumerate(mech.coordinates)}
     incidence = {e.name: _incidence(e, index) for e in mech.elements}
     G = _constraint_jacobian(flexures, coupling, incidence, len(index))
     C = _velocity_map(G, [index[c] for c in mech.elimination.dependent], [index[c] for c in mech.independent])
     masses_q = sp.diag(*[mass[c.rpartition(".")[0]] for c in mech.coordinates])
+    for e in flexures:
+        if e.name in beam_mass:  # the beams' own mass on the guided-beam velocity field
+            ends = _incidence_ends(e, index)
+            masses_q += beam_mass[e.name] * ends.T * e.symbolic_mass(_exact, coupling[e.name]) * ends
     stiffness_q = sp.zeros(len(index), len(index))
     for e in mech.elements:
-        h = _element_stiffness(e, stiffness[e.name], length.get(e.name), axial.get(e.name, 0))
+        h = e.symbolic_stiffness(_exact, stiffness[e.name], length.get(e.name), axial.get(e.name, 0))
         stiffness_q += incidence[e.name].T * h * incidence[e.name]
 
     operating_point = set().union(
@@ -605,6 +658,7 @@ def symbolic_model(
         couplings=coupling,
         axial_forces=axial,
         deflections=deflection,
+        beam_masses=beam_mass,
         notes=notes,
         name=mech.name,
         latex_names=namer.latex,
@@ -621,8 +675,7 @@ def _constraint_jacobian(flexures, coupling, incidence, n: int) -> sp.Matrix:
     """G = ∂g/∂q at the operating point: one row (d + aₑ n)ᵀ Bₑ per parallelogram (eq. 4)."""
     rows = []
     for e in flexures:
-        d = _unit_vector(e.direction)
-        rows.append((d + coupling[e.name] * _rotated(d)).T * incidence[e.name])
+        rows.append(e.symbolic_constraint(_exact, coupling[e.name]) * incidence[e.name])
     return sp.Matrix.vstack(*rows) if rows else sp.zeros(0, n)
 
 
@@ -642,10 +695,10 @@ def _meanings(mech, model: SymbolicModel) -> dict[sp.Symbol, tuple[str, str]]:
     for stage, expr in model.masses.items():
         describe(expr, f"mass of stage {stage}", "kg")
     for e in mech.elements:
-        kind = (
-            "transverse stiffness of parallelogram" if isinstance(e, Parallelogram) else "stiffness of spring"
-        )
-        describe(model.stiffnesses[e.name], f"{kind} {e.name}", "N/m")
+        what = "transverse stiffness" if e.constraint_count else "stiffness"
+        describe(model.stiffnesses[e.name], f"{what} of {e.kind} {e.name}", "N/m")
+    for name, expr in model.beam_masses.items():
+        describe(expr, f"mass of the beams of parallelogram {name}", "kg")
     for name, expr in model.couplings.items():
         if shared(model.couplings.values(), expr):
             describe(expr, "coupling (6/5)|t|/L of every parallelogram (sign of its deflection)", "-")

@@ -437,3 +437,25 @@ def test_cli_choices_match_the_library():
 
     assert command.COUPLINGS == COUPLING_MODES
     assert command.AXIAL_FORCES == AXIAL_FORCE_MODES
+
+
+@pytest.mark.parametrize("y1o, dm23", [(0.0, 0.0), (0.05, 0.05), (0.10, -0.03)])
+def test_closed_form_with_beam_mass_equals_linearize(y1o, dm23):
+    # the beams' own mass as symbols mb12 … (docs/theory.md, "The beams' own mass"),
+    # evaluated at aluminium beams: the numeric M to roundoff
+    model = symbolic_model(flexnet.load(SR4DOF, rho=2700), beam_masses="symbols")
+    assert {str(s) for s in model.beam_masses.values()} == {"mb12", "mb24", "mb13", "mb35"}
+    mech = flexnet.load(SR4DOF, rho=2700, Y1o=y1o, dm23=dm23)
+    closed, numeric = model.evaluate(mech), mech.linearize()
+    assert_matrix_close(closed.M, numeric.M)
+    assert_matrix_close(closed.K, numeric.K)
+
+
+def test_closed_form_without_beam_mass_is_the_papers_eq_5():
+    model = symbolic_model(flexnet.load(SR4DOF))  # rho = 0: massless beams, no mb symbols
+    assert model.beam_masses == {} and not any(str(s).startswith("mb") for s in model.symbols)
+
+
+def test_closed_form_refuses_rotating_stages_and_beams():
+    with pytest.raises(flexnet.FlexnetError, match="closed form covers stages that translate"):
+        symbolic_model(flexnet.load("sr4dof_beams"))

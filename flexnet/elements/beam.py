@@ -279,10 +279,11 @@ class Beam(Element):
         ]
 
     def scaled(self, factor: float) -> Beam:
-        """The same beam with its thickness times ``factor`` (tolerance studies)."""
+        """The same beam with its bending stiffness EI times ``factor``, through its
+        thickness (T times the cube root; EA follows as T does): tolerance studies."""
         from dataclasses import replace
 
-        return replace(self, thickness=self.thickness * float(factor))
+        return replace(self, thickness=self.thickness * float(factor) ** (1 / 3))
 
     # --- the condensed chain ----------------------------------------------
     @classmethod

@@ -204,6 +204,39 @@ class Parallelogram(Element):
             return [beam]
         return [beam, FETie(f"{self.name}.tie", self.a, self.b, context.tie_ratio * 12.0 * EI / self.length)]
 
+    # --- closed form (flexnet.symbolic) ------------------------------------------
+    def symbolic_directions(self, exact):
+        """d and n as sympy column vectors, each cosine through ``exact`` (float → sympy)."""
+        import sympy as sp
+
+        d = sp.Matrix([exact(float(v)) for v in self.direction])
+        return d, sp.Matrix([-d[1], d[0]])
+
+    def symbolic_constraint(self, exact, coupling):
+        """The linearized arc-length row over r = u_b - u_a: (d + a n)ᵀ, a = (6/5) t/L (eq. 4)."""
+        d, n = self.symbolic_directions(exact)
+        return (d + coupling * n).T
+
+    def symbolic_stiffness(self, exact, stiffness, length, axial_force):
+        """∂²V/∂r² + λ ∂²g/∂r² = (k + (6/5) λ/L) n nᵀ over r [N/m]."""
+        import sympy as sp
+
+        _, n = self.symbolic_directions(exact)
+        return (stiffness + axial_force * 2 * sp.nsimplify(ARC_LENGTH_COEFFICIENT) / length) * n * n.T
+
+    def symbolic_mass(self, exact, coupling):
+        """M_b per unit beam mass over (u_a, u_b) (4 × 4), with τ = t/L = (5/6) a."""
+        import sympy as sp
+
+        d, n = self.symbolic_directions(exact)
+        tau = coupling / (2 * sp.nsimplify(ARC_LENGTH_COEFFICIENT))
+        A = sp.Matrix([[sp.Rational(1, 3), sp.Rational(1, 6)], [sp.Rational(1, 6), sp.Rational(1, 3)]])
+        T = sp.Matrix([[sp.Rational(13, 35), sp.Rational(9, 70)], [sp.Rational(9, 70), sp.Rational(13, 35)]])
+        B = sp.Matrix([[1, -1], [-1, 1]])
+        return sp.kronecker_product(A, d * d.T) + sp.kronecker_product(
+            T + sp.Rational(162, 1925) * tau**2 * B, n * n.T
+        )
+
     def scaled(self, factor: float) -> Parallelogram:
         """The same flexure with its transverse stiffness times ``factor`` (tolerance studies)."""
         from dataclasses import replace

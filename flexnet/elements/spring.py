@@ -22,7 +22,9 @@ class Spring(Element):
     axis: np.ndarray | None = field(default_factory=lambda: np.array([1.0, 0.0]))
     stiffness: float = 0.0
 
-    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "tolerance"})
+    #: Springs stand for actuators, bearings and the like, not manufactured flexures:
+    #: tolerance studies leave them at their nominal stiffness.
+    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic"})
     kind: ClassVar[str] = "spring"
 
     @property
@@ -34,17 +36,23 @@ class Spring(Element):
         """a over (x, y, θ)."""
         return np.array([0.0, 0.0, 1.0]) if self.axis is None else np.array([*self.axis, 0.0])
 
+    def symbolic_stiffness(self, exact, stiffness, length, axial_force):
+        """k a aᵀ over r = u_b - u_a [N/m] (translational springs; ``exact``: float → sympy)."""
+        import sympy as sp
+
+        if self.axis is None:
+            raise NotImplementedError(
+                "a torsional spring acts on rotations, which the closed form does not have"
+            )
+        a = sp.Matrix([exact(float(v)) for v in self.axis])
+        return stiffness * a * a.T
+
     def fe_parts(self, context) -> list:
         """A zero-length spring between the two stage nodes."""
         from ..fedata import FESpring
 
         axis = None if self.axis is None else (float(self.axis[0]), float(self.axis[1]))
         return [FESpring(self.name, self.a, self.b, axis, float(self.stiffness))]
-
-    def scaled(self, factor: float) -> Spring:
-        from dataclasses import replace
-
-        return replace(self, stiffness=self.stiffness * float(factor))
 
     @classmethod
     def bank(cls, elements: list[Spring]):
