@@ -144,7 +144,7 @@ class _Section(_Spec):
 
 
 _IDEAL_ONLY = ("stiffness", "beam", "beam_mass")
-_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments")
+_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments", "at")
 
 
 class _Flexure(_Section):
@@ -162,6 +162,11 @@ class _Flexure(_Section):
         default=0.0, description="Mass of one parallelogram's beams [kg] (ideal; 0: massless)."
     )
     separation: Number | None = Field(default=None, description="Distance between the two beams [m] (beams).")
+    at: tuple[Number, Number] | None = Field(
+        default=None,
+        description="Centre of the beams' `to` ends at rest [m] (beams; parallelogram only); default: the "
+        "`to` stage's position, or with `to` ground the `from` ends centred on the `from` stage's position.",
+    )
     segments: int = Field(default=8, ge=1, le=64, description="Sub-elements per beam (beams).")
 
     @model_validator(mode="after")
@@ -202,7 +207,8 @@ class ParallelogramSpec(_Flexure):
 
 
 class DPFMSpec(_Flexure):
-    """A double parallelogram flexure module primary → secondary → reference.
+    """A double parallelogram flexure module primary → secondary → reference (``at``
+    is for single parallelograms).
 
     Expands to parallelograms ``NAME.ps`` (primary→secondary along
     ``direction``) and ``NAME.sr`` (secondary→reference along its opposite).
@@ -210,6 +216,13 @@ class DPFMSpec(_Flexure):
 
     type: Literal["dpfm"]
     name: Name | None = None
+
+    @model_validator(mode="after")
+    def _no_at(self):
+        if self.at is not None:
+            raise ValueError("`at` places one parallelogram's beams; write the DPFM as two parallelograms to use it")
+        return self
+
     primary: Name
     secondary: Name = Field(description="The secondary stage (declared under `stages`).")
     reference: Name

@@ -536,14 +536,19 @@ def build_beam(spec, name: str, path: str, ctx) -> list[Element]:
     return [_beam(name, a, b, start, end, section, spec.segments, ctx)]
 
 
-def beam_pair(spec, name: str, a: str, b: str, d: np.ndarray, length: float, path: str, ctx) -> list[Element]:
+def beam_pair(
+    spec, name: str, a: str, b: str, d: np.ndarray, length: float, path: str, ctx, at=None
+) -> list[Element]:
     """A parallelogram of two beams (``model: beams``): along ``d``, ``length``
-    long, at ±separation/2 along the normal; their `to` ends centred on stage
-    b's position, or (b ground or without a position) their `from` ends on a's."""
+    long, at ±separation/2 along the normal; their `to` ends centred on the
+    entry's ``at`` point or stage b's position, or (b ground or without a
+    position) their `from` ends on a's."""
     separation = ctx.number(spec.separation, f"{path}.separation", "m", positive=True)
     section = _section(spec, path, ctx)
     pb, pa = ctx.position(b), ctx.position(a)
-    if pb is not None:
+    if at is not None:
+        near = ctx.point(at, f"{path}.at") - length * d
+    elif pb is not None:
         near = pb - length * d
     elif pa is not None:
         near = pa

@@ -420,7 +420,7 @@ def build_parallelogram(spec, name: str, path: str, ctx) -> list[Element]:
     if spec.model == "beams":
         from .beam import beam_pair
 
-        return beam_pair(spec, name, a, b, d, length, path, ctx)
+        return beam_pair(spec, name, a, b, d, length, path, ctx, at=spec.at)
     k, section, beam_mass = _ideal_fields(spec, length, path, ctx)
     return [_ideal(name, a, b, d, length, k, section, beam_mass, ctx)]
 
