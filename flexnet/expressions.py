@@ -2,10 +2,11 @@
 
 Numeric fields of a mechanism file may be numbers, arithmetic expressions
 over parameters (``"0.018*(1+dm23)"``), or quantities with units
-(``"47.5 mm"``, converted to SI with pint).  Expressions are parsed with
-:mod:`ast` and evaluated by walking a whitelist of node types: ``+ - * / **``,
-parentheses, unary minus, the constant ``pi`` and the function ``sqrt``.
-Nothing is ever passed to :func:`eval`.
+(``"47.5 mm"``, converted to SI by :func:`flexnet.units.unit_si`).
+Expressions are parsed with :mod:`ast` and evaluated by walking a whitelist
+of node types: ``+ - * / **``, parentheses, unary minus, the constant ``pi``
+and the function ``sqrt``.  Nothing is ever passed to :func:`eval`.  Their
+dimensions are checked by :mod:`flexnet.dimensions`.
 """
 
 from __future__ import annotations
@@ -19,13 +20,17 @@ from functools import lru_cache
 
 import numpy as np
 
+from .units import Dimension, UnitError, unit_si
+
 __all__ = [
     "ExpressionError",
     "match_quantity",
     "MAX_MAGNITUDE",
     "evaluate",
+    "evaluate_array",
     "names_in",
     "parse",
+    "quantity",
 ]
 
 #: Largest magnitude accepted for any evaluated number (SI units).  Nothing in
@@ -87,7 +92,7 @@ def _check_node(node: ast.AST) -> None:
                 raise ExpressionError("sqrt takes exactly one argument")
             continue
         raise ExpressionError(
-            f"`{ast.unparse(sub) if hasattr(ast, 'unparse') else type(sub).__name__}` is not allowed "
+            f"`{ast.unparse(sub)}` is not allowed "
             "(use numbers, parameter names, + - * / **, parentheses, pi and sqrt)"
         )
 
@@ -120,10 +125,10 @@ def names_in(text: str | float | int) -> set[str]:
 
 @lru_cache(maxsize=4096)
 def _names_in_text(text: str) -> frozenset[str]:
-    if match_quantity(text):
+    if _quantity_match(text):
         return frozenset()
     tree = parse(text)
-    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)}  # the whitelist: sqrt(...)
     return frozenset(
         {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id not in called} - set(_CONSTANTS)
     )
@@ -172,45 +177,40 @@ def _eval(node: ast.AST, names: Mapping[str, float], array: bool = False):
             raise ExpressionError("the value is too large to be physical") from None
         except TypeError:  # complex result of a negative base to a fractional power
             raise ExpressionError("the value is not a real number") from None
-    if isinstance(node, ast.Call):
-        arg = _eval(node.args[0], names, array)
-        if array:
-            return np.sqrt(arg)
-        try:
-            return _FUNCTIONS[node.func.id](arg)
-        except ValueError:
-            raise ExpressionError(f"sqrt of a negative number ({arg:g})") from None
-    raise ExpressionError(f"unsupported expression node {type(node).__name__}")
-
-
-@lru_cache(maxsize=1024)
-def _quantity(number: str, unit: str, expected: str | None) -> float:
-    """Convert ``number unit`` to SI with pint, checking its dimension."""
+    # the whitelist leaves one kind of node: a call of sqrt with one argument
+    arg = _eval(node.args[0], names, array)
+    if array:
+        return np.sqrt(arg)
     try:
-        import pint
-    except ImportError:  # pragma: no cover - pint is a dependency
-        raise ExpressionError("quantities with units need the `pint` package") from None
-    registry = _registry()
+        return _FUNCTIONS[node.func.id](arg)
+    except ValueError:
+        raise ExpressionError(f"sqrt of a negative number ({arg:g})") from None
+
+
+def quantity(text: str) -> tuple[float, Dimension] | None:
+    """A quantity ``"<number> <unit>"`` in SI: its value and dimension; None
+    when ``text`` is not a quantity (a number or an expression).
+
+    Examples
+    --------
+    >>> value, dimension = quantity("47.5 mm")
+    >>> value, dimension.describe()
+    (0.0475, 'a length (m)')
+
+    Raises
+    ------
+    ExpressionError
+        For a unit pint does not know or flexnet cannot use.
+    """
+    match = _quantity_match(text)
+    if match is None:
+        return None
+    number, unit = match.group(1), match.group(2).strip()
     try:
-        quantity = registry.Quantity(float(number), registry.parse_units(unit.strip()))
-    except Exception as exc:  # pint raises many types for unknown units
-        raise ExpressionError(f"unknown unit `{unit.strip()}` ({type(exc).__name__})") from None
-    if expected is not None:
-        target = registry.parse_units(expected) if expected else registry.dimensionless
-        if quantity.dimensionality != registry.Quantity(1, target).dimensionality:
-            raise ExpressionError(
-                f"`{number} {unit.strip()}` has dimension {quantity.dimensionality}, "
-                f"expected {expected or 'a dimensionless number'}"
-            )
-    del pint
-    return float(quantity.to_base_units().magnitude)
-
-
-@lru_cache(maxsize=1)
-def _registry():
-    import pint
-
-    return pint.UnitRegistry()
+        factor, dimension = unit_si(unit)
+    except UnitError as exc:
+        raise ExpressionError(str(exc)) from None
+    return _finite(_as_float(float(number) * factor)), dimension
 
 
 def evaluate(
@@ -247,18 +247,29 @@ def evaluate(
         return _finite(_as_float(value))
     if not isinstance(value, str):
         raise ExpressionError(f"expected a number or an expression, not {type(value).__name__}")
-    match = match_quantity(value)
-    if match and not _is_plain_expression(value):
-        return _finite(_quantity(match.group(1), match.group(2), unit))
-    return _finite(_eval(parse(value), names or {}))
+    given = quantity(value)
+    if given is None:
+        return _finite(_eval(parse(value), names or {}))
+    result, dimension = given
+    if unit is not None and dimension != Dimension.of(unit):
+        raise ExpressionError(
+            f"`{value.strip()}` is {dimension.describe()}, expected {Dimension.of(unit).describe()}"
+        )
+    return result
 
 
-def _is_plain_expression(text: str) -> bool:
+@lru_cache(maxsize=4096)
+def _quantity_match(text: str) -> re.Match | None:
+    """The quantity match of ``text``, unless it is a valid expression
+    (``"2e-3*L"`` also matches the quantity pattern, as ``2 e-3*L``)."""
+    match = match_quantity(text)
+    if match is None:
+        return None
     try:
         parse(text)
     except ExpressionError:
-        return False
-    return True
+        return match
+    return None
 
 
 def evaluate_array(
@@ -271,7 +282,7 @@ def evaluate_array(
     ExpressionError
         If any result is not finite or exceeds :data:`MAX_MAGNITUDE`.
     """
-    if isinstance(value, str) and not (match_quantity(value) and not _is_plain_expression(value)):
+    if isinstance(value, str) and quantity(value) is None:
         with np.errstate(all="ignore"):
             result = np.asarray(_eval(parse(value), names, array=True), float)
         if not np.all(np.isfinite(result)) or np.any(np.abs(result) > MAX_MAGNITUDE):

@@ -21,13 +21,24 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from .dimensions import Definition, Use, analyse, with_given
 from .elements import REGISTRY, Element
 from .errors import Problem, SchemaError
-from .expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in
+from .expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in, quantity
 from .schema import GROUND, MechanismSpec
 from .source import line_of
+from .units import Dimension
 
-__all__ = ["Stage", "Channel", "Prescription", "MechanismData", "build", "AXES", "coordinate_name"]
+__all__ = [
+    "Stage",
+    "Channel",
+    "Prescription",
+    "MechanismData",
+    "build",
+    "check_given_dimensions",
+    "AXES",
+    "coordinate_name",
+]
 
 #: The components of a stage's pose: x, y [m] and θ [rad] (counterclockwise).
 AXES = ("x", "y", "theta")
@@ -108,6 +119,10 @@ class MechanismData:
     warnings: list[str] = field(default_factory=list)
     #: Element name → where it is defined in the file (``elements.3, line 41``).
     sources: dict[str, str] = field(default_factory=dict)
+    #: Parameter name → its dimension (None where no use constrains it; see :mod:`flexnet.dimensions`).
+    parameter_dimensions: dict[str, Dimension | None] = field(default_factory=dict)
+    #: What the dimensional analysis read: the parameters' definitions and the fields' uses.
+    dimension_inputs: tuple[tuple[Definition, ...], tuple[Use, ...]] = ((), ())
 
     def where(self, element: str) -> str:
         """``name (elements.3, line 41)`` for messages."""
@@ -131,13 +146,22 @@ class _Resolver:
         self.failed: set[str] = set()
         self.declared = declared or {}
         self.stages: dict[str, Stage] = {}
+        #: What :func:`flexnet.dimensions.analyse` checks, gathered as fields are evaluated.
+        self.definitions: list[Definition] = []
+        self.uses: list[Use] = []
+        self.dimensions: dict[str, Dimension | None] = {}
 
     def problem(self, path: str, message: str) -> None:
-        self.problems.append(Problem(path, message, line_of(dict(self.lines), path)))
+        self.problems.append(Problem(path, message, line_of(self.lines, path)))
 
     def number(self, value: Any, path: str, unit: str | None = None, positive: bool = False) -> float:
+        """The value [SI] of a field expecting ``unit`` (an SI unit text, ``""``
+        dimensionless, None unchecked); its dimension is checked by
+        :meth:`check_dimensions` once every field is read."""
         try:
-            result = evaluate(value, self.names, unit)
+            result = evaluate(value, self.names)
+            if isinstance(value, str):
+                self._use(value, path, unit)
         except ExpressionError as exc:
             if not _names(value) & self.failed:
                 self.problem(path, str(exc))
@@ -145,6 +169,57 @@ class _Resolver:
         if positive and not result > 0:
             self.problem(path, f"must be positive, got {result:g}")
         return result
+
+    def _use(self, text: str, path: str, unit: str | None) -> None:
+        given = quantity(text)
+        expected = None if unit is None else Dimension.of(unit)
+        if given is None and names_in(text):
+            self.uses.append(Use(path, line_of(self.lines, path), text, None, expected))
+        elif given is not None and expected is not None:
+            self.uses.append(Use(path, line_of(self.lines, path), text, given[1], expected))
+
+    def parameter(self, name: str, value: Any, declared: Any, overridden: bool = False) -> None:
+        """Evaluate parameter ``name`` (``value``: the file's ``declared`` one,
+        or an override) into :attr:`names`, and record its dimension's source:
+        an override given as text has its own, a bare one that of ``declared``."""
+        path = f"parameters.{name}"
+        try:
+            self.names[name] = evaluate(value, self.names)
+            if overridden and isinstance(value, str):
+                source, origin = value, "set to"
+            else:
+                source, origin = declared, "declared as"
+            self.definitions.append(self._definition(name, path, source, origin))
+        except ExpressionError as exc:
+            if not _names(value) & self.failed:
+                self.problem(path, str(exc))
+            self.failed.add(name)
+            self.definitions.append(Definition(name, path, line_of(self.lines, path)))
+
+    def _definition(self, name: str, path: str, source: Any, origin: str) -> Definition:
+        """A bare number, or a declared value (an override without units keeps
+        the dimension of what it replaces)."""
+        line = line_of(self.lines, path)
+        if not isinstance(source, str):
+            return Definition(name, path, line)
+        try:
+            given = quantity(source)
+        except ExpressionError:  # the declared unit is unknown (reported unless overridden)
+            return Definition(name, path, line)
+        override = origin == "set to"
+        if given is not None:
+            return Definition(
+                name, path, line, dimension=given[1], origin=f"{origin} `{source.strip()}`", override=override
+            )
+        origin = f"set to `{source.strip()}`" if override else ""
+        return Definition(name, path, line, text=source, origin=origin, override=override)
+
+    def check_dimensions(self) -> None:
+        """Check every number's dimension (:func:`flexnet.dimensions.analyse`);
+        the problems found go first, as they explain any odd value."""
+        analysis = analyse(tuple(self.definitions), tuple(self.uses))
+        self.problems[:0] = analysis.problems
+        self.dimensions = dict(analysis.dimensions)
 
     def point(self, value: Any, path: str) -> np.ndarray:
         """A point [m] given as ``[x, y]``."""
@@ -225,11 +300,7 @@ def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: 
             res.failed.update(pending)
             return
         for n in ready:
-            value = res.number(pending.pop(n), f"parameters.{n}")
-            if math.isfinite(value):
-                res.names[n] = value
-            else:
-                res.failed.add(n)
+            res.parameter(n, pending.pop(n), spec.parameters[n], n in overrides)
 
 
 def _report_unresolved(pending: Mapping[str, Any], known: set[str], res: _Resolver) -> None:
@@ -449,9 +520,10 @@ def build(
     damping = {
         "model": spec.damping.model,
         "ratio": res.number(spec.damping.ratio, "damping.ratio", ""),
-        "alpha": res.number(spec.damping.alpha, "damping.alpha"),
-        "beta": res.number(spec.damping.beta, "damping.beta"),
+        "alpha": res.number(spec.damping.alpha, "damping.alpha", "1/s"),
+        "beta": res.number(spec.damping.beta, "damping.beta", "s"),
     }
+    res.check_dimensions()
     res.raise_if_any()
     graph = _graph(stages, elements)
     for name in stages:
@@ -475,7 +547,26 @@ def build(
         damping=damping,
         file=file,
         sources=sources,
+        parameter_dimensions=res.dimensions,
+        dimension_inputs=(tuple(res.definitions), tuple(res.uses)),
     )
+
+
+def check_given_dimensions(data: MechanismData, given: Mapping[str, tuple[Dimension, str]]) -> None:
+    """Check that parameters may take the dimensions ``given`` (name →
+    dimension and where it comes from, e.g. ``given by `--grid L=45mm:50mm:3```)
+    against every use the file makes of them.
+
+    Raises
+    ------
+    SchemaError
+        Naming each field that would contradict them, the parameters and
+        both dimensions.
+    """
+    definitions, uses = data.dimension_inputs
+    analysis = analyse(with_given(definitions, given), uses)
+    if analysis.problems:
+        raise SchemaError(list(analysis.problems), file=data.file)
 
 
 def _check_grounded(graph: nx.MultiGraph, stages: Mapping[str, Stage], res: _Resolver) -> None:

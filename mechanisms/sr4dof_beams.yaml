@@ -28,7 +28,9 @@ parameters:
   s_in: 20 mm           # separation of the beams from a secondary to an intermediate stage
   m_secondary: 0.018    # nominal secondary stage mass [kg]
   J_motion: "0.284*(0.1**2 + 0.1**2)/12"       # motion stage, 100 mm x 100 mm [kg m^2]
-  J_secondary: "m_secondary*(0.05**2 + 0.008**2)/12"  # secondary bar, 50 mm x 8 mm
+  a_secondary: 50 mm    # secondary bar, 50 mm x 8 mm in the plane
+  b_secondary: 8 mm
+  J_secondary: "m_secondary*(a_secondary**2 + b_secondary**2)/12"  # [kg m^2]
   Y1o: 0.05             # operating point: Y displacement of stage 1 as a fraction of L
   dm23: 0.0             # mass asymmetry m2/m3 - 1
 

@@ -211,7 +211,7 @@ TEXT_CASES = {
         _replace("mass: 0.284", 'mass: "284 mm"'),
         "stages.1.mass",
         '"284 mm"',
-        [r"dimension", r"expected kg"],
+        [r"`284 mm` is a length \(m\) but the field expects a mass \(kg\)"],
     ),
     "circular parameters": (
         _replace("  nu: 0.33 ", '  nu: "nu*1" '),
