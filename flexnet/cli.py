@@ -14,7 +14,17 @@ from typing import Any
 from . import __version__
 from .errors import FlexnetError
 
-__all__ = ["main", "command", "build_parser", "load_from_args", "emit", "note", "UsageError"]
+__all__ = [
+    "main",
+    "command",
+    "build_parser",
+    "load_from_args",
+    "emit",
+    "note",
+    "UsageError",
+    "flag_number",
+    "bare_si_note",
+]
 
 _COMMANDS: dict[
     str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int | None], str]
@@ -44,7 +54,9 @@ class UsageError(FlexnetError):
 
 
 def parse_assignments(items: Sequence[str] | None, flag: str = "--set") -> dict[str, str | float]:
-    """``NAME=VALUE`` pairs → dict (VALUE kept as text unless a plain number)."""
+    """``NAME=VALUE`` pairs → dict (VALUE kept as text unless a plain number:
+    a quantity such as ``50mm`` or an expression, checked when the file is
+    built, like the file's own values)."""
     out: dict[str, str | float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -70,7 +82,9 @@ def add_common(
             action="append",
             metavar="NAME=VALUE",
             default=[],
-            help="override a parameter (repeatable); VALUE is SI or an expression",
+            help="override a parameter (repeatable); VALUE is a quantity with units (L=50mm), "
+            "an expression over parameters, or a bare number, SI in the parameter's dimension "
+            "(L=0.05 is 0.05 m where the file gives L in mm or uses it as a length)",
         )
     if json_flag:
         parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
@@ -80,7 +94,60 @@ def load_from_args(args: argparse.Namespace, **extra: Any):
     """The mechanism named by ``args.file`` with ``--set`` overrides applied."""
     from .mechanism import load
 
-    return load(args.file, **{**parse_assignments(getattr(args, "set", [])), **extra})
+    sets = parse_assignments(getattr(args, "set", []))
+    mech = load(args.file, **{**sets, **extra})
+    for name, value in sets.items():
+        if isinstance(value, float):
+            bare_si_note(args, mech, name, [value], f"--set {name}={value:g}")
+    return mech
+
+
+def flag_number(text: str, flag: str, item: str) -> tuple[float, Any]:
+    """A number on a flag: bare (SI, dimension None) or a quantity (``45mm``):
+    its value [SI] and :class:`flexnet.units.Dimension`."""
+    from .expressions import ExpressionError, quantity
+
+    try:
+        return float(text), None
+    except ValueError:
+        pass
+    try:
+        given = quantity(text)
+    except ExpressionError as exc:
+        raise UsageError(f"{flag}: {exc} in `{item}`") from None
+    if given is None:
+        raise UsageError(f"{flag} expects numbers, bare or with units (45mm), got `{text}` in `{item}`")
+    return given
+
+
+def bare_si_note(args: argparse.Namespace, mech, name: str, values, origin: str) -> None:
+    """Remark that bare values are SI when ``values`` read in the unit the file
+    gives ``name`` in would be nearer the file's value than in SI (``--grid
+    L=40:50:3`` with ``L: 47.5 mm`` runs from 40 m to 50 m)."""
+    import math
+
+    from .expressions import ExpressionError, match_quantity, quantity
+    from .units import unit_si
+
+    declared = mech.spec.parameters.get(name) if mech.spec is not None else None
+    try:
+        given = quantity(declared) if isinstance(declared, str) else None
+    except ExpressionError:
+        return
+    largest = max((abs(v) for v in values), default=0.0)
+    if given is None or given[0] == 0 or largest == 0:
+        return
+    unit = match_quantity(declared).group(2).strip()
+    factor = unit_si(unit)[0]
+    if abs(math.log10(largest * factor / abs(given[0]))) >= abs(math.log10(largest / abs(given[0]))):
+        return
+    si = f" {given[1].si}" if given[1].si else ""
+    shown = " to ".join(dict.fromkeys(f"{v:g}" for v in (min(values), max(values))))
+    note(
+        args,
+        f"{origin}: a bare value is SI, so `{name}` is {shown}{si}; the file gives `{name}` "
+        f"in {unit} (write the unit, as in {name}={max(values):g}{unit.replace(' ', '')}, to mean {unit})",
+    )
 
 
 def emit(args: argparse.Namespace, data: dict[str, Any], text: Callable[[], str]) -> None:

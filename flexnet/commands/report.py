@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 
 from ..cli import UsageError, add_common, command, emit, load_from_args, note, parse_assignments
+from .studies import check_given
 
 
 def _progress(args):
@@ -51,18 +52,12 @@ def _reproduce(parser):
 
 
 def _grid(items):
-    import numpy as np
+    from .studies import parse_ranges
 
-    grid = {}
-    for name, value in parse_assignments(items, "--grid").items():
-        parts = str(value).split(":")
-        try:
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-        except (ValueError, IndexError):
-            raise UsageError(f"--grid expects NAME=START:STOP:N, got `{name}={value}`") from None
-        if count < 2:
+    grid = parse_ranges(items, "--grid")
+    for name, given in grid.items():
+        if given.values.size < 2:
             raise UsageError(f"--grid {name}: N must be at least 2")
-        grid[name] = np.linspace(start, stop, count)
     return grid
 
 
@@ -76,7 +71,8 @@ def _report(parser):
         action="append",
         default=[],
         metavar="NAME=START:STOP:N",
-        help="parameters of the CNMP map (one or two)",
+        help="parameters of the CNMP map (one or two); START and STOP may carry units (L=45mm:50mm:3), "
+        "bare numbers are SI in the parameter's dimension",
     )
     parser.add_argument(
         "--out", metavar="DIR", help="output folder (default flexnet-report-NAME, NAME the mechanism's)"
@@ -90,10 +86,17 @@ def _report(parser):
         if len(grid) > 2:
             raise UsageError("--grid: give at most two parameters for the CNMP map")
         mech = load_from_args(args)
+        check_given(args, mech, list(grid.values()), "--grid")
         out = Path(args.out or f"flexnet-report-{mech.name}")
         check_folder(out, f"the report of {mech.name}", args.force)  # before the work, not after
         report = mechanism_report(
-            mech, Path(args.file), parse_assignments(args.set), args.input, args.output, grid, _progress(args)
+            mech,
+            Path(args.file),
+            parse_assignments(args.set),
+            args.input,
+            args.output,
+            {name: given.values for name, given in grid.items()},
+            _progress(args),
         )
         report.write(out, args.force)
         if not args.quiet:

@@ -3,22 +3,61 @@
 from __future__ import annotations
 
 import re
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
-from ..cli import UsageError, add_common, command, emit, load_from_args, note
+from ..cli import UsageError, add_common, bare_si_note, command, emit, flag_number, load_from_args, note
 from .dynamics import add_channel
 
 if TYPE_CHECKING:
     import numpy as np
 
     from .. import studies
+    from ..units import Dimension
 
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_DIST = re.compile(rf"^\s*(normal|uniform)\s*\(\s*({_NUMBER})\s*,\s*({_NUMBER})\s*\)\s*$")
+_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
+
+#: What a bare value on a study flag means (for the help texts).
+BARE_IS_SI = (
+    "START and STOP may carry units (L=45mm:50mm:3); bare numbers are SI in the "
+    "parameter's dimension (L=0.045:0.05:3 is in metres, Y1o=0:0.1:21 a fraction)"
+)
 
 
-def parse_range(text: str, flag: str) -> tuple[str, np.ndarray]:
-    """``NAME=START:STOP:N`` → (name, N values from START to STOP inclusive)."""
+class Range(NamedTuple):
+    """``NAME=START:STOP:N``: N values [SI] from START to STOP inclusive, the
+    dimension their units give (None: bare, SI) and the flag as given."""
+
+    name: str
+    values: np.ndarray
+    dimension: Dimension | None
+    origin: str
+
+
+class Distribution(NamedTuple):
+    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)``, a and b in SI."""
+
+    name: str
+    kind: str
+    a: float
+    b: float
+    dimension: Dimension | None
+    origin: str
+
+
+def _pair(first: str, second: str, flag: str, text: str) -> tuple[float, float, Dimension | None]:
+    """Two flag values [SI], both with units of one dimension or both bare."""
+    (a, da), (b, db) = flag_number(first, flag, text), flag_number(second, flag, text)
+    if (da is None) != (db is None):
+        raise UsageError(f"{flag}: give both values with units or neither (a bare value is SI), got `{text}`")
+    if da != db:
+        raise UsageError(
+            f"{flag}: `{first}` is {da.describe()} but `{second}` is {db.describe()} in `{text}`"
+        )
+    return a, b, da
+
+
+def parse_range(text: str, flag: str) -> Range:
+    """``NAME=START:STOP:N`` → :class:`Range` (START and STOP bare [SI] or with units)."""
     import numpy as np
 
     name, sep, spec = text.partition("=")
@@ -26,45 +65,58 @@ def parse_range(text: str, flag: str) -> tuple[str, np.ndarray]:
     if not sep or not name.strip() or len(parts) != 3:
         raise UsageError(f"{flag} expects NAME=START:STOP:N, got `{text}`")
     try:
-        start, stop = float(parts[0]), float(parts[1])
         count = int(parts[2])
     except ValueError:
-        raise UsageError(f"{flag} expects numbers in NAME=START:STOP:N, got `{text}`") from None
+        raise UsageError(f"{flag} expects a whole number N in NAME=START:STOP:N, got `{text}`") from None
+    start, stop, dimension = _pair(parts[0], parts[1], flag, text)
     if count < 1:
         raise UsageError(f"{flag}: N must be at least 1, got `{text}`")
-    return name.strip(), np.linspace(start, stop, count)
+    return Range(name.strip(), np.linspace(start, stop, count), dimension, f"{flag} {text.strip()}")
 
 
-def parse_distribution(text: str) -> tuple[str, str, float, float]:
-    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)`` → (name, kind, a, b)."""
+def parse_distribution(text: str) -> Distribution:
+    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)`` → :class:`Distribution`."""
     name, sep, spec = text.partition("=")
     match = _DIST.match(spec) if sep and name.strip() else None
     if match is None:
         raise UsageError(f"--random expects NAME=normal(MEAN,SD) or NAME=uniform(LOW,HIGH), got `{text}`")
-    kind, a, b = match.group(1), float(match.group(2)), float(match.group(3))
+    kind = match.group(1)
+    a, b, dimension = _pair(match.group(2), match.group(3), "--random", text)
     if kind == "normal" and b < 0:
         raise UsageError(f"--random: the standard deviation must be non-negative, got `{text}`")
     if kind == "uniform" and b < a:
         raise UsageError(f"--random: uniform needs LOW <= HIGH, got `{text}`")
-    return name.strip(), kind, a, b
+    return Distribution(name.strip(), kind, a, b, dimension, f"--random {text.strip()}")
 
 
-def _ranges(items, flag) -> dict[str, np.ndarray]:
-    out: dict[str, np.ndarray] = {}
+def parse_ranges(items, flag) -> dict[str, Range]:
+    out: dict[str, Range] = {}
     for item in items or []:
-        name, values = parse_range(item, flag)
-        if name in out:
-            raise UsageError(f"{flag}: `{name}` given twice")
-        out[name] = values
+        given = parse_range(item, flag)
+        if given.name in out:
+            raise UsageError(f"{flag}: `{given.name}` given twice")
+        out[given.name] = given
     return out
 
 
-def _check_parameters(mech, names, flag) -> None:
-    for name in names:
-        if name not in mech.parameters:
+def check_given(args, mech, given, flag) -> None:
+    """The parameters of study flags (:class:`Range`, :class:`Distribution`)
+    exist, their units agree with every use the file makes of them, and a
+    note says so when bare values look like numbers in the file's unit."""
+    from ..graph import check_given_dimensions
+
+    for g in given:
+        if g.name not in mech.parameters:
             raise UsageError(
-                f"{flag}: no parameter `{name}` (declared: {', '.join(sorted(mech.parameters))})"
+                f"{flag}: no parameter `{g.name}` (declared: {', '.join(sorted(mech.parameters))})"
             )
+    dimensions = {g.name: (g.dimension, f"given by `{g.origin}`") for g in given if g.dimension is not None}
+    if dimensions:
+        check_given_dimensions(mech.data, dimensions)
+    for g in given:
+        if g.dimension is None:
+            values = g.values if isinstance(g, Range) else (g.a, g.b)
+            bare_si_note(args, mech, g.name, values, g.origin)
 
 
 def _add_seed(parser, samples_default: int) -> None:
@@ -88,14 +140,15 @@ def _sweep(parser):
         action="append",
         default=[],
         metavar="NAME=START:STOP:N",
-        help="grid axis (repeatable; first axis first), values in the file's units (e.g. Y1o=0:0.1:50)",
+        help=f"grid axis (repeatable; first axis first); {BARE_IS_SI}",
     )
     parser.add_argument(
         "--random",
         action="append",
         default=[],
         metavar="NAME=DIST",
-        help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid)",
+        help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid); "
+        "both values with units (normal(50mm,0.5mm)) or both bare, SI in the parameter's dimension",
     )
     _add_seed(parser, 1000)
     parser.add_argument("--out", metavar="RESULT", help="save the result (.nc, .json or .csv)")
@@ -110,7 +163,7 @@ def _sweep(parser):
         from ..sweep import sweep
         from . import control
 
-        grid = _ranges(args.grid, "--grid")
+        grid = parse_ranges(args.grid, "--grid")
         randoms = [parse_distribution(item) for item in args.random]
         if grid and randoms:
             raise UsageError("use either --grid or --random, not both")
@@ -127,18 +180,21 @@ def _sweep(parser):
         inputs, outputs = control.channel_set(args)
         _require_extras(args)
         mech = load_from_args(args)
-        _check_parameters(mech, list(grid) + [r[0] for r in randoms], "--grid/--random")
+        check_given(args, mech, [*grid.values(), *randoms], "--grid/--random")
         options = dict(
             backend=args.backend, scheduler=args.scheduler, progress=None if args.verbose else False
         )
         if grid:
-            cmap = studies.cnmp_map(mech, inputs, outputs, grid, **options)
+            axes = {name: g.values for name, g in grid.items()}
+            cmap = studies.cnmp_map(mech, inputs, outputs, axes, **options)
             result = cmap.result
         else:
             rng = np.random.default_rng(args.seed)
             samples = {
-                name: rng.normal(a, b, args.samples) if kind == "normal" else rng.uniform(a, b, args.samples)
-                for name, kind, a, b in randoms
+                r.name: rng.normal(r.a, r.b, args.samples)
+                if r.kind == "normal"
+                else rng.uniform(r.a, r.b, args.samples)
+                for r in randoms
             }
             result = sweep(mech, inputs, outputs, samples=samples, **options)
         for remark in result.notes:
@@ -207,19 +263,22 @@ def _parse_modes(text: str) -> tuple[int, int]:
 )
 def _veering(parser):
     add_common(parser)
-    parser.add_argument("--path", required=True, metavar="NAME=START:STOP:N", help="the parameter path")
+    parser.add_argument(
+        "--path", required=True, metavar="NAME=START:STOP:N", help=f"the parameter path; {BARE_IS_SI}"
+    )
     parser.add_argument("--modes", default="3,4", metavar="I,J", help="1-based mode pair (default 3,4)")
     parser.add_argument("--plot", metavar="PNG", help="write the loci and shape components")
 
     def run(args):
         from .. import studies
 
-        name, values = parse_range(args.path, "--path")
+        path = parse_range(args.path, "--path")
+        name, values = path.name, path.values
         pair = _parse_modes(args.modes)
         if values.size < 3:
             raise UsageError("--path needs N >= 3 values")
         mech = load_from_args(args)
-        _check_parameters(mech, [name], "--path")
+        check_given(args, mech, [path], "--path")
         if max(pair) > mech.dof:
             raise UsageError(f"--modes: {mech.name} has {mech.dof} modes, got `{args.modes}`")
         v = studies.veering(mech, name, values, pair)
@@ -279,7 +338,7 @@ def _add_tolerance(parser, samples_default: int) -> None:
         "--operating",
         required=True,
         metavar="NAME=START:STOP:N",
-        help="operating-point parameter and its range (e.g. Y1o=0:0.1:21)",
+        help=f"operating-point parameter and its range; {BARE_IS_SI}",
     )
     parser.add_argument(
         "--mass-sigma",
@@ -306,15 +365,15 @@ def _add_tolerance(parser, samples_default: int) -> None:
     _add_seed(parser, samples_default)
 
 
-def _check_tolerance(args) -> tuple[str, np.ndarray]:
-    name, values = parse_range(args.operating, "--operating")
+def _check_tolerance(args) -> Range:
+    operating = parse_range(args.operating, "--operating")
     if args.mass_sigma < 0 or args.stiffness_sigma < 0:
         raise UsageError("--mass-sigma and --stiffness-sigma must be non-negative")
     if not 0 < args.confidence < 1:
         raise UsageError(f"--confidence must be between 0 and 1, got {args.confidence}")
     if args.samples < 1:
         raise UsageError(f"--samples must be at least 1, got {args.samples}")
-    return name, values
+    return operating
 
 
 def tolerance_record(t: studies.Tolerance) -> dict:
@@ -345,9 +404,10 @@ def _tolerance(parser):
     def run(args):
         from .. import studies
 
-        name, values = _check_tolerance(args)
+        operating = _check_tolerance(args)
+        name, values = operating.name, operating.values
         mech = load_from_args(args)
-        _check_parameters(mech, [name], "--operating")
+        check_given(args, mech, [operating], "--operating")
         t = studies.tolerance(
             mech,
             args.input,
@@ -397,7 +457,8 @@ def _design(parser):
         default=[],
         required=True,
         metavar="NAME=START:STOP:N",
-        help="offset parameter and candidate values (repeatable), e.g. dm23=-0.2:0:41",
+        help="offset parameter and candidate values (repeatable), e.g. dm23=-0.2:0:41; "
+        "START and STOP may carry units, bare numbers are SI",
     )
     parser.add_argument(
         "--target", type=float, default=0.01, help="largest acceptable P(CNMP) (default 0.01)"
@@ -406,12 +467,14 @@ def _design(parser):
     def run(args):
         from .. import studies
 
-        name, values = _check_tolerance(args)
-        offsets = _ranges(args.offset, "--offset")
+        operating = _check_tolerance(args)
+        name, values = operating.name, operating.values
+        given = parse_ranges(args.offset, "--offset")
+        offsets = {k: g.values for k, g in given.items()}
         if not 0 < args.target < 1:
             raise UsageError(f"--target must be between 0 and 1, got {args.target}")
         mech = load_from_args(args)
-        _check_parameters(mech, [name, *offsets], "--operating/--offset")
+        check_given(args, mech, [operating, *given.values()], "--operating/--offset")
         d = studies.design_asymmetry(
             mech,
             args.input,
