@@ -122,8 +122,8 @@ def flag_number(text: str, flag: str, item: str) -> tuple[float, Any]:
 
 def bare_si_note(args: argparse.Namespace, mech, name: str, values, origin: str) -> None:
     """Remark that bare values are SI when ``values`` read in the unit the file
-    gives ``name`` in would be nearer the file's value than in SI (``--grid
-    L=40:50:3`` with ``L: 47.5 mm`` runs from 40 m to 50 m)."""
+    gives ``name`` in would be nearer the file's value than in SI: with
+    ``L: 47.5 mm``, ``--grid L=40:50:3`` runs from 40 m to 50 m."""
     import math
 
     from .expressions import ExpressionError, match_quantity, quantity

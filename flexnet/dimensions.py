@@ -23,8 +23,11 @@ linear equations these rules give, in exact arithmetic: one exponent
 vector over the SI base units per parameter (:class:`flexnet.units.Dimension`).
 Definitions of parameters come first, then the uses in the order of the
 file's fields, so an equation that contradicts what is already known is
-reported where it is written, naming the parameters and both dimensions.  A
-parameter whose dimension no use constrains stays unchecked SI.
+reported where it is written, naming the parameters and both dimensions.
+When one parameter given with units or as an expression is the cause (its
+uses, without it, agree on another dimension), that parameter is reported
+instead, once.  A parameter whose dimension no use constrains stays
+unchecked SI.
 
 Dimensions do not depend on values: :func:`analyse` is cached on the
 description of the file (which value is a quantity, an expression or a bare
@@ -43,7 +46,7 @@ from .errors import Problem
 from .expressions import _CONSTANTS, ExpressionError, _eval, names_in, parse
 from .units import DIMENSIONLESS, Dimension, Exponent, _exact
 
-__all__ = ["Definition", "Use", "Analysis", "analyse", "with_given", "expression_rules"]
+__all__ = ["Definition", "Use", "Analysis", "Rules", "analyse", "with_given", "expression_rules"]
 
 #: Largest literal exponent that scales a dimension (beyond it the base must be dimensionless).
 MAX_EXPONENT = 1000
@@ -164,7 +167,7 @@ class Definition:
     Exactly one of ``text`` (an expression over other parameters) and
     ``dimension`` (a quantity's, or one given on the command line) is set,
     or neither for a bare number.  ``origin`` says where a given dimension
-    comes from, for messages (``declared as `47.5 mm```, ``set to `50mm```);
+    comes from, for messages ("declared as `47.5 mm`", "set to `50mm`");
     ``override`` marks a value that replaces the file's.
     """
 
@@ -205,7 +208,7 @@ def with_given(
     definitions: tuple[Definition, ...], given: Mapping[str, tuple[Dimension, str]]
 ) -> tuple[Definition, ...]:
     """``definitions`` with the parameters of ``given`` (name → dimension and
-    where it comes from, e.g. ``given by `--grid L=45mm:50mm:3```) replaced."""
+    where it comes from, such as "given by `--grid L=45mm:50mm:3`") replaced."""
     return tuple(
         replace(d, text=None, dimension=given[d.name][0], origin=given[d.name][1], override=True)
         if d.name in given

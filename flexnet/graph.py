@@ -554,7 +554,7 @@ def build(
 
 def check_given_dimensions(data: MechanismData, given: Mapping[str, tuple[Dimension, str]]) -> None:
     """Check that parameters may take the dimensions ``given`` (name →
-    dimension and where it comes from, e.g. ``given by `--grid L=45mm:50mm:3```)
+    dimension and where it comes from, such as "given by `--grid L=45mm:50mm:3`")
     against every use the file makes of them.
 
     Raises

@@ -4,7 +4,8 @@ This module is the single definition of what a mechanism file may contain.
 Numeric fields accept a number, an arithmetic expression over ``parameters``
 or a quantity with units (see :mod:`flexnet.expressions`); they are checked
 for syntax here and evaluated when the mechanism is built
-(:mod:`flexnet.graph`).  Unknown keys are errors.
+(:mod:`flexnet.graph`), where the dimension of every number is checked
+against the field's (:mod:`flexnet.dimensions`).  Unknown keys are errors.
 
 Directions (``direction`` of flexures, inputs, outputs and loads, ``axis``
 of springs) are an axis name, ``+x``, ``-x``, ``+y`` or ``-y`` (``x`` and
@@ -296,7 +297,11 @@ class MechanismSpec(_Spec):
     name: str | None = None
     description: str | None = None
     parameters: dict[Name, Number] = Field(
-        default_factory=dict, description="Named numbers; later ones may use earlier ones."
+        default_factory=dict,
+        description="Named numbers; later ones may use earlier ones. Each has the dimension of its "
+        "value: a quantity (`47.5 mm`) its unit's; an expression over parameters the one it computes; "
+        "a bare number, or an expression of numbers only, is SI in the unit of the fields that use it "
+        "(`Y1o: 0.05` in `value: Y1o*L` is a fraction). Every use is checked.",
     )
     stages: dict[Name, StageSpec]
     elements: list[ElementSpec]

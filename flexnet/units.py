@@ -82,6 +82,7 @@ class Dimension:
 
     @property
     def dimensionless(self) -> bool:
+        """True for a pure number (every exponent zero)."""
         return not any(self.exponents)
 
     @property
@@ -120,6 +121,7 @@ def _power(unit: str, exponent: Exponent) -> str:
     return f"{unit}^({text})" if "/" in text else f"{unit}^{text}"
 
 
+#: The dimension of a pure number (and of an angle).
 DIMENSIONLESS = Dimension()
 
 #: Names of the dimensions mechanism files use, by SI text.

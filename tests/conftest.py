@@ -13,16 +13,6 @@ SR4DOF = MECHANISMS / "sr4dof.yaml"
 XY_STAGE = MECHANISMS / "xy_stage.yaml"
 
 
-@pytest.fixture(scope="session", autouse=True)
-def unit_cache(tmp_path_factory):
-    """The unit-conversion cache of the session (flexnet.units), in a temporary
-    folder: tests neither read nor write the user's ``~/.cache/flexnet``.
-    Processes the tests start inherit it."""
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
-        yield
-
-
 @pytest.fixture
 def run_cli(capsys):
     """Run the CLI in-process; returns (exit status, stdout, stderr)."""
