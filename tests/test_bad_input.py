@@ -213,6 +213,53 @@ TEXT_CASES = {
         '"284 mm"',
         [r"`284 mm` is a length \(m\) but the field expects a mass \(kg\)"],
     ),
+    "parameter declared in the wrong unit": (
+        _replace("  L: 47.5 mm ", "  L: 50 kg "),
+        "parameters.L",
+        "L: 50 kg",
+        [r"parameter `L` is a mass \(kg\), declared as `50 kg`, but its uses make it a length \(m\)"],
+    ),
+    "mass given an expression in metres": (
+        _replace('"3": {mass: m_secondary,', '"3": {mass: "L*2",'),
+        "stages.3.mass",
+        '"3": {mass: "L*2"',
+        [
+            r"`L\*2` is a length \(m\) but the field expects a mass \(kg\)",
+            r"`L` is a length \(m\), declared as `47.5 mm` on line 9",
+        ],
+    ),
+    "dimensionless parameter given a length": (
+        _replace("  nu: 0.33 ", "  nu: 0.33 mm "),
+        "parameters.nu",
+        "nu: 0.33 mm",
+        [
+            r"parameter `nu` is a length \(m\), declared as `0.33 mm`, but its uses make it a dimensionless number"
+        ],
+    ),
+    "sum of a mass and a length": (
+        _replace('"3": {mass: m_secondary,', '"3": {mass: "m_secondary + L",'),
+        "stages.3.mass",
+        "m_secondary + L",
+        [r"adds or subtracts different dimensions: `m_secondary` is a mass \(kg\) but `L` is a length \(m\)"],
+    ),
+    "length to the power of a parameter": (
+        _prescribed_value('"L**Y1o"'),
+        "operating_point.prescribed.0.value",
+        "L**Y1o",
+        [r"`L`, the base of `L\*\*Y1o`, must be dimensionless but is a length \(m\)"],
+    ),
+    "square root of a length as a length": (
+        _prescribed_value('"sqrt(L)"'),
+        "operating_point.prescribed.0.value",
+        "sqrt(L)",
+        [r"`sqrt\(L\)` is a quantity in m\^\(1/2\) but the field expects a length \(m\)"],
+    ),
+    "spring stiffness in newtons": (
+        _replace(SPRING_LINE, SPRING_LINE.replace("4.4 kN/m", "4.4 kN")),
+        "elements.4.stiffness",
+        "stiffness: 4.4 kN}",
+        [r"`4.4 kN` is a force \(N\) but the field expects a force per length \(N/m\)"],
+    ),
     "circular parameters": (
         _replace("  nu: 0.33 ", '  nu: "nu*1" '),
         "parameters.nu",
@@ -436,6 +483,49 @@ def test_set_of_an_undeclared_parameter(run_cli):
         says=[r"no such parameter"],
     )
     assert "Y1o" in message  # the declared names are listed
+
+
+SWEEP = ["sweep", SR4DOF, "--input", "P", "--output", "X1"]
+BAD_UNITS = {
+    "--set Y1o in mm": (
+        ["info", SR4DOF, "--set", "Y1o=0.05mm"],
+        "parameters.Y1o",
+        r"`Y1o` is a length \(m\), set to `0.05mm`, but its uses make it a dimensionless number "
+        r"\(inferred from `operating_point.prescribed.0.value`, line \d+\)",
+    ),
+    "--set L in kg": (
+        ["info", SR4DOF, "--set", "L=50kg"],
+        "parameters.L",
+        r"`L` is a mass \(kg\), set to `50kg`, but its uses make it a length \(m\)",
+    ),
+    "--grid L in kg": (
+        [*SWEEP, "--grid", "L=45kg:50kg:3"],
+        "parameters.L",
+        r"`L` is a mass \(kg\), given by `--grid L=45kg:50kg:3`, but its uses make it a length \(m\)",
+    ),
+    "--path dm23 in g": (
+        ["veering", SR4DOF, "--path", "dm23=0g:1g:5"],
+        "parameters.dm23",
+        r"`dm23` is a mass \(kg\), given by `--path dm23=0g:1g:5`, .* a dimensionless number",
+    ),
+    "--grid with one bound bare": (
+        [*SWEEP, "--grid", "L=45mm:50:3"],
+        None,
+        r"--grid: give both values with units or neither \(a bare value is SI\)",
+    ),
+    "--grid in an unknown unit": ([*SWEEP, "--grid", "L=45qq:50qq:3"], None, r"--grid: unknown unit `qq`"),
+    "--random of two dimensions": (
+        [*SWEEP, "--random", "L=normal(47.5mm,1kg)"],
+        None,
+        r"`47.5mm` is a length \(m\) but `1kg` is a mass \(kg\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_UNITS))
+def test_values_in_the_wrong_units_on_the_command_line(case, run_cli):
+    argv, field, says = BAD_UNITS[case]
+    _assert_one_clear_error(*run_cli(*argv), SR4DOF, field=field, says=[says])
 
 
 def test_set_without_a_value(run_cli):
