@@ -1,6 +1,8 @@
 """Start-up benchmark (issue 13): wall time of ``flexnet --help`` and
 ``flexnet info FILE`` against a bare ``python -c "import numpy, yaml"``,
-measured in the same run.
+measured in the same run.  ``info`` runs with the unit cache of
+:mod:`flexnet.units` filled (as from the second run on); ``cold info`` with
+an empty one, which imports pint to convert the file's units.
 
 Run by hand on the machine being reported::
 
@@ -22,6 +24,7 @@ import platform
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -67,18 +70,27 @@ def cases() -> dict[str, list[str]]:
         "baseline": [sys.executable, "-c", "import numpy, yaml"],
         "--help": [*flexnet, "--help"],
         "info": [*flexnet, "info", str(SR4DOF)],
+        "cold info": [*flexnet, "info", str(SR4DOF)],
         "import flexnet": [sys.executable, "-c", "import flexnet"],
         "modes": [*flexnet, "modes", str(SR4DOF)],
     }
 
 
-def best_time(argv: list[str], repeats: int) -> float:
+def cache_env(warm: str, cold: bool) -> dict[str, str]:
+    """The environment of a run: the unit cache in ``warm`` (filled), or in a new empty folder."""
+    return {**os.environ, "XDG_CACHE_HOME": tempfile.mkdtemp(prefix="flexnet-cold-") if cold else warm}
+
+
+def best_time(argv: list[str], repeats: int, warm: str, cold: bool = False) -> float:
     """Best wall time [s] of ``repeats`` fresh runs of ``argv`` (output discarded)."""
     best = float("inf")
     for _ in range(repeats):
+        env = cache_env(warm, cold)
         start = time.perf_counter()
-        done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+        done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT, env=env)
         elapsed = time.perf_counter() - start
+        if cold:
+            shutil.rmtree(env["XDG_CACHE_HOME"], ignore_errors=True)
         if done.returncode != 0:
             raise SystemExit(f"`{' '.join(argv)}` failed:\n{done.stderr.decode()}")
         best = min(best, elapsed)
@@ -96,11 +108,15 @@ print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)), file=sys.std
 """
 
 
-def heavy_modules(args: list[str]) -> list[str]:
+def heavy_modules(args: list[str], env: dict[str, str]) -> list[str]:
     """Which of :data:`HEAVY` a CLI invocation imports."""
     probe = _PROBE.format(heavy=HEAVY)
     done = subprocess.run(
-        [sys.executable, "-c", probe, *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT
+        [sys.executable, "-c", probe, *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        cwd=ROOT,
+        env=env,
     )
     return json.loads(done.stderr.decode().strip().splitlines()[-1])
 
@@ -117,7 +133,14 @@ def main() -> int:
     options = parser.parse_args()
     repeats = 1 if options.smoke else options.repeats
     print(f"flexnet start-up, best of {repeats} fresh processes; {machine()}")
-    times = {name: best_time(argv, repeats) for name, argv in cases().items()}
+    with tempfile.TemporaryDirectory(prefix="flexnet-warm-") as warm:
+        subprocess.run(cases()["info"], capture_output=True, cwd=ROOT, env=cache_env(warm, False))  # fill it
+        times = {name: best_time(argv, repeats, warm, name == "cold info") for name, argv in cases().items()}
+        _report(times, warm)
+    return 0
+
+
+def _report(times: dict[str, float], warm: str) -> None:
     base = times["baseline"]
     print(f"{'case':<16} {'wall [s]':>9} {'ratio':>7}  target")
     for name, seconds in times.items():
@@ -127,9 +150,12 @@ def main() -> int:
             target = f"<= {TARGETS[name]:g}x  {'met' if ratio <= TARGETS[name] else 'MISSED'}"
         print(f"{name:<16} {seconds:>9.3f} {ratio:>6.2f}x  {target}")
     print("heavy modules imported:")
-    for name, args in {"--help": ["--help"], "info": ["info", str(SR4DOF)]}.items():
-        print(f"  flexnet {name}: {', '.join(heavy_modules(args)) or 'none'}")
-    return 0
+    for name, args, cold in (("--help", ["--help"], False), ("info", ["info", str(SR4DOF)], False),
+                             ("cold info", ["info", str(SR4DOF)], True)):  # fmt: skip
+        env = cache_env(warm, cold)
+        print(f"  flexnet {name}: {', '.join(heavy_modules(args, env)) or 'none'}")
+        if cold:
+            shutil.rmtree(env["XDG_CACHE_HOME"], ignore_errors=True)
 
 
 if __name__ == "__main__":
