@@ -44,7 +44,7 @@ from functools import lru_cache
 
 from .errors import Problem
 from .expressions import _CONSTANTS, ExpressionError, _eval, names_in, parse
-from .units import DIMENSIONLESS, Dimension, Exponent, _exact
+from .units import DIMENSIONLESS, Dimension, Exponent, _exact, describe_unit
 
 __all__ = ["Definition", "Use", "Analysis", "Rules", "analyse", "with_given", "expression_rules"]
 
@@ -185,7 +185,7 @@ class Use:
     """A field's value and the dimension the field expects (None: unchecked).
 
     ``text`` is the value as written (an expression or a quantity);
-    ``dimension`` is set for a quantity.
+    ``dimension`` is set for a quantity; ``unit`` is the field's SI unit text.
     """
 
     path: str
@@ -193,6 +193,7 @@ class Use:
     text: str
     dimension: Dimension | None = None
     expected: Dimension | None = None
+    unit: str = ""
 
 
 @dataclass(frozen=True)
@@ -388,7 +389,7 @@ class _Checker:
                     use.path,
                     use.line,
                     f"`{use.text.strip()}` is {use.dimension.describe()} "
-                    f"but the field expects {use.expected.describe()}",
+                    f"but the field expects {describe_unit(use.unit)}",
                 )
             return
         rules = _rules(use.text)
@@ -399,7 +400,7 @@ class _Checker:
         value = self.of_form(rules.form)
         if self.equate(value, ({}, use.expected.exponents)):
             return
-        self.report(use.path, use.line, self.mismatch(use.text.strip(), rules, value, use.expected), use.text)
+        self.report(use.path, use.line, self.mismatch(use.text.strip(), rules, value, use.unit), use.text)
 
     def check_rules(self, rules: Rules, text: str, path: str, line: int | None) -> bool:
         """The sums and powers inside an expression; False after a report."""
@@ -432,19 +433,18 @@ class _Checker:
                 return False
         return True
 
-    def mismatch(self, text: str, rules: Rules, value, expected: Dimension) -> str:
+    def mismatch(self, text: str, rules: Rules, value, unit: str) -> str:
+        """``text``, of affine dimension ``value``, in a field of SI unit ``unit``."""
+        expects = describe_unit(unit)
         actual = self.dimension(value)
         names = [n for n, _ in rules.form]
         if len(names) == 1 and text == names[0] and names[0] in self.definitions:
             origin = self.origin(text)
             return (
                 f"parameter `{text}` is {actual.describe()}{origin}{',' if origin else ''} "
-                f"but the field expects {expected.describe()}"
+                f"but the field expects {expects}"
             )
-        return (
-            f"`{text}` is {actual.describe()} but the field expects {expected.describe()}"
-            + self.parameters_in(text)
-        )
+        return f"`{text}` is {actual.describe()} but the field expects {expects}" + self.parameters_in(text)
 
     def parameters_in(self, text: str) -> str:
         """``; `L` is a length (m), declared as ...`` for the parameters of

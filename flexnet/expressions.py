@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .units import Dimension, UnitError, unit_si
+from .units import Dimension, UnitError, describe_unit, unit_si
 
 __all__ = [
     "ExpressionError",
@@ -252,9 +252,7 @@ def evaluate(
         return _finite(_eval(parse(value), names or {}))
     result, dimension = given
     if unit is not None and dimension != Dimension.of(unit):
-        raise ExpressionError(
-            f"`{value.strip()}` is {dimension.describe()}, expected {Dimension.of(unit).describe()}"
-        )
+        raise ExpressionError(f"`{value.strip()}` is {dimension.describe()}, expected {describe_unit(unit)}")
     return result
 
 

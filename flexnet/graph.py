@@ -174,9 +174,9 @@ class _Resolver:
         given = quantity(text)
         expected = None if unit is None else Dimension.of(unit)
         if given is None and names_in(text):
-            self.uses.append(Use(path, line_of(self.lines, path), text, None, expected))
+            self.uses.append(Use(path, line_of(self.lines, path), text, None, expected, unit or ""))
         elif given is not None and expected is not None:
-            self.uses.append(Use(path, line_of(self.lines, path), text, given[1], expected))
+            self.uses.append(Use(path, line_of(self.lines, path), text, given[1], expected, unit))
 
     def parameter(self, name: str, value: Any, declared: Any, overridden: bool = False) -> None:
         """Evaluate parameter ``name`` (``value``: the file's ``declared`` one,

@@ -31,6 +31,7 @@ __all__ = [
     "Dimension",
     "UnitError",
     "cache_file",
+    "describe_unit",
     "unit_si",
 ]
 
@@ -141,6 +142,16 @@ _NAMES = {
     "kg/m^3": "a density (kg/m^3)",
     "1/s": "a frequency (1/s)",
 }
+
+
+#: Field units whose dimension is better known by another name.
+_FIELD_NAMES = {"N*m/rad": "a torsional stiffness (N*m/rad)", "rad": "an angle (rad)"}
+
+
+def describe_unit(unit: str) -> str:
+    """What a field of SI unit ``unit`` expects, for messages: ``a length (m)``,
+    ``an angle (rad)`` (``""``: a dimensionless number)."""
+    return _FIELD_NAMES.get(unit.strip()) or Dimension.of(unit).describe()
 
 
 # ------------------------------------------------------------------ conversion
