@@ -33,7 +33,8 @@ from flexnet.units import DIMENSIONLESS, Dimension, unit_si
 from .conftest import MECHANISMS, SR4DOF
 from .test_startup import loaded_modules
 
-LENGTH, MASS, TIME = Dimension.of("m"), Dimension.of("kg"), Dimension.of("s")
+# exponents of (m, kg, s, A, K, mol, cd), written out: nothing converts units before the cache fixture
+LENGTH, MASS, TIME = (Dimension(tuple(int(i == k) for i in range(7))) for k in range(3))
 FORCE = MASS * LENGTH / TIME**2
 STIFFNESS = FORCE / LENGTH
 BASE = SR4DOF.read_text()
