@@ -9,10 +9,13 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .errors import FlexnetError
+
+if TYPE_CHECKING:
+    from .units import Dimension
 
 __all__ = [
     "main",
@@ -102,7 +105,7 @@ def load_from_args(args: argparse.Namespace, **extra: Any):
     return mech
 
 
-def flag_number(text: str, flag: str, item: str) -> tuple[float, Any]:
+def flag_number(text: str, flag: str, item: str) -> tuple[float, Dimension | None]:
     """A number on a flag: bare (SI, dimension None) or a quantity (``45mm``):
     its value [SI] and :class:`flexnet.units.Dimension`."""
     from .expressions import ExpressionError, quantity

@@ -50,6 +50,8 @@ __all__ = ["Definition", "Use", "Analysis", "Rules", "analyse", "with_given", "e
 
 #: Largest literal exponent that scales a dimension (beyond it the base must be dimensionless).
 MAX_EXPONENT = 1000
+#: Most parameters :func:`analyse` blames before it reports the rest where they are written.
+MAX_BLAMED = 5
 
 Form = Mapping[str, Exponent]
 """A dimension as exponents of parameter dimensions: ``{"E": 1, "L": -3}`` is dim(E)/dim(L)³."""
@@ -82,51 +84,57 @@ def expression_rules(text: str) -> Rules:
     >>> expression_rules("1-nu**2").same
     (('1', (), 'nu**2', (('nu', 2),)),)
     """
-    source = text.strip()
-    same: list = []
-    dimensionless: list = []
+    walker = _Walker(text.strip())
+    form = walker.walk(parse(text))
+    return Rules(_key(form), tuple(walker.same), tuple(walker.dimensionless))
 
-    def segment(node: ast.AST) -> str:
-        return ast.get_source_segment(source, node) or ast.unparse(node)
 
-    def walk(node: ast.AST) -> dict[str, Exponent]:
+class _Walker:
+    """Walks a whitelisted tree: the dimension of each node as a form, and
+    the rules of its sums and powers."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.same: list = []
+        self.dimensionless: list = []
+
+    def segment(self, node: ast.AST) -> str:
+        return ast.get_source_segment(self.source, node) or ast.unparse(node)
+
+    def walk(self, node: ast.AST) -> dict[str, Exponent]:
         if isinstance(node, ast.Expression):
-            return walk(node.body)
+            return self.walk(node.body)
         if isinstance(node, ast.Constant):
             return {}
         if isinstance(node, ast.Name):
             return {} if node.id in _CONSTANTS else {node.id: 1}
         if isinstance(node, ast.UnaryOp):
-            return walk(node.operand)
+            return self.walk(node.operand)
         if isinstance(node, ast.Call):  # sqrt
-            return _scaled(walk(node.args[0]), Fraction(1, 2))
-        left, right = walk(node.left), walk(node.right)
+            return _scaled(self.walk(node.args[0]), Fraction(1, 2))
+        left, right = self.walk(node.left), self.walk(node.right)
         if isinstance(node.op, (ast.Add, ast.Sub)):
-            same.append((segment(node.left), _key(left), segment(node.right), _key(right)))
+            self.same.append((self.segment(node.left), _key(left), self.segment(node.right), _key(right)))
             return left
         if isinstance(node.op, ast.Mult):
             return _combined(left, right, 1)
         if isinstance(node.op, ast.Div):
             return _combined(left, right, -1)
-        return power(node, left, right)
+        return self.power(node, left, right)
 
-    def power(node: ast.BinOp, base: dict, exponent: dict) -> dict:
-        if not base:
-            if exponent:
-                dimensionless.append(
-                    (segment(node.right), _key(exponent), f"the exponent of `{segment(node)}`")
-                )
-            return {}
-        literal = _literal_exponent(node.right)
-        if literal is not None and not exponent:
+    def power(self, node: ast.BinOp, base: dict, exponent: dict) -> dict[str, Exponent]:
+        """``base ** exponent``: scaled by a literal exponent, else both dimensionless."""
+        literal = _literal_exponent(node.right) if base and not exponent else None
+        if literal is not None:
             return _scaled(base, literal)
-        dimensionless.append((segment(node.left), _key(base), f"the base of `{segment(node)}`"))
+        whole = self.segment(node)
+        if base:
+            self.dimensionless.append((self.segment(node.left), _key(base), f"the base of `{whole}`"))
         if exponent:
-            dimensionless.append((segment(node.right), _key(exponent), f"the exponent of `{segment(node)}`"))
+            self.dimensionless.append(
+                (self.segment(node.right), _key(exponent), f"the exponent of `{whole}`")
+            )
         return {}
-
-    form = walk(parse(text))
-    return Rules(_key(form), tuple(same), tuple(dimensionless))
 
 
 def _key(form: Mapping[str, Exponent]) -> tuple[tuple[str, Exponent], ...]:
@@ -255,10 +263,6 @@ def analyse(definitions: tuple[Definition, ...], uses: tuple[Use, ...]) -> Analy
         )
         checker = relaxed
     return Analysis((*blamed, *checker.problems), checker.parameter_dimensions())
-
-
-#: Most parameters :func:`analyse` blames before it reports the rest where they are written.
-MAX_BLAMED = 5
 
 
 def _culprit(definitions: tuple[Definition, ...], uses: tuple[Use, ...], checker: _Checker):

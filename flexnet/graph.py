@@ -180,39 +180,35 @@ class _Resolver:
 
     def parameter(self, name: str, value: Any, declared: Any, overridden: bool = False) -> None:
         """Evaluate parameter ``name`` (``value``: the file's ``declared`` one,
-        or an override) into :attr:`names`, and record its dimension's source:
-        an override given as text has its own, a bare one that of ``declared``."""
+        or an override) into :attr:`names`, and record where its dimension
+        comes from: an override with units or an expression has its own, a
+        bare one keeps that of the ``declared`` value it replaces."""
         path = f"parameters.{name}"
         try:
             self.names[name] = evaluate(value, self.names)
-            if overridden and isinstance(value, str):
-                source, origin = value, "set to"
-            else:
-                source, origin = declared, "declared as"
-            self.definitions.append(self._definition(name, path, source, origin))
         except ExpressionError as exc:
             if not _names(value) & self.failed:
                 self.problem(path, str(exc))
             self.failed.add(name)
             self.definitions.append(Definition(name, path, line_of(self.lines, path)))
+            return
+        own = overridden and isinstance(value, str)
+        self.definitions.append(self._definition(name, path, value if own else declared, own))
 
-    def _definition(self, name: str, path: str, source: Any, origin: str) -> Definition:
-        """A bare number, or a declared value (an override without units keeps
-        the dimension of what it replaces)."""
+    def _definition(self, name: str, path: str, source: Any, override: bool) -> Definition:
+        """The :class:`~flexnet.dimensions.Definition` of a parameter whose
+        dimension comes from ``source``: a bare number, a quantity or an expression."""
         line = line_of(self.lines, path)
         if not isinstance(source, str):
             return Definition(name, path, line)
         try:
             given = quantity(source)
-        except ExpressionError:  # the declared unit is unknown (reported unless overridden)
+        except ExpressionError:  # an unknown unit in the file, reported unless overridden
             return Definition(name, path, line)
-        override = origin == "set to"
+        origin = f"{'set to' if override else 'declared as'} `{source.strip()}`"
         if given is not None:
-            return Definition(
-                name, path, line, dimension=given[1], origin=f"{origin} `{source.strip()}`", override=override
-            )
-        origin = f"set to `{source.strip()}`" if override else ""
-        return Definition(name, path, line, text=source, origin=origin, override=override)
+            return Definition(name, path, line, dimension=given[1], origin=origin, override=override)
+        return Definition(name, path, line, text=source, origin=origin if override else "", override=override)
 
     def check_dimensions(self) -> None:
         """Check every number's dimension (:func:`flexnet.dimensions.analyse`);
