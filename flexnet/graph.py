@@ -606,5 +606,6 @@ def operating_values(
         for i, p in enumerate(op.prescribed)
     ]
     loads = [_load(i, load, res, check=False) for i, load in enumerate(op.loads)]
+    res.check_dimensions()  # cached: the same analysis at every point of a sweep
     res.raise_if_any()
     return np.array(targets), loads

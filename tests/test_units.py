@@ -287,6 +287,14 @@ def test_overrides_that_contradict_the_file_name_the_parameter(overrides, field,
     assert re.search(says, raised.value.problems[0].message)
 
 
+def test_moving_the_operating_point_checks_units_too():
+    mech = flexnet.load(SR4DOF)
+    # 1.y is prescribed, a constraint the solver meets to roundoff: 1e-12 relative
+    assert mech.operating_point_at(Y1o=0.02).displacements["1.y"] == pytest.approx(0.02 * 0.0475, rel=1e-12)
+    with pytest.raises(SchemaError, match=r"`Y1o` is a length \(m\), set to `1 mm`"):
+        mech.operating_point_at(Y1o="1 mm")
+
+
 def test_a_structural_sweep_checks_dimensions_once(monkeypatch):
     from flexnet.sweep import sweep
 
