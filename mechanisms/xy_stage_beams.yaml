@@ -21,10 +21,16 @@ parameters:
   Ep: "E/(1-nu**2)"     # plate modulus of the wide beams (docs/theory.md)
   rho: 0                # beam density [kg/m^3]: 0 massless, 2700 aluminium
   s: 10 mm              # separation of the two beams of every parallelogram
-  m_secondary: 0.018    # nominal secondary stage mass [kg]
-  J_secondary: "m_secondary*(0.105**2 + 0.005**2)/12"
-  J_intermediate: "0.177*(0.02**2 + 0.02**2)/12"
-  J_motion: "0.284*(0.06**2 + 0.06**2)/12"
+  m_secondary: 18 g     # nominal secondary stage mass
+  m_intermediate: 177 g
+  m_motion: 284 g
+  bar: 105 mm           # length of a secondary bar (5 mm wide)
+  bar_width: 5 mm
+  block: 20 mm          # side of an intermediate stage
+  frame: 60 mm          # side of the motion stage
+  J_secondary: "m_secondary*(bar**2 + bar_width**2)/12"
+  J_intermediate: "m_intermediate*2*block**2/12"
+  J_motion: "m_motion*2*frame**2/12"
   Ymso: 0.0             # operating point: Y of the motion stage as a fraction of L
   dma: 0.0
   dmb: 0.0
@@ -36,11 +42,11 @@ parameters:
   dmh: 0.0
 
 stages:
-  ms: {mass: 0.284, inertia: J_motion, position: [0, 0], label: motion stage}
-  xl: {mass: 0.177, inertia: J_intermediate, position: [-0.032, -0.090]}
-  xr: {mass: 0.177, inertia: J_intermediate, position: [0.032, 0.090]}
-  yb: {mass: 0.177, inertia: J_intermediate, position: [0.030, -0.045]}
-  yt: {mass: 0.177, inertia: J_intermediate, position: [-0.030, 0.045]}
+  ms: {mass: m_motion, inertia: J_motion, position: [0, 0], label: motion stage}
+  xl: {mass: m_intermediate, inertia: J_intermediate, position: [-0.032, -0.090]}
+  xr: {mass: m_intermediate, inertia: J_intermediate, position: [0.032, 0.090]}
+  yb: {mass: m_intermediate, inertia: J_intermediate, position: [0.030, -0.045]}
+  yt: {mass: m_intermediate, inertia: J_intermediate, position: [-0.030, 0.045]}
   a: {mass: "m_secondary*(1+dma)", inertia: "J_secondary*(1+dma)", position: [-0.061, -0.044]}
   b: {mass: "m_secondary*(1+dmb)", inertia: "J_secondary*(1+dmb)", position: [0.061, 0.044]}
   c: {mass: "m_secondary*(1+dmc)", inertia: "J_secondary*(1+dmc)", position: [0, -0.075]}
