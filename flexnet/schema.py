@@ -221,7 +221,9 @@ class DPFMSpec(_Flexure):
     @model_validator(mode="after")
     def _no_at(self):
         if self.at is not None:
-            raise ValueError("`at` places one parallelogram's beams; write the DPFM as two parallelograms to use it")
+            raise ValueError(
+                "`at` places one parallelogram's beams; write the DPFM as two parallelograms to use it"
+            )
         return self
 
     primary: Name

@@ -11,40 +11,51 @@ from ..errors import SchemaError
 
 
 def _stage_rows(mech):
-    return {
-        name: {"mass_kg": s.mass, "fixed": list(s.fixed), "position_m": s.position}
-        for name, s in mech.stages.items()
-    }
+    rows = {}
+    for name, s in mech.stages.items():
+        rows[name] = {"mass_kg": s.mass, "fixed": list(s.fixed), "position_m": s.position}
+        if s.inertia is not None:
+            rows[name]["inertia_kg_m2"] = s.inertia
+    return rows
 
 
 def _element_rows(mech):
-    rows = []
-    for e in mech.elements:
-        row = {"name": e.name, "type": type(e).__name__.lower(), "from": e.a, "to": e.b}
-        for attr in ("direction", "axis"):
-            if hasattr(e, attr):
-                row[attr] = [float(v) for v in getattr(e, attr)]
-        for attr, key in (("length", "length_m"), ("stiffness", "stiffness_n_per_m")):
-            if hasattr(e, attr):
-                row[key] = float(getattr(e, attr))
-        rows.append(row)
-    return rows
+    return [{"name": e.name, "type": e.kind, "from": e.a, "to": e.b, **e.summary()} for e in mech.elements]
+
+
+#: How ``info`` prints an element quantity: key → (label, factor, unit).
+_SHOWN = {
+    "length_m": ("L", 1e3, "mm"),
+    "stiffness_n_per_m": ("k", 1.0, "N/m"),
+    "stiffness_n_m_per_rad": ("k", 1.0, "N m/rad"),
+    "transverse_stiffness_n_per_m": ("k", 1.0, "N/m"),
+    "beam_mass_kg": ("beams", 1e3, "g"),
+    "thickness_m": ("T", 1e3, "mm"),
+    "density_kg_per_m3": ("rho", 1.0, "kg/m^3"),
+}
+
+
+def _element_text(row: dict) -> str:
+    where = row.get("direction", row.get("axis"))
+    if "start_m" in row:
+        where = f"from ({row['start_m'][0] * 1e3:.4g}, {row['start_m'][1] * 1e3:.4g}) mm"
+    shown = " ".join(
+        f"{label} {row[key] * factor:.6g} {unit}"
+        for key, (label, factor, unit) in _SHOWN.items()
+        if key in row
+    )
+    return f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']} {where} {shown}"
 
 
 def _info_text(mech) -> str:
     lines = [f"{mech.name}: {len(mech.stages)} stages, {len(mech.elements)} elements"]
-    lines.append("stages (mass [kg], fixed):")
+    lines.append("stages (mass [kg], inertia [kg m^2], fixed):")
     for name, s in mech.stages.items():
         fixed = f"  fixed {','.join(s.fixed)}" if s.fixed else ""
-        lines.append(f"  {name:<8} {s.mass:.6g}{fixed}")
+        inertia = f"  J {s.inertia:.4g}" if s.inertia is not None else ""
+        lines.append(f"  {name:<8} {s.mass:.6g}{inertia}{fixed}")
     lines.append("elements:")
-    for row in _element_rows(mech):
-        extra = f" dir {row.get('direction', row.get('axis'))}"
-        if "length_m" in row:
-            extra += f" L {row['length_m'] * 1e3:.4g} mm"
-        lines.append(
-            f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']}{extra} k {row['stiffness_n_per_m']:.6g} N/m"
-        )
+    lines.extend(_element_text(row) for row in _element_rows(mech))
     lines.append(f"coordinates ({len(mech.coordinates)}): {' '.join(mech.coordinates)}")
     lines.append(f"constraints: {mech.n_constraints} (rank {mech.elimination.rank})")
     lines.append(f"DOF: {mech.dof}")

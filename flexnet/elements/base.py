@@ -235,6 +235,11 @@ class Element:
         """Transverse deflection [m] of each element (elements that support ``deflection``)."""
         return np.zeros(len(P))
 
+    def summary(self) -> dict:
+        """What ``flexnet info`` shows of the element: its physical quantities, keyed
+        with their SI unit (``length_m``, ``stiffness_n_per_m``, …)."""
+        return {}
+
     # --- capabilities ----------------------------------------------------
     def fe_parts(self, context) -> list:
         """The element in the beam finite-element model (``"fe"`` in :attr:`supports`):

@@ -229,6 +229,21 @@ class Beam(Element):
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
     valid_deflection: ClassVar[float] = VALID_DEFLECTION
 
+    def summary(self) -> dict:
+        out = {
+            "start_m": [float(v) for v in self.start],
+            "end_m": [float(v) for v in self.end],
+            "length_m": self.length,
+            "thickness_m": float(self.thickness),
+            "height_m": float(self.height),
+            "modulus_pa": float(self.modulus),
+            "transverse_stiffness_n_per_m": 12 * self.bending_stiffness / self.length**3,
+            "axial_stiffness_n_per_m": self.axial_stiffness / self.length,
+        }
+        if self.density:
+            out["density_kg_per_m3"] = float(self.density)
+        return out
+
     @property
     def length(self) -> float:
         """Rest length L [m]."""

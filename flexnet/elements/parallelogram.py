@@ -138,6 +138,18 @@ class Parallelogram(Element):
     def constraint_count(self) -> int:
         return 2 if self.holds_rotation else 1
 
+    def summary(self) -> dict:
+        out = {
+            "direction": [float(v) for v in self.direction],
+            "length_m": float(self.length),
+            "stiffness_n_per_m": float(self.stiffness),
+        }
+        if self.beam_mass:
+            out["beam_mass_kg"] = float(self.beam_mass)
+        if self.holds_rotation:
+            out["holds_rotation"] = True
+        return out
+
     @property
     def ties_rotation(self) -> bool:
         return self.holds_rotation

@@ -27,6 +27,11 @@ class Spring(Element):
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic"})
     kind: ClassVar[str] = "spring"
 
+    def summary(self) -> dict:
+        if self.axis is None:
+            return {"axis": "theta", "stiffness_n_m_per_rad": float(self.stiffness)}
+        return {"axis": [float(v) for v in self.axis], "stiffness_n_per_m": float(self.stiffness)}
+
     @property
     def torsional(self) -> bool:
         return self.axis is None
