@@ -34,6 +34,7 @@ from flexnet.sweep import sweep
 ROOT = Path(__file__).resolve().parent.parent
 SR4DOF = ROOT / "mechanisms" / "sr4dof.yaml"
 XY_STAGE = ROOT / "mechanisms" / "xy_stage.yaml"
+SR4DOF_BEAMS = ROOT / "mechanisms" / "sr4dof_beams.yaml"
 SECONDARY_MASSES = [f"dm{c}" for c in "abcdefgh"]
 MEMORY_LIMIT_BYTES = 2 * 1024**3
 
@@ -45,6 +46,7 @@ TARGETS = {
     "floor_ratio": 3.0,  # sweep within this factor of the batched-eigvals floor
     "map_s": 2.0,  # the 201 × 201 map
     "xy_s": 15.0,  # 1e5 XY tolerance samples
+    "beams_ratio": 3.0,  # the sr4dof_beams map within this factor of the ideal SR4DOF map
 }
 
 
@@ -139,6 +141,13 @@ def run(sizes: dict[str, int]) -> int:
         " dm23 x m_secondary: one operating point)"
     )
     print(f"    so operating points + assembly: {t_map - t_mass:.3f} s for {n} structural points")
+    beams = flexnet.load(SR4DOF_BEAMS)
+    sweep(beams, "P", "X1", grid=map_grid(3), progress=False)  # warm-up
+    t_beams, beams_result = timed(lambda: sweep(beams, "P", "X1", grid=grid, progress=False))
+    print(
+        f"    the same map of sr4dof_beams ({beams.dof} DOF: stages rotate on 16 real beams): {t_beams:.3f} s"
+        f"  ({int(np.count_nonzero(beams_result.data['cnmp']))} points with CNMP zeros)"
+    )
 
     k = min(sizes["loop"], points)
     rng = np.random.default_rng(6)
@@ -208,6 +217,12 @@ def run(sizes: dict[str, int]) -> int:
         ),
         ("  batched part vs floor", f"{ratio_floor_batched:.1f}x the floor", "(for diagnosis)", None),
         (f"{n}x{n} map", f"{t_map:.3f} s", f"< {TARGETS['map_s']:.0f} s", t_map < TARGETS["map_s"]),
+        (
+            "beams map vs ideal map",
+            f"{t_beams / t_map:.2f}x",
+            f"<= {TARGETS['beams_ratio']:.0f}x",
+            t_beams / t_map <= TARGETS["beams_ratio"],
+        ),
         (f"{sizes['xy']} XY samples", f"{t_xy:.3f} s", f"< {TARGETS['xy_s']:.0f} s", t_xy < TARGETS["xy_s"]),
         (
             f"{count} XY samples peak RSS",

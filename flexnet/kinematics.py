@@ -168,27 +168,30 @@ class Assembly:
         """G = ∂g/∂q, shape (constraints, coordinates); a scipy.sparse matrix
         with ``keep_sparse`` when the incidence operator is sparse."""
         P = self.poses(q)
-        rows, cols, values = [], [], []
-        for grp in self._groups:
-            if grp.n_constraints:
-                jac = grp.cls.constraint_jacobian_batch(grp.bank, P[grp.positions])
-                rows.append(np.broadcast_to(grp.rows[:, :, None], jac.shape).ravel())
-                cols.append(
-                    np.broadcast_to(
-                        (ENDS * grp.positions[:, None] + np.arange(ENDS))[:, None, :], jac.shape
-                    ).ravel()
-                )
-                values.append(jac.ravel())
-        shape = (self.n_constraints, ENDS * len(self.elements))
-        if not rows:
-            G_P = sparse.csr_matrix(shape)
-        else:
+        if keep_sparse and sparse.issparse(self._incidence):
+            rows, cols, values = [], [], []
+            for grp in self._groups:
+                if grp.n_constraints:
+                    jac = grp.cls.constraint_jacobian_batch(grp.bank, P[grp.positions])
+                    rows.append(np.broadcast_to(grp.rows[:, :, None], jac.shape).ravel())
+                    columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                    cols.append(np.broadcast_to(columns[:, None, :], jac.shape).ravel())
+                    values.append(jac.ravel())
+            shape = (self.n_constraints, ENDS * len(self.elements))
+            if not rows:
+                return sparse.csr_matrix((self.n_constraints, self.n))
             G_P = sparse.csr_matrix(
                 (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=shape
             )
-        if keep_sparse and sparse.issparse(self._incidence):
             return G_P @ self._incidence
-        return np.asarray(G_P.toarray() @ self._incidence)
+        G_P = np.zeros((self.n_constraints, ENDS * len(self.elements)))  # ∂g/∂P
+        for grp in self._groups:
+            if grp.n_constraints:
+                columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                G_P[grp.rows[:, :, None], columns[:, None, :]] = grp.cls.constraint_jacobian_batch(
+                    grp.bank, P[grp.positions]
+                )
+        return np.asarray(G_P @ self._incidence)
 
     def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray, keep_sparse: bool = False):
         """Σᵢ λᵢ ∇²gᵢ(q): the geometric (load) stiffness [N/m, N, N m]; a

@@ -316,3 +316,18 @@ def test_beam_deflection_beyond_its_stated_validity_is_refused(push, error):
             mech.operating_point()
     else:
         assert mech.operating_point().warnings == []  # within the accurate 20 %
+
+
+def test_lever_amplifier_amplifies_by_its_arm_ratio_less_its_compliance():
+    # mechanisms/lever_amplifier.yaml: r_out / r_in = 4 on a cross-spring pivot of beams
+    rest = flexnet.load("lever_amplifier", push=0.0).linearize()
+    K_inv = np.linalg.inv(rest.K)
+    gain = (rest.output_row("Y_out") @ K_inv @ rest.input_vector("F")) / (
+        rest.output_row("Y_in") @ K_inv @ rest.input_vector("F")
+    )
+    assert -4.0 < gain < -3.8  # the links and the pivot give way a little
+    stroke = flexnet.load("lever_amplifier", push=0.5e-3).operating_point().displacements
+    assert stroke["lever.theta"] == pytest.approx(-0.5e-3 / 0.010, rel=0.05)  # it turns about its pivot
+    assert -4.0 < stroke["out.y"] / 0.5e-3 < -3.7
+    deeper = flexnet.load("lever_amplifier", push=1e-3).operating_point().displacements
+    assert abs(deeper["out.y"] / 1e-3) < abs(stroke["out.y"] / 0.5e-3)  # large deflection costs ratio

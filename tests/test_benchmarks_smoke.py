@@ -45,7 +45,7 @@ def test_sweep_benchmark_smoke_run_prints_all_figures():
     ):
         assert figure in out, figure
     ratios = out.split("Ratios and targets", 1)[1]
-    assert ratios.count(" target ") == 5  # one row per target (diagnostic rows have none)
+    assert ratios.count(" target ") == 6  # one row per target (diagnostic rows have none)
 
 
 def test_scale_benchmark_smoke_run():

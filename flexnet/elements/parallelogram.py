@@ -85,6 +85,9 @@ class _Bank:
     arm_a: np.ndarray  # (E, 2)
     arm_b: np.ndarray  # (E, 2)
     holds_rotation: bool
+    #: No stage of these elements rotates: r = u_b - u_a, a constant Jacobian, no Hessian.
+    translating: bool = False
+    cache: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -267,12 +270,23 @@ class Parallelogram(Element):
             np.array([e.arm_a for e in elements], float).reshape(-1, 2),
             np.array([e.arm_b for e in elements], float).reshape(-1, 2),
             bool(elements and elements[0].holds_rotation),
+            translating=not any(e.holds_rotation or np.any(e.arm_a) or np.any(e.arm_b) for e in elements),
         )
 
     @staticmethod
     def _motion(bank: _Bank, P: np.ndarray):
-        span = bank.length[:, None] * bank.d
-        return relative_motion(P, bank.arm_a, bank.arm_b, span, in_frame_a=True)
+        """r, ∂r/∂P, ∂²r/∂P² (:func:`~flexnet.elements.base.relative_motion`), for
+        the last poses seen (several methods ask for them in one evaluation)."""
+        key = P.tobytes()
+        if key not in bank.cache:
+            if bank.translating and not (np.any(P[:, 2]) or np.any(P[:, 5])):
+                bank.cache.clear()
+                bank.cache[key] = _translation(P)
+            else:
+                span = bank.length[:, None] * bank.d
+                bank.cache.clear()
+                bank.cache[key] = relative_motion(P, bank.arm_a, bank.arm_b, span, in_frame_a=True)
+        return bank.cache[key]
 
     @classmethod
     def constraint_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
@@ -358,6 +372,15 @@ class Parallelogram(Element):
         Jatt = np.zeros((E, 4, ENDS))
         Jatt[:, :2, :POSE], Jatt[:, 2:, POSE:] = Ja, Jb
         return np.einsum("eki,ekl,elj->eij", Jatt, M_att, Jatt)
+
+
+def _translation(P: np.ndarray):
+    """r = u_b - u_a with its constant Jacobian and zero Hessian (no stage rotates)."""
+    E = len(P)
+    J = np.zeros((E, 2, ENDS))
+    J[:, 0, 0] = J[:, 1, 1] = -1.0
+    J[:, 0, 3] = J[:, 1, 4] = 1.0
+    return P[:, 3:5] - P[:, 0:2], J, np.zeros((E, 2, ENDS, ENDS))
 
 
 # --------------------------------------------------------------- building

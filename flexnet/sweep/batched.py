@@ -108,9 +108,10 @@ def _stage_fields(mech: Mechanism) -> tuple[list[Any], list[str], np.ndarray]:
     return fields, units, np.array(index, int)
 
 
-def _element_terms(mech: Mechanism, model) -> tuple[list[Any], list[str], np.ndarray]:
-    """Mass fields of the elements that have one (not written as a plain 0) and
-    their basis matrices Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C at the model's operating point."""
+def _element_terms(mech: Mechanism, model, swept: set[str]) -> tuple[list[Any], list[str], np.ndarray]:
+    """Mass fields of the elements whose beams have mass here or whose mass field
+    uses a swept parameter (``swept``), and their basis matrices
+    Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C at the model's operating point."""
     assembly, q = mech.assembly, model.operating_point.q
     chosen = []
     for k, e in enumerate(assembly.elements):
@@ -118,7 +119,7 @@ def _element_terms(mech: Mechanism, model) -> tuple[list[Any], list[str], np.nda
             continue
         entry = _spec_entry(mech, e)
         value = getattr(entry, e.mass_field, None) if entry is not None else None
-        if value is None or (not isinstance(value, str) and float(value) == 0.0):
+        if value is None or not (e.mass_value or _uses(mech, value) & swept):
             continue
         chosen.append((k, value, "kg" if e.mass_field == "beam_mass" else "kg/m^3"))
     if not chosen:
@@ -129,6 +130,17 @@ def _element_terms(mech: Mechanism, model) -> tuple[list[Any], list[str], np.nda
     return [v for _, v, _ in chosen], [u for _, _, u in chosen], 0.5 * (basis + basis.swapaxes(1, 2))
 
 
+def _uses(mech: Mechanism, value) -> set[str]:
+    """The parameters a field's expression depends on, directly or through other parameters."""
+    raw, found, stack = mech.spec.parameters, set(), list(_names(value) if isinstance(value, str) else ())
+    while stack:
+        name = stack.pop()
+        if name not in found:
+            found.add(name)
+            stack.extend(_names(raw[name]) if isinstance(raw.get(name), str) else ())
+    return found
+
+
 def _spec_entry(mech: Mechanism, element):
     """The file entry an element was built from (``elements.3`` → the 4th entry)."""
     path = mech.data.origins.get(element.name)
@@ -137,10 +149,14 @@ def _spec_entry(mech: Mechanism, element):
     return mech.spec.elements[int(path.rpartition(".")[2])]
 
 
-def _group(mech: Mechanism, input: Channel, output: Channel, model=None) -> ChannelGroup:
+def _group(
+    mech: Mechanism, input: Channel, output: Channel, model=None, mass_parameters: set[str] | None = None
+) -> ChannelGroup:
+    """The group of a structural point; ``mass_parameters`` are the mass-only
+    parameters the sweep varies (elements whose mass they set get a basis matrix)."""
     model = model or mech.linearize()
     fields, units, coordinate_field = _stage_fields(mech)
-    element_fields, element_units, basis = _element_terms(mech, model)
+    element_fields, element_units, basis = _element_terms(mech, model, set(mass_parameters or ()))
     Q, c = channel_vectors(model, input, output)
     return ChannelGroup(
         model.K,

@@ -266,12 +266,12 @@ def _submit_chunks(mech, input, output, plan: _Plan, done: np.ndarray, chunk_siz
             if not todo.size:
                 continue
             group_mech = mech
-            group = _group(mech, input, output, mech.linearize(operating_point=path[-1]))
+            group = _group(mech, input, output, mech.linearize(operating_point=path[-1]), set(plan.mass_only))
         else:
             if not todo.size:
                 continue
             group_mech = mech.with_parameters(**values) if plan.structural else mech
-            group = _group(group_mech, input, output)
+            group = _group(group_mech, input, output, mass_parameters=set(plan.mass_only))
         for start in range(0, index.size, chunk):
             idx = index[start : start + chunk]
             idx = idx[~done[idx]]
