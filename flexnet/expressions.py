@@ -187,6 +187,7 @@ def _eval(node: ast.AST, names: Mapping[str, float], array: bool = False):
         raise ExpressionError(f"sqrt of a negative number ({arg:g})") from None
 
 
+@lru_cache(maxsize=4096)
 def quantity(text: str) -> tuple[float, Dimension] | None:
     """A quantity ``"<number> <unit>"`` in SI: its value and dimension; None
     when ``text`` is not a quantity (a number or an expression).

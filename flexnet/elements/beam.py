@@ -105,38 +105,27 @@ def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
     h11 = EA * l0 * gi * gi + N * l0 * (4 / 30) + 4 * bend
     h22 = EA * l0 * gj * gj + N * l0 * (4 / 30) + 4 * bend
     h12 = EA * l0 * gi * gj - N * l0 / 30 + 2 * bend
-    # B = ∂(l, θᵢ, θⱼ)/∂g: ∂l = y = ĉᵀ∂Δ, ∂β = z/l with z = n̂ᵀ∂Δ, ∂θ = e_φ - ∂β
+    # R = ∂(l, θᵢ, θⱼ)/∂g and z: ∂l = y = ĉᵀ∂Δ, ∂β = z/l with z = n̂ᵀ∂Δ, ∂θ = e_φ - ∂β;
+    # the Hessian is Rᵀ H R with the local Hessian bordered by the chord's curvature
+    # terms: ∂²l = zzᵀ/l and ∂²β = -(zyᵀ + yzᵀ)/l² (∂²θ = -∂²β)
     shape = chord.shape
-    y = np.zeros(shape + (6,))
-    y[..., 0], y[..., 1], y[..., 3], y[..., 4] = -c, -s, c, s
-    z = np.zeros(shape + (6,))
-    z[..., 0], z[..., 1], z[..., 3], z[..., 4] = s, -c, -s, c
-    db = z / chord[..., None]
-    Bi, Bj = -db, -db.copy()
-    Bi[..., 2] += 1.0
-    Bj[..., 5] += 1.0
-    g = N[..., None] * y + fi[..., None] * Bi + fj[..., None] * Bj
-
-    def outer(a, b):
-        return a[..., :, None] * b[..., None, :]
-
-    H = (
-        h00[..., None, None] * outer(y, y)
-        + h11[..., None, None] * outer(Bi, Bi)
-        + h22[..., None, None] * outer(Bj, Bj)
-    )
-    cross = (
-        h01[..., None, None] * outer(y, Bi)
-        + h02[..., None, None] * outer(y, Bj)
-        + h12[..., None, None] * outer(Bi, Bj)
-    )
-    H += cross + cross.swapaxes(-1, -2)
-    # ∂²l = n̂n̂ᵀ/l and ∂²β = -(n̂ĉᵀ + ĉn̂ᵀ)/l² in Δ
-    zz = outer(z, z)
-    zy = outer(z, y)
-    H += (N / chord)[..., None, None] * zz + ((fi + fj) / (chord * chord))[..., None, None] * (
-        zy + zy.swapaxes(-1, -2)
-    )
+    R = np.zeros(shape + (4, 6))
+    R[..., 0, 0], R[..., 0, 1], R[..., 0, 3], R[..., 0, 4] = -c, -s, c, s
+    R[..., 3, 0], R[..., 3, 1], R[..., 3, 3], R[..., 3, 4] = s, -c, -s, c
+    db = R[..., 3, :] / chord[..., None]
+    R[..., 1, :] = -db
+    R[..., 2, :] = -db
+    R[..., 1, 2] += 1.0
+    R[..., 2, 5] += 1.0
+    g = N[..., None] * R[..., 0, :] + fi[..., None] * R[..., 1, :] + fj[..., None] * R[..., 2, :]
+    Hx = np.zeros(shape + (4, 4))
+    Hx[..., 0, 0], Hx[..., 1, 1], Hx[..., 2, 2] = h00, h11, h22
+    Hx[..., 0, 1] = Hx[..., 1, 0] = h01
+    Hx[..., 0, 2] = Hx[..., 2, 0] = h02
+    Hx[..., 1, 2] = Hx[..., 2, 1] = h12
+    Hx[..., 3, 3] = N / chord
+    Hx[..., 0, 3] = Hx[..., 3, 0] = (fi + fj) / (chord * chord)
+    H = R.swapaxes(-1, -2) @ (Hx @ R)
     V = 0.5 * EA * l0 * eps * eps + bend * (2 * ti * ti + 2 * ti * tj + 2 * tj * tj)
     return V, g, H
 
@@ -436,24 +425,35 @@ def _guyan(X: np.ndarray, N: int) -> np.ndarray:
     return T
 
 
-def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
-    """The condensed chain at poses P (cached for the last poses seen)."""
-    key = P.tobytes()
-    if key in bank.cache:
-        return bank.cache[key]
-    E, N = len(P), bank.segments
-    p0, pN, phi0, phiN, J, d2a, d2b = _end_nodes(bank, P)
-    if N > 1:
+def _predicted_interior(bank: _Bank, ends_now: np.ndarray):
+    """The interior after the end DOFs move from the last converged state, to
+    first order (the static shapes -K_ii⁻¹K_ie of that state), or None."""
+    last = bank.cache.get("last")
+    if last is None or last["ends"].shape != ends_now.shape:
+        return None
+    delta = ends_now - last["ends"]
+    inner = last["inner"] - np.einsum("eij,ej->ei", last["X"], delta)
+    return inner.reshape(len(ends_now), bank.segments - 1, 3)
+
+
+def _equilibrium(bank: _Bank, ends_now: np.ndarray, start):
+    """Newton on the interior nodes for the end DOFs ``ends_now`` (E × 6: x, y, φ of
+    both ends), from ``start`` (E × N-1 × 3) or the cubic Hermite curve of the chord."""
+    E, N = len(ends_now), bank.segments
+    p0, phi0, pN, phiN = ends_now[:, 0:2], ends_now[:, 2], ends_now[:, 3:5], ends_now[:, 5]
+    if N == 1:
+        inner_x, inner_phi = np.zeros((E, 0, 2)), np.zeros((E, 0))
+    elif start is None:
         inner_x, inner_phi = _initial_interior(bank, p0, pN, phi0, phiN)
     else:
-        inner_x, inner_phi = np.zeros((E, 0, 2)), np.zeros((E, 0))
-    ends, interior = _ends_and_interior(N)
+        inner_x, inner_phi = bank.rest[:, 1:-1] + start[..., :2], start[..., 2]
+    _, interior = _ends_and_interior(N)
     for _ in range(_INNER_ITERATIONS + 1):
         x = np.concatenate([p0[:, None], inner_x, pN[:, None]], axis=1)
         phi = np.concatenate([phi0[:, None], inner_phi, phiN[:, None]], axis=1)
         V, G, K = _chain(bank, x, phi)
         if N == 1:
-            break
+            return x, phi, V, G, K
         step = np.linalg.solve(K[:, interior][:, :, interior], G[:, interior][..., None])[..., 0]
         step = step.reshape(E, N - 1, 3)
         inner_x = inner_x - step[..., :2]
@@ -466,13 +466,27 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
             x = np.concatenate([p0[:, None], inner_x, pN[:, None]], axis=1)
             phi = np.concatenate([phi0[:, None], inner_phi, phiN[:, None]], axis=1)
             V, G, K = _chain(bank, x, phi)
-            break
-    else:
-        worst = bank.names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
-        raise ConvergenceError(
-            f"beam `{worst}`: its interior did not reach equilibrium in {_INNER_ITERATIONS} Newton steps "
-            "(the deflection is beyond what the beam model can follow)"
-        )
+            return x, phi, V, G, K
+    worst = bank.names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
+    raise ConvergenceError(
+        f"beam `{worst}`: its interior did not reach equilibrium in {_INNER_ITERATIONS} Newton steps "
+        "(the deflection is beyond what the beam model can follow)"
+    )
+
+
+def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
+    """The condensed chain at poses P (cached for the last poses seen)."""
+    key = P.tobytes()
+    if key in bank.cache:
+        return bank.cache[key]
+    E, N = len(P), bank.segments
+    p0, pN, phi0, phiN, J, d2a, d2b = _end_nodes(bank, P)
+    ends_now = np.concatenate([p0, phi0[:, None], pN, phiN[:, None]], axis=1)
+    try:
+        x, phi, V, G, K = _equilibrium(bank, ends_now, _predicted_interior(bank, ends_now))
+    except ConvergenceError:  # the prediction from the last state was too far: start afresh
+        x, phi, V, G, K = _equilibrium(bank, ends_now, None)
+    ends, interior = _ends_and_interior(N)
     if N > 1:
         X = np.linalg.solve(K[:, interior][:, :, interior], K[:, interior][:, :, ends])
         Kc = K[:, ends][:, :, ends] - np.einsum("eki,ekj->eij", K[:, interior][:, :, ends], X)
@@ -496,7 +510,9 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
         "phi": phi,
         "axial": axial,
     }
+    inner = np.concatenate([x[:, 1:-1] - bank.rest[:, 1:-1], phi[:, 1:-1, None]], axis=2).reshape(E, -1)
     bank.cache.clear()
+    bank.cache["last"] = {"ends": ends_now, "inner": inner, "X": X}
     bank.cache[key] = result
     return result
 

@@ -73,6 +73,9 @@ class ChannelGroup:
     element_fields: list[Any] = field(default_factory=list)  # expressions μₑ
     element_units: list[str] = field(default_factory=list)
     element_basis: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))  # Bₑ (T × n × n)
+    #: Relative degree of the channel (one channel; None for a channel set): structural,
+    #: so the same at every mass of the group (see flexnet.analysis.relative_degree_batch).
+    relative_degree: int | None = None
 
 
 Channel = str | Sequence[str]
@@ -158,6 +161,9 @@ def _group(
     fields, units, coordinate_field = _stage_fields(mech)
     element_fields, element_units, basis = _element_terms(mech, model, set(mass_parameters or ()))
     Q, c = channel_vectors(model, input, output)
+    # structural unless a swept beam mass changes which stages the mass matrix couples
+    fixed_pattern = np.ndim(Q) == 1 and not len(element_fields)
+    rho = int(relative_degree_batch(model.K, model.M, Q, c)[0]) if fixed_pattern else None
     return ChannelGroup(
         model.K,
         model.C,
@@ -170,6 +176,7 @@ def _group(
         element_fields,
         element_units,
         basis,
+        rho,
     )
 
 
@@ -256,10 +263,13 @@ def analyze_chunk(
     shapes: bool = False,
     zeros: bool = False,
     limit: tuple[float, float] | None = None,
+    rho: np.ndarray | int | None = None,
 ) -> dict[str, np.ndarray]:
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
     P × n × n), inputs Q (n × p, P × n × p, or a vector n for p = 1) and
-    outputs c (p × n, P × p × n, or a vector n).
+    outputs c (p × n, P × p × n, or a vector n).  ``rho`` is the relative
+    degree of each point's channel (p = 1; :class:`ChannelGroup` knows it for
+    its points), computed here when not given.
 
     Modes by :func:`batched_modes`; zeros in u = s² from the minimal modal
     form of :func:`flexnet.analysis.zeros` (one channel,

@@ -456,6 +456,10 @@ class _Batch:
             channels = [channel_shapes(g.Q, g.c, n) for _, g, _ in self.parts]
             K = per_point([g.K for _, g, _ in self.parts])
             Q, c = per_point([q for q, _ in channels]), per_point([r for _, r in channels])
+        degrees = [g.relative_degree for _, g, _ in self.parts]
+        if None not in degrees:  # one channel: the groups know their structural relative degree
+            rho = np.concatenate([np.full(i.size, d) for (i, _, _), d in zip(self.parts, degrees)])
+            options = {**options, "rho": rho}
         handle = runner.submit(K, M, Q, c, options)
         self.parts, self.size = [], 0
         return idx, handle
