@@ -136,16 +136,16 @@ def test_shipped_layouts_have_straight_beams_that_cross_nothing(mechanism):
     beams = [(pair, root, tip) for pair in drawing.pairs for root, tip in pair.beams]
     for pair, root, tip in beams:
         along = (tip - root) / np.linalg.norm(tip - root)
-        assert along @ pair.element.direction == pytest.approx(1.0), pair.element.name
+        assert along @ pair.shape.direction == pytest.approx(1.0), pair.shape.element
         for name, box in drawing.boxes.items():
             if name not in pair.ends:
                 assert not _passes_through(box, root, tip), (
-                    f"beam of {pair.element.name} crosses stage {name}"
+                    f"beam of {pair.shape.element} crosses stage {name}"
                 )
     for i, (pa, p, q) in enumerate(beams):
         for pb, r, s in beams[i + 1 :]:
             if pa is not pb:
-                assert not _segments_cross(p, q, r, s), f"{pa.element.name} crosses {pb.element.name}"
+                assert not _segments_cross(p, q, r, s), f"{pa.shape.element} crosses {pb.shape.element}"
 
 
 # ------------------------------------------------------------------ new

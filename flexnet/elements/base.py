@@ -241,6 +241,12 @@ class Element:
         :mod:`flexnet.fedata` parts, given a :class:`~flexnet.fedata.FEContext`."""
         raise NotImplementedError(f"{type(self).__name__} has no finite-element description")
 
+    def drawing(self, geometry) -> list:
+        """The element as drawn (``"drawing"`` in :attr:`supports`):
+        :mod:`flexnet.drawing` primitives, given a
+        :class:`~flexnet.drawing.DrawingGeometry` (the stages' displayed poses)."""
+        raise NotImplementedError(f"{type(self).__name__} has no drawing")
+
     # --- one element -----------------------------------------------------
     def _one(self, method: str, pose: np.ndarray) -> np.ndarray:
         return getattr(type(self), method)(type(self).bank([self]), np.asarray(pose, float).reshape(1, ENDS))[

@@ -278,6 +278,26 @@ class Beam(Element):
             )
         ]
 
+    def drawing(self, geometry) -> list:
+        """The beam as drawn (``"drawing"`` in :attr:`supports`): its rest
+        points moved with its stages' displayed poses in ``geometry`` (a
+        :class:`~flexnet.drawing.DrawingGeometry`), p = X + u + (R(θ) - I) arm,
+        its ends turned by the stages' θ."""
+        from ..drawing import BeamShape
+
+        return [
+            BeamShape(
+                self.name,
+                (self.a, self.b),
+                rest_start=np.asarray(self.start, float),
+                rest_end=np.asarray(self.end, float),
+                start=geometry.moved(self.a, self.start, self.arm_a),
+                end=geometry.moved(self.b, self.end, self.arm_b),
+                turns=(float(geometry.pose(self.a)[2]), float(geometry.pose(self.b)[2])),
+                thickness=float(self.thickness),
+            )
+        ]
+
     def scaled(self, factor: float) -> Beam:
         """The same beam with its thickness times ``factor`` (tolerance studies)."""
         from dataclasses import replace

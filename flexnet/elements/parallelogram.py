@@ -204,6 +204,16 @@ class Parallelogram(Element):
             return [beam]
         return [beam, FETie(f"{self.name}.tie", self.a, self.b, context.tie_ratio * 12.0 * EI / self.length)]
 
+    def drawing(self, geometry) -> list:
+        """The flexure as drawn (``"drawing"`` in :attr:`supports`): a pair of
+        guided beams of length L along d; the renderer places it on the stages
+        (an ideal parallelogram has no transverse geometry of its own)."""
+        from ..drawing import GuidedPair
+
+        return [
+            GuidedPair(self.name, (self.a, self.b), np.asarray(self.direction, float), float(self.length))
+        ]
+
     def scaled(self, factor: float) -> Parallelogram:
         """The same flexure with its transverse stiffness times ``factor`` (tolerance studies)."""
         from dataclasses import replace

@@ -41,6 +41,14 @@ class Spring(Element):
         axis = None if self.axis is None else (float(self.axis[0]), float(self.axis[1]))
         return [FESpring(self.name, self.a, self.b, axis, float(self.stiffness))]
 
+    def drawing(self, geometry) -> list:
+        """The spring as drawn (``"drawing"`` in :attr:`supports`): along its
+        axis, or torsional (axis None), between its two stages."""
+        from ..drawing import SpringShape
+
+        axis = None if self.axis is None else np.asarray(self.axis, float)
+        return [SpringShape(self.name, (self.a, self.b), axis)]
+
     def scaled(self, factor: float) -> Spring:
         from dataclasses import replace
 
