@@ -42,6 +42,8 @@ __all__ = ["DrawingGeometry", "BeamShape", "GuidedPair", "SpringShape", "hermite
 
 #: The fixed reference (never moves).
 GROUND = "ground"
+#: The steepest end slope from the chord that a drawn beam takes [rad] (70°).
+_STEEPEST = np.radians(70.0)
 
 
 @dataclass(frozen=True)
@@ -87,10 +89,11 @@ def hermite_curve(
     rest ``direction`` turned by ``turns`` [rad]: the small-deflection shape
     of a beam clamped at both ends,
 
-        p(ξ) = start + ξ c + l [t₀ (ξ - 2ξ² + ξ³) + t₁ (ξ³ - ξ²)] n,
+        p(ξ) = start + ξ c + l [tan t₀ (ξ - 2ξ² + ξ³) + tan t₁ (ξ³ - ξ²)] n,
 
     with c the chord, l its length, n its normal and tᵢ each end's slope
-    angle from the chord.  Returns (points, 2).
+    angle from the chord (the tangents make the end slopes exact; angles
+    beyond ±70° are drawn as ±70°).  Returns (points, 2).
     """
     start, end = np.asarray(start, float), np.asarray(end, float)
     chord = end - start
@@ -100,7 +103,7 @@ def hermite_curve(
         return start + 0.0 * xi
     normal = np.array([-chord[1], chord[0]]) / length
     offset = float(np.arctan2(direction[0] * chord[1] - direction[1] * chord[0], direction @ chord))
-    t0, t1 = turns[0] - offset, turns[1] - offset
+    t0, t1 = np.tan(np.clip(np.array(turns) - offset, -_STEEPEST, _STEEPEST))
     w = t0 * (xi - 2 * xi**2 + xi**3) + t1 * (xi**3 - xi**2)
     return start + xi * chord + length * w * normal
 

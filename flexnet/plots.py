@@ -955,6 +955,10 @@ class _Drawing:
             bbox={"boxstyle": "round,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.8},
         )
         self.scene.extend(at + 0.15 * self.ref * unit)
+        pt = self._pt_per_mm()
+        self.scene.block(
+            _label_corners(at, ha, va, (len(text) * 5.1 + 2) / pt, 11 / pt), "label", closed=True
+        )
 
     # ---------------------------------------------------------- inputs and outputs
     def draw_channels(self) -> None:
@@ -1210,10 +1214,13 @@ class _Drawing:
                     places.append((np.array([x, y]), "left" if side == "+x" else "right", "center"))
         return places
 
-    def legend(self, displaced: str | None, rotation: bool = False) -> None:
+    def legend(self, displaced: tuple[str, str] | None, rotation: bool = False) -> None:
+        """The legend below the axes: for a displaced state ``displaced`` =
+        (what the arrows show, what the dashed overlay shows)."""
         handles = []
         if displaced is not None:
-            handles.append(Line2D([], [], color=_MODE, lw=2.4, marker=">", markersize=6, label="motion"))
+            motion, displaced = displaced
+            handles.append(Line2D([], [], color=_MODE, lw=2.4, marker=">", markersize=6, label=motion))
             handles.append(Line2D([], [], color=_DEFORMED, lw=1.3, ls="--", label=displaced))
             if rotation:
                 handles.append(
@@ -1443,11 +1450,11 @@ def draw_mechanism(
     if mode is not None:
         poses, labels, freq = _mode_state(mech, drawing, model, mode)
         heading = f"{heading} — mode {mode}: {freq:.2f} Hz"
-        state = "deformed (exaggerated)"
+        state = ("mode shape", "deformed (exaggerated)")
     elif operating_point:
         poses, labels, factor = _operating_state(mech, drawing, exaggeration)
         heading = f"{heading} — operating point, displacements ×{factor:g}"
-        state = f"deflected (displacements and rotations ×{factor:g})"
+        state = ("displacement", f"deflected (displacements and rotations ×{factor:g})")
     _fit_figure(ax, drawing)
     drawing.draw_pairs()
     drawing.draw_beams()

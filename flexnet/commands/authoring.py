@@ -73,8 +73,25 @@ def _title(mech, overrides: dict) -> str:
 @command("draw", "draw a mechanism (or a mode shape with --mode) to an image file")
 def _draw(parser):
     add_common(parser)
+    shown = parser.add_mutually_exclusive_group()
+    shown.add_argument(
+        "--mode",
+        type=int,
+        metavar="N",
+        help="draw mode N (1 = lowest) as arrows, arcs and a deformed overlay "
+        "(rotations to the translations' scale)",
+    )
+    shown.add_argument(
+        "--operating-point",
+        action="store_true",
+        help="draw the deflected operating point over the mechanism at rest, exaggerated (factor in the title)",
+    )
     parser.add_argument(
-        "--mode", type=int, metavar="N", help="draw mode N (1 = lowest) as arrows and a deformed overlay"
+        "--exaggerate",
+        type=float,
+        metavar="F",
+        help="with --operating-point: multiply displacements and rotations by F "
+        "(default: 1, 2 or 5 x 10^k, the largest that keeps the drawing legible)",
     )
     parser.add_argument(
         "--out", metavar="PNG", required=True, help="image to write (.png; .pdf and .svg also work)"
@@ -82,12 +99,21 @@ def _draw(parser):
     parser.add_argument("--dpi", type=int, default=150, help="resolution of PNG output (default 150)")
 
     def run(args):
-        from ..plots import LAYOUT_NOTE, draw_mechanism, has_positions, save_figure
+        from ..plots import draw_mechanism, drawing_notes, has_positions, save_figure
 
+        if args.exaggerate is not None and not args.operating_point:
+            raise FlexnetError("--exaggerate applies to --operating-point only")
         mech = load_from_args(args)
-        if not has_positions(mech):
-            note(args, f"{args.file}: {LAYOUT_NOTE}")
-        ax = draw_mechanism(mech, mode=args.mode, title=_title(mech, parse_assignments(args.set)))
+        notes = drawing_notes(mech)
+        for text in notes:
+            note(args, f"{args.file}: {text}")
+        ax = draw_mechanism(
+            mech,
+            mode=args.mode,
+            title=_title(mech, parse_assignments(args.set)),
+            operating_point=args.operating_point,
+            exaggeration=args.exaggerate,
+        )
         out = Path(args.out)
         try:
             save_figure(ax, out, dpi=args.dpi)
@@ -96,8 +122,10 @@ def _draw(parser):
         data = {
             "out": str(out),
             "mode": args.mode,
+            "operating_point": args.operating_point,
             "title": ax.get_title(),
             "layout": "file" if has_positions(mech) else "graph",
+            "notes": notes,
         }
         emit(args, data, lambda: f"wrote {out}")
 
