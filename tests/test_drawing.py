@@ -30,33 +30,10 @@ from flexnet.elements import Spring
 from flexnet.plots import LAYOUT_NOTE, _Drawing, draw_mechanism, drawing_notes, has_positions
 
 from .conftest import MECHANISMS, ROOT, SR4DOF
+from .test_beams_and_rotation import STAGE_ON_TWO_BEAMS  # two beams from ground at (-L, ±w/2) to (0, ±w/2)
 
 SR4DOF_BEAMS = MECHANISMS / "sr4dof_beams.yaml"
 L, W = 0.0475, 0.020
-
-STAGE_ON_TWO_BEAMS = """
-name: stage-on-two-beams
-parameters:
-  L: 47.5 mm
-  w: 20 mm
-  push: 0.0
-stages:
-  s: {mass: 0.1, inertia: 5e-5, position: [0, 0]}
-elements:
-  - {type: beam, name: top, from: ground, to: s, start: ["-L", "w/2"], end: [0, "w/2"],
-     thickness: 0.625 mm, height: 25 mm, modulus: 69 GPa}
-  - {type: beam, name: bottom, from: ground, to: s, start: ["-L", "-w/2"], end: [0, "-w/2"],
-     thickness: 0.625 mm, height: 25 mm, modulus: 69 GPa}
-inputs:
-  F: {stage: s, direction: +y}
-  M: {stage: s, direction: theta}
-outputs:
-  Y: {stage: s, direction: +y}
-  yaw: {stage: s, direction: theta}
-operating_point:
-  prescribed:
-    - {coordinate: s.y, value: "push*L"}
-"""
 
 
 def _two_beams(**params) -> flexnet.Mechanism:
