@@ -458,10 +458,14 @@ def _free_offset(box: _Box, side: str | None) -> float:
     return best - centre
 
 
-def _segment_box(tail: np.ndarray, head: np.ndarray, half_width: float) -> Bbox:
-    """The bounding box of a segment widened by ``half_width`` [mm]."""
-    pts = np.array([tail, head])
-    return Bbox([pts.min(axis=0) - half_width, pts.max(axis=0) + half_width])
+def _segment_boxes(tail: np.ndarray, head: np.ndarray, half_width: float, pieces: int = 8) -> list[Bbox]:
+    """Boxes covering a segment widened by ``half_width`` [mm], one per piece
+    (a slanted segment is not covered by one axis-aligned box)."""
+    ends = np.linspace(0.0, 1.0, pieces + 1)[:, None] * (np.asarray(head) - tail) + tail
+    return [
+        Bbox([np.minimum(p, q) - half_width, np.maximum(p, q) + half_width])
+        for p, q in zip(ends[:-1], ends[1:])
+    ]
 
 
 class _Drawing:
@@ -768,8 +772,8 @@ class _Drawing:
             busy = len(box.sides[side]) if side else 0
             away = float(u @ (box.position - centroid))
             start = box.exit(box.position, u)
-            path = _segment_box(start, start + (length + 0.09 * self.ref) * u, width)
-            clash = self.blocked(path, stage, own=False, kinds=("beam",))
+            path = _segment_boxes(start, start + (length + 0.09 * self.ref) * u, width)
+            clash = any(self.blocked(piece, stage, own=False, kinds=("beam",)) for piece in path)
             choices.append((clash, busy, -away, sign))
         *_, sign = min(choices)
         u = sign * axis
@@ -1020,7 +1024,10 @@ class _Drawing:
             (
                 c
                 for c in candidates
-                if not self.blocked(_segment_box(c[0], c[1], 0.05 * self.ref), box.name, own=False)
+                if not any(
+                    self.blocked(piece, box.name, own=False)
+                    for piece in _segment_boxes(c[0], c[1], 0.05 * self.ref)
+                )
             ),
             candidates[0],
         )
@@ -1035,7 +1042,7 @@ class _Drawing:
     def _arrow_candidates(self, box: _Box, u: np.ndarray, kind: str, length: float) -> list:
         """(tail, head, label anchor, face, start) of each placement, best first:
         on the faces along ``u`` (the clearer first, offsets along the face), then
-        beside the faces across it."""
+        on the body, then beside the faces across ``u``."""
         faces = [-u, u] if kind == "input" else [u]
         push = faces[0]
         # Pull (draw ahead of the stage) only when that face is clearly clearer.
@@ -1059,16 +1066,16 @@ class _Drawing:
                     continue
                 out.append(self._placement(edge, face, u, kind, length, start))
         n = _normal(u)
-        for across in (n, -n):
-            edge = box.exit(box.position, across) + 0.05 * self.ref * across
-            tail = edge - 0.5 * length * u
-            out.append((tail, tail + length * u, tail + length * u, u, box.position))
         extent, height = abs(box.size @ u), abs(box.size @ n)
         for shift in (0.0, -0.3, 0.3):  # on the body itself
             centre = box.center + shift * height * n
             tail, head = centre - 0.35 * extent * u, centre + 0.35 * extent * u
             if box.solid(tail) and box.solid(head):
                 out.append((tail, head, 0.5 * (tail + head), n, centre))
+        for across in (n, -n):  # beside the body
+            edge = box.exit(box.position, across) + 0.05 * self.ref * across
+            tail = edge - 0.5 * length * u
+            out.append((tail, tail + length * u, tail + length * u, u, box.position))
         return out
 
     @staticmethod
