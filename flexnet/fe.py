@@ -2,19 +2,22 @@
 independent check of the lumped model.
 
 The lumped model (docs/theory.md §1-5) replaces every parallelogram by the
-3/5 arc-length constraint d·r = -(3/5) t²/L and the energy ½ k t².  Here
+3/5 arc-length constraint d·r = -(3/5) t²/L and the energy ½ k t², and a
+``beam`` element by a condensed chain of shallow-arch sub-elements.  Here
 the same mechanism is rebuilt from corotational elastic beam elements,
-pushed to its operating point by a nonlinear static analysis, and its
-tangent eigenvalues and transfer-function zeros are computed: the
-arc-length law, the load stiffening and the elimination of constraints are
-all replaced by plain (geometrically exact) beam mechanics.
+pushed to its operating point by a nonlinear static analysis and
+linearized there: the arc-length law, the load stiffening, the condensed
+beams and the elimination of constraints are all replaced by plain
+(geometrically exact) beam mechanics.  This module builds the model, solves
+its statics and linearizes it; :mod:`flexnet.fe_modes` takes its
+frequencies and zeros, :mod:`flexnet.fe_compare` compares them with the
+lumped model and :mod:`flexnet.fe_maps` makes CNMP maps of them.
 
 The model is built from a neutral :class:`flexnet.fedata.FEParts` (stages,
 beams, springs, rotation ties, prescriptions, loads, channels) and from
 nothing else; :func:`fe_parts` is the one adapter from a
 :class:`flexnet.Mechanism`.  Every function after it works on parts, so a
-mechanism no file can describe yet (a stage on two real beams) can be built
-by hand.
+mechanism no file can describe can still be built by hand.
 
 The FE model (:func:`build_fe_model`)
 -------------------------------------
@@ -43,20 +46,23 @@ The FE model (:func:`build_fe_model`)
   its axis or on the relative rotation; a rotation tie (:class:`FETie`) is a
   stiff rotational one.
 
-For a :class:`flexnet.Mechanism` (:func:`fe_parts`) every parallelogram is
-ONE equivalent beam of bending stiffness E'·(count·I): two beams whose ends
-cannot rotate deform identically, so the pair acts exactly as one beam with
-the summed second moment of area (the same transverse stiffness 24 E' I/L³,
-the same deflected shape and arc-length shortening, the same geometric
-stiffness under the summed axial force).  Without a ``section`` the bending
-stiffness comes from the transverse stiffness: E'·(count·I) = k L³/12.  Its
-beams' mass, when given (``beam_mass``), is spread along it, and when a
-stage at either end rotates a tie holds their relative rotation.  The beams
-are nearly inextensible: EA/L = :data:`AXIAL_STIFFNESS_RATIO` (10⁶) × 12 EI/L³
-(the Table 3 beams have L²/T² ≈ 5800); from 10⁶ to 10⁸ the frequencies move
-by less than 3·10⁻⁶ (docs/validation-fe.md).  What axial compliance remains
-in a bent beam is the elastokinematic one of its curvature — beam physics
-the rigid 3/5 constraint leaves out, and which this check includes.
+For a :class:`flexnet.Mechanism` (:func:`fe_parts`) every element describes
+itself (``Element.fe_parts``).  An ideal parallelogram is ONE equivalent
+beam of bending stiffness E'·(count·I): two beams whose ends cannot rotate
+deform identically, so the pair acts exactly as one beam with the summed
+second moment of area (the same transverse stiffness 24 E' I/L³, the same
+deflected shape and arc-length shortening, the same geometric stiffness
+under the summed axial force).  Without a ``section`` the bending stiffness
+comes from the transverse stiffness: E'·(count·I) = k L³/12.  Its beams'
+mass (``beam_mass``) is spread along it, and when a stage at either end
+rotates a tie holds their relative rotation.  The beams are nearly
+inextensible: EA/L = :data:`AXIAL_STIFFNESS_RATIO` (10⁶) × 12 EI/L³ (the
+Table 3 beams have L²/T² ≈ 5800); from 10⁶ to 10⁸ the frequencies move by
+less than 3·10⁻⁶ (docs/validation-fe.md).  What axial compliance remains in
+a bent beam is the elastokinematic one of its curvature — beam physics the
+rigid 3/5 constraint leaves out, and which this check includes.  A ``beam``
+element (and a parallelogram of ``model: beams``) is its real beam, with its
+own EA, EI and density.
 
 Why several elements per beam: a single corotational element keeps its
 chord length, so its end moves on a circle and shortens by t²/(2L) instead
@@ -64,8 +70,8 @@ of the 3/5 law's 3t²/(5L); the bowing of the elastic curve is recovered as
 the beam is subdivided, with an error of about (1/1.2)(1/n)² in the
 shortening: 0.08 % at the default n = 32.
 
-Operating point, modes and zeros
---------------------------------
+Operating point and linearization
+---------------------------------
 Constant loads are applied first (load control).  One prescribed
 coordinate is then pushed by OpenSees's ``DisplacementControl``: the
 holding force is the load factor of the holder's unit pattern, exactly as
@@ -79,45 +85,32 @@ includes the geometric stiffness of the axial forces) is read from OpenSees
 (:func:`linearize`).  With massless beams the beam-interior DOFs carry no
 mass and no force and are condensed out exactly, leaving K over the stage
 coordinates with the diagonal stage masses; with beam mass they cannot be,
-and the full pencil (K_t, M) over every free DOF is used.  Frequencies come
-from the symmetric-definite eigenproblem — in the full case solved as
-M φ = (1/ω²) K_t φ, because the element-level modes (ω² up to ~10¹⁶ s⁻²)
-would otherwise swamp the low ones with roundoff.  The zeros of a channel
-are the finite eigenvalues u = s² of the structured pencil
-[[K_t + u M, Q], [c, 0]] (:func:`flexnet.analysis.pencil_zeros`, never
-polynomial coefficients; Q the input's unit force on its stage node, c the
-output's reading of its stage node), condensed or full as above; the
-condensation is exact for the zeros too, since the condensed DOFs have
-neither mass nor input nor output.
+and the full pencil (K_t, M) over every free DOF is used.
 
 OpenSees holds one global model: these functions are not thread-safe, and
-each :func:`build_fe_model` wipes the previous model.
+each :func:`build_fe_model` wipes the previous model; :func:`solve` builds,
+solves, linearizes and wipes in one call.
 
 Examples
 --------
 >>> import flexnet
->>> from flexnet.fe import compare_frequencies
->>> result = compare_frequencies(flexnet.load("mechanisms/sr4dof.yaml", Y1o=0.05))  # doctest: +SKIP
->>> [f"{d:+.3%}" for d in result.relative_difference]  # doctest: +SKIP
-['-0.000%', '+0.096%', '+0.097%', '+0.097%']
+>>> from flexnet.fe import fe_parts, solve
+>>> state, lin = solve(fe_parts(flexnet.load("sr4dof", Y1o=0.05)))  # doctest: +SKIP
+>>> round(state.holding_forces["1.y"], 3), lin.condensed  # doctest: +SKIP
+(20.96, True)
 """
 
 from __future__ import annotations
 
 import contextlib
-import itertools
 import os
 import sys
-import time
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
-from . import analysis
-from .elements import ARC_LENGTH_COEFFICIENT
 from .errors import ConvergenceError, FlexnetError, ModelError
 from .fedata import GROUND, FEBeam, FEChannel, FEContext, FEParts, FEPrescription, FESpring, FEStage, FETie
 
@@ -130,33 +123,21 @@ __all__ = [
     "FEModel",
     "FEState",
     "FELinear",
-    "FEZeros",
-    "FrequencyComparison",
-    "ZeroComparison",
-    "ShiftPoint",
     "opensees",
+    "quiet",
     "fe_parts",
     "build_fe_model",
     "solve_operating_point",
     "tangent_stiffness",
     "mass_matrix",
     "consistent_beam_mass",
+    "coordinate_masses",
     "linearize",
-    "fe_frequencies",
-    "fe_zeros",
-    "compare_frequencies",
-    "compare_zeros",
-    "FECnmpMap",
-    "fe_cnmp_map",
-    "fe_point_zeros",
-    "cnmp_bands",
-    "dpfm_axial_shift",
+    "solve",
     "ELEMENTS_PER_BEAM",
     "AXIAL_STIFFNESS_RATIO",
     "TIE_STIFFNESS_RATIO",
     "LOAD_STEPS",
-    "BAND_FACTOR",
-    "INTERNAL_ZERO_LIMIT",
 ]
 
 #: Corotational elements per beam (shortening discretization error ≈ 0.08 %).
@@ -169,24 +150,11 @@ AXIAL_STIFFNESS_RATIO = 1e6
 TIE_STIFFNESS_RATIO = 1e6
 #: Load- and displacement-control steps from the undeformed state.
 LOAD_STEPS = 20
-#: Zeros count as "in the band" of the lumped model below this factor times
-#: its highest natural frequency [-].
-BAND_FACTOR = 2.0
-#: FE zeros beyond the band are listed up to this factor times the band edge
-#: [-]; further out they are those of single elements and of the artificial
-#: axial stiffness, and are only counted.
-INTERNAL_ZERO_LIMIT = 100.0
 #: Newton tolerance on the displacement increment, relative to the shortest beam.
 _TOLERANCE = 1e-12
 _MAX_ITERATIONS = 50
 #: Accepted error of a prescribed displacement (several prescriptions), relative to the shortest beam.
 _OUTER_TOLERANCE = 1e-10
-#: Relative frequency gap below which FE modes count as one repeated mode (for the MAC).
-_REPEATED = 1e-6
-#: A zero u within this relative distance of an FE pole -ω² cancels it (the
-#: mode is uncontrollable or unobservable); exact cancellations of a
-#: mirror-symmetric mesh come out at ~1e-10.
-_CANCELLED = 1e-8
 _DOF = {"x": 1, "y": 2, "theta": 3}
 _HOLDERS = 2  # load pattern (and time series) tag of the holding forces
 
@@ -209,7 +177,7 @@ def opensees():
         (openseespy raises RuntimeError, not ImportError, in that case).
     """
     try:
-        with _quiet():
+        with quiet():
             import openseespy.opensees as ops
     except Exception as exc:  # ImportError, or RuntimeError from a missing BLAS/LAPACK
         raise FEUnavailableError(
@@ -221,7 +189,7 @@ def opensees():
 
 
 @contextlib.contextmanager
-def _quiet():
+def quiet():
     """Silence OpenSees's banner and warnings (written by C++ to fd 1 and 2)."""
     sys.stdout.flush()
     sys.stderr.flush()
@@ -253,11 +221,10 @@ def _fe_channel(ch) -> FEChannel:
 
 def _fe_stage(stage) -> FEStage:
     position = stage.position if stage.position is not None else (0.0, 0.0)
-    inertia = getattr(stage, "inertia", None)
     return FEStage(
         stage.name,
         float(stage.mass),
-        None if inertia is None else float(inertia),
+        None if stage.inertia is None else float(stage.inertia),
         (float(position[0]), float(position[1])),
         tuple(stage.fixed),
     )
@@ -268,21 +235,22 @@ def fe_parts(
     axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
     tie_stiffness_ratio: float = TIE_STIFFNESS_RATIO,
 ) -> FEParts:
-    """The FE parts of a mechanism: the only place that looks at element types.
+    """The FE parts of a mechanism, the one adapter from a :class:`flexnet.Mechanism`.
 
     Every element describes itself (``Element.fe_parts``, the elements
     declaring ``"fe"`` in their ``supports``): an ideal parallelogram is its
     equivalent beam (see the module notes) with EA/L = ``axial_stiffness_ratio``
     × 12 EI/L³ and ``mass_per_length = beam_mass / L``, plus a rotation tie of
     ``tie_stiffness_ratio`` × 12 EI/L [N m/rad] when a stage at either end
-    rotates; a beam is itself; a spring an :class:`FESpring`.  Each stage is
-    an :class:`FEStage` (its ``inertia`` if it has one, its position or the
+    rotates; a beam (and each beam of ``model: beams``) is itself, with its
+    density; a spring an :class:`FESpring`.  Each stage is an
+    :class:`FEStage` (its ``inertia`` if it has one, its position or the
     origin).
 
     Raises
     ------
     FEUnsupportedError
-        For an element other than a parallelogram or a spring.
+        For an element without a finite-element description.
     ModelError
         For non-positive stiffness ratios.
     """
@@ -327,7 +295,7 @@ def fe_parts(
     )
 
 
-# --- results -------------------------------------------------------------------
+# --- the model and its results --------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -368,6 +336,10 @@ class FEModel:
     beam_nodes: dict[str, list[int]]
     elements_per_beam: int
     elements: list[_BeamElement] = field(default_factory=list)
+
+    def coordinate_dofs(self) -> list[tuple[int, int]]:
+        """(node tag, OpenSees DOF 1-3) of each coordinate of ``parts``."""
+        return [(self.stage_nodes[s], dof) for s, dof in map(_split, self.parts.coordinates)]
 
 
 @dataclass
@@ -441,181 +413,9 @@ class FELinear:
             raise ModelError("the parts differ in more than stage masses", file=parts.file)
         M = self.M.copy()
         rows = self.index
-        for k, (old, new) in enumerate(zip(_coordinate_masses(self.parts), _coordinate_masses(parts))):
+        for k, (old, new) in enumerate(zip(coordinate_masses(self.parts), coordinate_masses(parts))):
             M[rows[k], rows[k]] += new - old
         return FELinear(self.K, M, self.coordinates, self.index, self.condensed, parts)
-
-
-@dataclass
-class FEZeros:
-    """Zeros of one FE channel, split at the edge of the lumped model's band.
-
-    Zeros in s [rad/s] come as ±√u of each zero u = s²; Hz arrays hold s/2π.
-
-    Attributes
-    ----------
-    input, output
-        Channel names.
-    u
-        Every finite zero in u = s² [rad²/s²], ascending |u|.
-    band_edge_hz
-        Zeros with |s|/2π below it are "in the band" [Hz].
-    zeros_hz, classes, labels
-        The in-band zeros s/2π [Hz], their class counts (a CNMP quartet
-        gives ``CNMP: 2``, see :func:`flexnet.analysis.classify_u`) and one
-        label per in-band u.
-    internal_zeros_hz, internal_classes
-        The zeros beyond the band, up to ``limit_hz`` (beam-internal), and
-        their class counts.
-    beyond_limit
-        How many zeros u lie beyond ``limit_hz`` (counted, not listed).
-    cancelled_hz
-        Zeros s/2π [Hz] that coincide with an FE pole (among the lowest
-        ``n_coordinates`` modes): pole-zero cancellations of a mode the
-        input does not excite or the output does not see; left out of the
-        lists and counts above, as the lumped model leaves the mode out.
-    condensed
-        Whether the pencil was condensed onto the stage coordinates.
-    """
-
-    input: str
-    output: str
-    u: np.ndarray
-    band_edge_hz: float
-    zeros_hz: np.ndarray
-    classes: dict[str, int]
-    labels: list[str]
-    internal_zeros_hz: np.ndarray
-    internal_classes: dict[str, int]
-    limit_hz: float
-    beyond_limit: int
-    cancelled_hz: np.ndarray
-    condensed: bool
-
-    @property
-    def cnmp(self) -> int:
-        """Number of CNMP zeros in the band."""
-        return self.classes["CNMP"]
-
-
-@dataclass
-class ZeroComparison:
-    """Lumped against FE zeros of one channel at the operating point.
-
-    Attributes
-    ----------
-    input, output
-        Channel names.
-    lumped_zeros_hz, lumped_classes
-        The lumped model's zeros s/2π [Hz] and class counts.
-    fe
-        The FE zeros (:class:`FEZeros`), band edge = :data:`BAND_FACTOR` ×
-        the lumped model's highest natural frequency.
-    """
-
-    input: str
-    output: str
-    lumped_zeros_hz: np.ndarray
-    lumped_classes: dict[str, int]
-    fe: FEZeros
-
-    def as_dict(self) -> dict:
-        """Plain values for JSON (zeros in Hz)."""
-        fe = self.fe
-        return {
-            "input": self.input,
-            "output": self.output,
-            "band_edge_hz": fe.band_edge_hz,
-            "lumped_cnmp": self.lumped_classes["CNMP"],
-            "fe_cnmp": fe.cnmp,
-            "lumped_classes": self.lumped_classes,
-            "fe_classes": fe.classes,
-            "lumped_zeros_hz": self.lumped_zeros_hz,
-            "fe_zeros_hz": fe.zeros_hz,
-            "fe_beam_internal_zeros_hz": fe.internal_zeros_hz,
-            "fe_beam_internal_classes": fe.internal_classes,
-            "fe_beam_internal_limit_hz": fe.limit_hz,
-            "fe_zeros_beyond_limit": fe.beyond_limit,
-            "fe_cancelled_zeros_hz": fe.cancelled_hz,
-            "fe_condensed": fe.condensed,
-        }
-
-
-@dataclass
-class FrequencyComparison:
-    """Lumped against FE natural frequencies at the operating point.
-
-    Attributes
-    ----------
-    mechanism
-        Mechanism name.
-    lumped_hz, fe_hz
-        Natural frequencies [Hz], ascending; ``fe_hz`` holds the lowest
-        ``dof`` FE modes.
-    relative_difference
-        (fe - lumped) / lumped [-], mode by mode.
-    mac
-        Mass-weighted modal assurance criterion of each lumped mode against
-        the FE mode of the same rank [-] (1 = same shape); for a repeated FE
-        frequency, against the span of the repeated modes.
-    next_fe_hz
-        The lowest FE frequency beyond the lumped model's DOF [Hz]: an axial
-        or beam-internal mode, outside the lumped model.
-    displacement_difference
-        Largest |FE - lumped| stage displacement at the operating point [m].
-    lumped_state, fe_state
-        The two operating points (coordinate → m).
-    lumped_holding, fe_holding
-        Holding forces of the prescriptions (coordinate → N).
-    elements_per_beam, axial_stiffness_ratio, steps
-        The FE settings used.
-    beam_mass
-        Total beam mass of the FE model [kg] (0: massless beams, condensed model).
-    zeros
-        The channel's zeros when an input and an output were given.
-    """
-
-    mechanism: str
-    lumped_hz: np.ndarray
-    fe_hz: np.ndarray
-    relative_difference: np.ndarray
-    mac: np.ndarray
-    next_fe_hz: float
-    displacement_difference: float
-    lumped_state: dict[str, float]
-    fe_state: dict[str, float]
-    lumped_holding: dict[str, float]
-    fe_holding: dict[str, float]
-    elements_per_beam: int
-    axial_stiffness_ratio: float
-    steps: int
-    parameters: dict[str, float] = field(default_factory=dict)
-    beam_mass: float = 0.0
-    zeros: ZeroComparison | None = None
-
-    def as_dict(self) -> dict:
-        """Plain values for JSON (frequencies in Hz, displacements in m, forces in N)."""
-        data = {
-            "mechanism": self.mechanism,
-            "lumped_hz": self.lumped_hz,
-            "fe_hz": self.fe_hz,
-            "relative_difference": self.relative_difference,
-            "mac": self.mac,
-            "next_fe_hz": self.next_fe_hz,
-            "displacement_difference_m": self.displacement_difference,
-            "lumped_operating_point_m": self.lumped_state,
-            "fe_operating_point_m": self.fe_state,
-            "lumped_holding_forces_n": self.lumped_holding,
-            "fe_holding_forces_n": self.fe_holding,
-            "elements_per_beam": self.elements_per_beam,
-            "axial_stiffness_ratio": self.axial_stiffness_ratio,
-            "steps": self.steps,
-            "beam_mass_kg": self.beam_mass,
-            "parameters": self.parameters,
-        }
-        if self.zeros is not None:
-            data.update(self.zeros.as_dict())
-        return data
 
 
 # --- model -----------------------------------------------------------------------
@@ -720,7 +520,7 @@ class _Builder:
         else:
             direction, along = 1, (float(axis[0]), float(axis[1]))
         orient = [along[0], along[1], 0.0, -along[1], along[0], 0.0]
-        with _quiet():  # OpenSees warns when the two stage nodes are not coincident
+        with quiet():  # OpenSees warns when the two stage nodes are not coincident
             self.ops.element(
                 "zeroLength",
                 self.next_element,
@@ -799,7 +599,7 @@ def _static_analysis(ops, fe: FEModel) -> None:
 def _analyze(ops, fe: FEModel, steps: int, what: str) -> None:
     """``steps`` analysis steps; ConvergenceError at the first that fails."""
     for step in range(steps):
-        with _quiet():
+        with quiet():
             status = ops.analyze(1)
         if status != 0:
             raise ConvergenceError(
@@ -961,7 +761,7 @@ def solve_operating_point(fe: FEModel, steps: int = LOAD_STEPS) -> FEState:
     return FEState(_stage_displacements(ops, fe), holding, steps)
 
 
-# --- dynamics -----------------------------------------------------------------------
+# --- linearization -------------------------------------------------------------------
 
 
 def _full_tangent(ops, fe: FEModel) -> np.ndarray:
@@ -982,9 +782,7 @@ def _full_tangent(ops, fe: FEModel) -> np.ndarray:
 
 def _coordinate_equations(ops, fe: FEModel) -> np.ndarray:
     """Equation number of each coordinate (valid after an analysis was set up)."""
-    return np.array(
-        [ops.nodeDOFs(fe.stage_nodes[s])[dof - 1] for s, dof in map(_split, fe.parts.coordinates)], int
-    )
+    return np.array([ops.nodeDOFs(node)[dof - 1] for node, dof in fe.coordinate_dofs()], int)
 
 
 def tangent_stiffness(fe: FEModel) -> np.ndarray:
@@ -1009,7 +807,7 @@ def tangent_stiffness(fe: FEModel) -> np.ndarray:
     return 0.5 * (K + K.T)
 
 
-def _coordinate_masses(parts: FEParts) -> np.ndarray:
+def coordinate_masses(parts: FEParts) -> np.ndarray:
     """Mass [kg] (or inertia [kg m²] for a rotation) of each coordinate's stage."""
     out = []
     for c in parts.coordinates:
@@ -1086,7 +884,7 @@ def mass_matrix(fe: FEModel) -> np.ndarray:
     size = ops.systemSize()
     M = np.zeros((size, size))
     rows = _coordinate_equations(ops, fe)
-    M[rows, rows] += _coordinate_masses(fe.parts)
+    M[rows, rows] += coordinate_masses(fe.parts)
     for e in fe.elements:
         if e.mass_per_length <= 0:
             continue
@@ -1096,573 +894,57 @@ def mass_matrix(fe: FEModel) -> np.ndarray:
     return 0.5 * (M + M.T)
 
 
-def linearize(fe: FEModel) -> FELinear:
+def linearize(fe: FEModel, full: bool | None = None) -> FELinear:
     """The FE model linearized at its current (operating) state.
-
-    Massless beams: K condensed onto the stage coordinates
-    (:func:`tangent_stiffness`) with the diagonal stage masses.  Beams with
-    mass: the full tangent and :func:`mass_matrix` over every free DOF.
-    """
-    ops = opensees()
-    coordinates = list(fe.parts.coordinates)
-    if not fe.parts.has_beam_mass:
-        K = tangent_stiffness(fe)
-        index = np.arange(len(coordinates))
-        return FELinear(K, np.diag(_coordinate_masses(fe.parts)), coordinates, index, True, fe.parts)
-    K = _full_tangent(ops, fe)
-    return FELinear(K, mass_matrix(fe), coordinates, _coordinate_equations(ops, fe), False, fe.parts)
-
-
-def _not_positive(fe_or_parts, detail: str) -> ModelError:
-    parts = getattr(fe_or_parts, "parts", fe_or_parts)
-    return ModelError(
-        f"the FE tangent stiffness is not positive definite at the operating point ({detail})",
-        file=parts.file,
-    )
-
-
-def _lowest_modes(lin: FELinear, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """ω² [1/s²] and M-normalized shapes (all DOFs) of the ``count`` lowest modes.
-
-    Condensed: K φ = ω² M φ directly.  Full: M φ = μ K φ, μ = 1/ω², keeping
-    the largest μ — Cholesky of the well-conditioned-in-this-sense K, so the
-    low modes keep their relative accuracy next to element-level modes of
-    ω² ~ 10¹⁶ s⁻² (solving with M's Cholesky loses ~10⁻⁴ on them).
-    """
-    n = lin.K.shape[0]
-    count = min(count, n)
-    if lin.condensed:
-        w2, shapes = scipy.linalg.eigh(lin.K, lin.M)
-        if not np.all(w2 > 0):
-            raise _not_positive(lin.parts, f"eigenvalues {w2} 1/s²")
-        return w2[:count], shapes[:, :count]
-    try:
-        mu, shapes = scipy.linalg.eigh(lin.M, lin.K, subset_by_index=[n - count, n - 1])
-    except np.linalg.LinAlgError as exc:
-        raise _not_positive(lin.parts, "its Cholesky factorization fails") from exc
-    if not np.all(mu > 0):
-        raise ModelError("fewer FE modes with mass than requested", file=lin.parts.file)
-    mu, shapes = mu[::-1], shapes[:, ::-1]
-    shapes = shapes / np.sqrt(np.einsum("ik,ij,jk->k", shapes, lin.M, shapes))
-    return 1.0 / mu, shapes
-
-
-def fe_frequencies(
-    fe: FEModel, method: str | None = None, count: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Tangent natural frequencies of the current FE state.
 
     Parameters
     ----------
     fe
         The model, at its operating point.
-    method
-        ``"condensed"``: :func:`tangent_stiffness` with the stage masses
-        (massless beams only).  ``"full"``: :func:`linearize`'s full pencil
-        (K_t, M) over every DOF.  ``"opensees"``: OpenSees's
-        ``eigen -fullGenLapack`` on the full model (dense; a check).
-        Default: condensed for massless beams, full otherwise.  OpenSees's
-        default ARPACK solver fails on massless beams: the mass matrix then
-        has rank ``n_coordinates``.
-    count
-        Number of modes (default: the number of coordinates).
+    full
+        False: K condensed onto the stage coordinates
+        (:func:`tangent_stiffness`) with the diagonal stage masses, exact for
+        massless beams only.  True: the full tangent and :func:`mass_matrix`
+        over every free DOF.  Default: condensed for massless beams, full
+        when beams have mass.
 
-    Returns
-    -------
-    frequencies : ndarray, shape (count,)
-        Ascending natural frequencies [Hz].
-    shapes : ndarray, shape (n_coordinates, count)
-        Mode shapes over the coordinates: the rows of the mass-normalized
-        FE modes (ΦᵀMΦ = I over every DOF of the pencil used).
+    Raises
+    ------
+    ModelError
+        ``full=False`` for beams with mass (their interior cannot be condensed).
     """
+    ops = opensees()
     coordinates = list(fe.parts.coordinates)
-    count = count or len(coordinates)
-    method = method or ("full" if fe.parts.has_beam_mass else "condensed")
-    if method == "opensees":
-        return _opensees_frequencies(fe, count)
-    if method not in ("condensed", "full"):
-        raise ValueError(f"method must be 'condensed', 'full' or 'opensees', got {method!r}")
-    if method == "condensed" and fe.parts.has_beam_mass:
-        raise ModelError("beams with mass cannot be condensed out; use the full model", file=fe.parts.file)
-    lin = linearize(fe) if method == "condensed" or fe.parts.has_beam_mass else _full_linear(fe)
-    w2, shapes = _lowest_modes(lin, count)
-    return np.sqrt(w2) / (2 * np.pi), shapes[lin.index]
-
-
-def _full_linear(fe: FEModel) -> FELinear:
-    """The full pencil even for massless beams (a check of the condensation)."""
-    ops = opensees()
+    full = fe.parts.has_beam_mass if full is None else full
+    if not full:
+        if fe.parts.has_beam_mass:
+            raise ModelError(
+                "beams with mass cannot be condensed out; use the full model", file=fe.parts.file
+            )
+        K = tangent_stiffness(fe)
+        index = np.arange(len(coordinates))
+        return FELinear(K, np.diag(coordinate_masses(fe.parts)), coordinates, index, True, fe.parts)
     K = _full_tangent(ops, fe)
-    return FELinear(
-        K, mass_matrix(fe), list(fe.parts.coordinates), _coordinate_equations(ops, fe), False, fe.parts
-    )
+    return FELinear(K, mass_matrix(fe), coordinates, _coordinate_equations(ops, fe), False, fe.parts)
 
 
-def _opensees_frequencies(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray]:
-    ops = opensees()
-    with _quiet():
-        eigenvalues = np.asarray(ops.eigen("-fullGenLapack", count), dtype=float)
-    if not np.all(eigenvalues > 0):
-        raise _not_positive(fe, f"eigenvalues {eigenvalues} 1/s²")
-    dofs = [(fe.stage_nodes[s], dof) for s, dof in map(_split, fe.parts.coordinates)]
-    shapes = np.array([[ops.nodeEigenvector(n, k + 1, dof) for k in range(count)] for n, dof in dofs])
-    if not fe.parts.has_beam_mass:
-        masses = _coordinate_masses(fe.parts)
-        shapes = shapes / np.sqrt(np.einsum("ik,i,ik->k", shapes, masses, shapes))
-    order = np.argsort(eigenvalues)
-    return np.sqrt(eigenvalues[order]) / (2 * np.pi), shapes[:, order]
-
-
-def _s_hz(u: np.ndarray) -> np.ndarray:
-    """Both roots ±√u of each zero u, as s/2π [Hz], sorted by real then imaginary part."""
-    root = np.sqrt(u.astype(complex))
-    s = np.concatenate([root, -root]) / (2 * np.pi)
-    return s[np.lexsort((s.imag, s.real))]
-
-
-def fe_zeros(
-    lin: FELinear, input: str, output: str, band_edge_hz: float, limit: float = INTERNAL_ZERO_LIMIT
-) -> FEZeros:
-    """Zeros of the FE channel ``input`` → ``output`` of a linearization.
-
-    The finite eigenvalues u = s² of [[K + u M, Q], [c, 0]]
-    (:func:`flexnet.analysis.pencil_zeros`), condensed or full as
-    ``lin`` is, split at ``band_edge_hz`` and classified with
-    :func:`flexnet.analysis.classify_u` (scale: the band edge's ω²).
-
-    Parameters
-    ----------
-    lin
-        From :func:`linearize`.
-    input, output
-        Channel names in ``lin.parts``.
-    band_edge_hz
-        Edge of the band the lumped model describes [Hz] (> 0).
-    limit
-        Zeros beyond the band are listed up to ``limit`` × the edge and only
-        counted further out.
-    """
-    if not band_edge_hz > 0:
-        raise ModelError(f"the band edge must be positive, got {band_edge_hz:g} Hz", file=lin.parts.file)
-    u = analysis.pencil_zeros(lin.K, -lin.M, lin.input_vector(input), lin.output_row(output))
-    u = u[np.argsort(np.abs(u))]
-    poles = -_lowest_modes(lin, len(lin.coordinates))[0]
-    cancelled = np.array([np.abs(poles - z).min() <= _CANCELLED * abs(z) for z in u], bool).reshape(u.shape)
-    size = np.sqrt(np.abs(u)) / (2 * np.pi)
-    band = (size < band_edge_hz) & ~cancelled
-    internal = (size >= band_edge_hz) & (size < limit * band_edge_hz) & ~cancelled
-    scale = (2 * np.pi * band_edge_hz) ** 2
-    classes, labels = analysis.classify_u(u[band], scale)
-    internal_classes, _ = analysis.classify_u(u[internal], scale)
-    return FEZeros(
-        input,
-        output,
-        u,
-        float(band_edge_hz),
-        _s_hz(u[band]),
-        classes,
-        labels,
-        _s_hz(u[internal]),
-        internal_classes,
-        float(limit * band_edge_hz),
-        int(np.count_nonzero((size >= limit * band_edge_hz) & ~cancelled)),
-        _s_hz(u[cancelled]),
-        lin.condensed,
-    )
-
-
-# --- against the lumped model ---------------------------------------------------------
-
-
-def _lumped_modes(mech: Mechanism) -> tuple[np.ndarray, np.ndarray]:
-    """Frequencies [Hz] and mass-normalized shapes over all coordinates."""
-    model = mech.linearize()
-    eigenvalues, vectors = scipy.linalg.eigh(model.K, model.M)
-    return np.sqrt(np.clip(eigenvalues, 0, None)) / (2 * np.pi), model.C @ vectors
-
-
-def _mac(lumped: np.ndarray, fe_shapes: np.ndarray, fe_hz: np.ndarray, k: int, masses: np.ndarray) -> float:
-    """MAC of lumped mode ``k`` against the span of FE mode ``k`` and the FE
-    modes repeated with it, weighted by the stage masses:
-    lᵀW S (SᵀW S)⁻¹ SᵀW l / lᵀW l with W = diag(masses)."""
-    repeated = np.abs(fe_hz - fe_hz[k]) <= _REPEATED * fe_hz[k]
-    S, wl = fe_shapes[:, repeated], masses * lumped[:, k]
-    projections = S.T @ wl
-    return float(
-        projections @ np.linalg.solve(S.T @ (masses[:, None] * S), projections) / (lumped[:, k] @ wl)
-    )
-
-
-def _band_edge(lumped_hz: np.ndarray) -> float:
-    return BAND_FACTOR * float(np.max(lumped_hz))
-
-
-def _zero_comparison(mech: Mechanism, lin: FELinear, input: str, output: str, lumped_hz) -> ZeroComparison:
-    lumped = analysis.zeros(mech.linearize(), input, output)
-    fe = fe_zeros(lin, input, output, _band_edge(lumped_hz))
-    return ZeroComparison(input, output, lumped.zeros_hz, dict(lumped.classes), fe)
-
-
-def compare_frequencies(
-    mech: Mechanism,
+def solve(
+    parts: FEParts,
     elements_per_beam: int = ELEMENTS_PER_BEAM,
-    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
     steps: int = LOAD_STEPS,
-    input: str | None = None,
-    output: str | None = None,
-) -> FrequencyComparison:
-    """Lumped (flexnet) against beam-FE natural frequencies at the operating point.
-
-    Parameters
-    ----------
-    mech
-        A mechanism of parallelograms, springs and bearings.
-    elements_per_beam, axial_stiffness_ratio
-        FE discretization (see :func:`build_fe_model`, :func:`fe_parts`).
-    steps
-        Load- and displacement-control steps to the operating point.
-    input, output
-        Also compare the zeros of this channel (both or neither; see
-        :func:`compare_zeros`).
-
-    Returns
-    -------
-    FrequencyComparison
+    full: bool | None = None,
+) -> tuple[FEState, FELinear]:
+    """Build the model of ``parts``, push it to its operating point and
+    linearize it there (:func:`build_fe_model`, :func:`solve_operating_point`,
+    :func:`linearize`); the OpenSees model is wiped afterwards.
 
     Raises
     ------
     FEUnavailableError, FEUnsupportedError, ConvergenceError
     """
-    if (input is None) != (output is None):
-        raise ModelError("give both an input and an output to compare zeros", file=mech.data.file)
-    lumped_hz, lumped_shapes = _lumped_modes(mech)
-    lumped_op = mech.operating_point()
-    parts = fe_parts(mech, axial_stiffness_ratio)
     fe = build_fe_model(parts, elements_per_beam)
     try:
         state = solve_operating_point(fe, steps)
-        lin = linearize(fe)
-        w2, shapes = _lowest_modes(lin, len(parts.coordinates))
+        return state, linearize(fe, full)
     finally:
         opensees().wipe()
-    fe_hz = np.sqrt(w2) / (2 * np.pi)
-    rows = lin.index[[parts.coordinates.index(c) for c in mech.coordinates]]
-    fe_shapes = shapes[rows]
-    n, masses = mech.dof, np.array([mech.stages[c.rpartition(".")[0]].mass for c in mech.coordinates])
-    lumped_state = lumped_op.displacements
-    return FrequencyComparison(
-        mechanism=mech.name,
-        lumped_hz=lumped_hz,
-        fe_hz=fe_hz[:n],
-        relative_difference=fe_hz[:n] / lumped_hz - 1,
-        mac=np.array([_mac(lumped_shapes, fe_shapes, fe_hz, k, masses) for k in range(n)]),
-        next_fe_hz=float(fe_hz[n]) if fe_hz.size > n else float("nan"),
-        displacement_difference=max(abs(state.displacements[c] - lumped_state[c]) for c in mech.coordinates),
-        lumped_state=lumped_state,
-        fe_state=state.displacements,
-        lumped_holding=dict(lumped_op.holding_forces),
-        fe_holding=state.holding_forces,
-        elements_per_beam=elements_per_beam,
-        axial_stiffness_ratio=axial_stiffness_ratio,
-        steps=steps,
-        parameters=dict(mech.parameters),
-        beam_mass=float(sum(b.mass for b in parts.beams)),
-        zeros=None if input is None else _zero_comparison(mech, lin, input, output, lumped_hz),
-    )
-
-
-def compare_zeros(
-    mech: Mechanism,
-    input: str,
-    output: str,
-    elements_per_beam: int = ELEMENTS_PER_BEAM,
-    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
-    steps: int = LOAD_STEPS,
-) -> ZeroComparison:
-    """Lumped against FE zeros of the channel ``input`` → ``output``.
-
-    The lumped zeros come from :func:`flexnet.analysis.zeros`; the FE zeros
-    from :func:`fe_zeros`, in the band |s|/2π < :data:`BAND_FACTOR` × the
-    lumped model's highest natural frequency, and beyond it (beam-internal).
-
-    Raises
-    ------
-    FEUnavailableError, FEUnsupportedError, ConvergenceError
-    """
-    lumped_hz = analysis.modes(mech.linearize()).frequencies_hz
-    fe = build_fe_model(fe_parts(mech, axial_stiffness_ratio), elements_per_beam)
-    try:
-        solve_operating_point(fe, steps)
-        lin = linearize(fe)
-    finally:
-        opensees().wipe()
-    return _zero_comparison(mech, lin, input, output, lumped_hz)
-
-
-# --- CNMP maps -------------------------------------------------------------------------
-
-
-@dataclass
-class FECnmpMap:
-    """FE CNMP zeros of a channel over a parameter grid.
-
-    Attributes
-    ----------
-    axes
-        Parameter → values (grid order; the last axis varies fastest).
-    cnmp
-        FE CNMP zeros in the band at each point (grid shape).
-    band_edge_hz
-        The band edge at each point: :data:`BAND_FACTOR` × the lumped
-        model's highest natural frequency [Hz] (grid shape).
-    zeros_hz
-        The FE zeros s/2π [Hz] in the band, one array per point (flat grid order).
-    elapsed_s
-        Wall time [s].
-    """
-
-    axes: dict[str, np.ndarray]
-    cnmp: np.ndarray
-    band_edge_hz: np.ndarray
-    zeros_hz: list[np.ndarray]
-    elapsed_s: float
-
-
-class _PointZeros:
-    """FE zeros at parameter points of one mechanism, reusing the operating
-    point and K of the previous point when only stage masses changed."""
-
-    def __init__(self, mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps):
-        self.mech, self.input, self.output, self.beam_mass = mech, input, output, beam_mass
-        self.settings = (elements_per_beam, axial_stiffness_ratio, steps)
-        self.last: tuple[FEParts, FELinear] | None = None
-
-    def mechanism(self, point: dict[str, float]) -> Mechanism:
-        mech = self.mech.with_parameters(**point)
-        if self.beam_mass is not None:
-            raise ModelError("give the beam mass through the file (beam_mass, or the shipped files' rho)")
-        return mech
-
-    def __call__(self, point: dict[str, float]) -> FEZeros:
-        mech = self.mechanism(point)
-        elements, ratio, steps = self.settings
-        parts = fe_parts(mech, ratio)
-        key = parts.with_unit_stage_masses()
-        if self.last is not None and self.last[0] == key:
-            lin = self.last[1].with_stage_masses(parts)
-        else:
-            fe = build_fe_model(parts, elements)
-            try:
-                solve_operating_point(fe, steps)
-                lin = linearize(fe)
-            finally:
-                opensees().wipe()
-            self.last = (key, lin)
-        edge = _band_edge(analysis.modes(mech.linearize()).frequencies_hz)
-        return fe_zeros(lin, self.input, self.output, edge)
-
-
-def fe_point_zeros(
-    mech: Mechanism,
-    input: str,
-    output: str,
-    point: dict[str, float],
-    beam_mass: float | None = None,
-    elements_per_beam: int = ELEMENTS_PER_BEAM,
-    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
-    steps: int = LOAD_STEPS,
-) -> FEZeros:
-    """The FE zeros of one point of :func:`fe_cnmp_map` (same arguments)."""
-    return _PointZeros(mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps)(point)
-
-
-def fe_cnmp_map(
-    mech: Mechanism,
-    input: str,
-    output: str,
-    grid: dict[str, Iterable[float]],
-    beam_mass: float | None = None,
-    elements_per_beam: int = ELEMENTS_PER_BEAM,
-    axial_stiffness_ratio: float = AXIAL_STIFFNESS_RATIO,
-    steps: int = LOAD_STEPS,
-    progress=None,
-) -> FECnmpMap:
-    """FE CNMP zero counts of ``input`` → ``output`` over a parameter grid.
-
-    Each point is ``mech.with_parameters(**point)`` (with every
-    parallelogram's ``beam_mass`` set to ``beam_mass`` [kg] when given),
-    solved by the beam FE model and its zeros found by :func:`fe_zeros` in
-    the band of the lumped model at that point.  Consecutive points that
-    differ only in stage masses share the FE operating point and tangent.
-
-    Parameters
-    ----------
-    progress
-        Called as ``progress(done, total)`` after each point.
-    """
-    t0 = time.perf_counter()
-    axes = {k: np.asarray(list(v), float) for k, v in grid.items()}
-    points = [dict(zip(axes, map(float, values))) for values in itertools.product(*axes.values())]
-    at = _PointZeros(mech, input, output, beam_mass, elements_per_beam, axial_stiffness_ratio, steps)
-    results = []
-    for k, point in enumerate(points, start=1):
-        results.append(at(point))
-        if progress is not None:
-            progress(k, len(points))
-    shape = tuple(v.size for v in axes.values())
-    return FECnmpMap(
-        axes,
-        np.array([z.cnmp for z in results]).reshape(shape),
-        np.array([z.band_edge_hz for z in results]).reshape(shape),
-        [z.zeros_hz for z in results],
-        time.perf_counter() - t0,
-    )
-
-
-def cnmp_bands(values, counts, count_at, tolerance: float) -> list[tuple[float, float]]:
-    """Intervals of a parameter where a channel has CNMP zeros, edges refined.
-
-    Parameters
-    ----------
-    values, counts
-        Sampled parameter values (ascending) and the CNMP count at each.
-    count_at
-        ``count_at(value)`` → the CNMP count at any value.
-    tolerance
-        Each edge between two samples of different state is bisected until
-        its bracket is narrower than ``tolerance``; an edge at the ends of
-        ``values`` is reported there unrefined.
-
-    Returns
-    -------
-    list of (low, high)
-        The bands, each edge the middle of its final bracket.
-    """
-    inside = np.asarray(counts) > 0
-    values = np.asarray(values, float)
-    bands: list[tuple[float, float]] = []
-    k = 0
-    while k < values.size:
-        if not inside[k]:
-            k += 1
-            continue
-        end = k
-        while end + 1 < values.size and inside[end + 1]:
-            end += 1
-        low = values[0] if k == 0 else _edge(values[k - 1], values[k], count_at, tolerance)
-        high = (
-            values[-1] if end == values.size - 1 else _edge(values[end + 1], values[end], count_at, tolerance)
-        )
-        bands.append((float(low), float(high)))
-        k = end + 1
-    return bands
-
-
-def _edge(outside: float, inside: float, count_at, tolerance: float) -> float:
-    """Bisect between a value without and one with CNMP zeros."""
-    while abs(inside - outside) > tolerance:
-        middle = 0.5 * (inside + outside)
-        if count_at(middle) > 0:
-            inside = middle
-        else:
-            outside = middle
-    return 0.5 * (inside + outside)
-
-
-# --- the 3/5 arc-length law in a single DPFM -----------------------------------------
-
-_DPFM = """
-name: dpfm
-parameters:
-  L: {length!r}
-  k: {stiffness!r}
-  push: 0.0
-stages:
-  P: {{mass: 1.0, label: primary}}
-  S: {{mass: 1.0, label: secondary}}
-elements:
-  - {{type: dpfm, name: m, primary: P, secondary: S, reference: ground, direction: +x, length: L, stiffness: k}}
-operating_point:
-  prescribed:
-    - {{coordinate: P.y, value: push}}
-"""
-
-
-@dataclass(frozen=True)
-class ShiftPoint:
-    """The secondary stage's axial shift at one transverse push of a DPFM.
-
-    Attributes
-    ----------
-    push
-        Transverse (Y) displacement of the primary stage [m].
-    transverse
-        FE transverse displacement of the secondary stage, the t of its
-        parallelogram to ground [m] (≈ push / 2).
-    fe_shift
-        FE axial (X) displacement of the secondary stage [m] (negative:
-        toward ground).
-    law_shift
-        The 3/5 law for that parallelogram, -(3/5) t² / L with the FE's t [m].
-    lumped_shift
-        flexnet's operating point for the secondary stage's X [m].
-    """
-
-    push: float
-    transverse: float
-    fe_shift: float
-    law_shift: float
-    lumped_shift: float
-
-    @property
-    def relative_error(self) -> float:
-        """fe_shift / law_shift - 1 [-]: how far beam mechanics departs from the 3/5 law."""
-        return self.fe_shift / self.law_shift - 1
-
-
-def dpfm_axial_shift(
-    push_fractions: Iterable[float],
-    length: float = 0.0475,
-    stiffness: float = 8826.0,
-    elements_per_beam: int = ELEMENTS_PER_BEAM,
-    steps: int = LOAD_STEPS,
-) -> list[ShiftPoint]:
-    """Axial (X) shift of a DPFM's secondary stage under a Y push of its primary.
-
-    The DPFM runs primary P → secondary S along +x and S → ground along -x
-    (docs/theory.md §2); P is pushed to Y = push by displacement control with
-    its X free, and the 3/5 law of the S → ground parallelogram predicts
-    X_S = -(3/5) t²/L with t = Y_S.
-
-    Parameters
-    ----------
-    push_fractions
-        Pushes of the primary stage as fractions of L [-], each > 0.
-    length
-        Beam length L [m] (Table 3: 47.5 mm).
-    stiffness
-        Transverse stiffness of each parallelogram [N/m] (Table 3 with the
-        plate modulus: 8826 N/m).
-    elements_per_beam, steps
-        FE discretization and displacement-control steps.
-
-    Returns
-    -------
-    list of ShiftPoint
-    """
-    from .mechanism import loads
-
-    base = loads(_DPFM.format(length=float(length), stiffness=float(stiffness)), name="dpfm")
-    points = []
-    for fraction in push_fractions:
-        mech = base.with_parameters(push=float(fraction) * length)
-        fe = build_fe_model(fe_parts(mech), elements_per_beam)
-        try:
-            state = solve_operating_point(fe, steps).displacements
-        finally:
-            opensees().wipe()
-        t = state["S.y"]
-        law = -ARC_LENGTH_COEFFICIENT * t * t / length
-        lumped = mech.operating_point().displacements["S.x"]
-        points.append(ShiftPoint(float(fraction) * length, t, state["S.x"], law, lumped))
-    return points

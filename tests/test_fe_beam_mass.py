@@ -1,9 +1,13 @@
-"""Distributed beam mass in the beam FE model (flexnet.fe).
+"""Distributed beam mass in the beam FE model (flexnet.fe), and the lumped
+model's beam mass against it.
 
 Reference figures come from an independent beam FE with distributed mass
 (20 elements per beam), recorded in docs/validation-fe.md ("Beam mass"):
 the SR4DOF with aluminium beams, ρ = 2700 kg/m³, L × H × T = 47.5 × 25 ×
-0.625 mm, beam_mass = 2 ρ H T L per parallelogram.
+0.625 mm, beam_mass = 2 ρ H T L per parallelogram (the shipped file with
+``rho=2700``).  Figures marked "measured" were produced by this code
+(benchmarks/fe_tables.py, section beam-mass) and are recorded in
+docs/validation-fe.md ("The lumped beam mass against the FE").
 """
 
 from __future__ import annotations
@@ -12,9 +16,10 @@ import numpy as np
 import pytest
 
 import flexnet
+from flexnet.analysis import modes
 
 from .conftest import SR4DOF
-from .test_fe_crosscheck import OPENSEES_PROBLEM, needs_opensees
+from .test_fe_crosscheck import FREQUENCY_TOLERANCE, OPENSEES_PROBLEM, REGRESSION_TOLERANCE, needs_opensees
 
 pytestmark = pytest.mark.fe
 
@@ -30,15 +35,13 @@ REFERENCE_TOLERANCE = 5e-4
 
 
 def _sr4dof(**params) -> flexnet.Mechanism:
-    from flexnet.fe import with_beam_mass
-
-    return with_beam_mass(flexnet.load(SR4DOF, **params), BEAM_MASS)
+    return flexnet.load(SR4DOF, rho=RHO, **params)
 
 
 def _opensees_mass(ops) -> np.ndarray:
     """OpenSees's own mass matrix (``-cMass`` and the nodal masses) by the
     GimmeMCK integrator; the analysis step it takes moves nothing (A = M)."""
-    from flexnet.fe import _quiet
+    from flexnet.fe import quiet
 
     ops.wipeAnalysis()
     ops.constraints("Plain")
@@ -47,7 +50,7 @@ def _opensees_mass(ops) -> np.ndarray:
     ops.algorithm("Linear")
     ops.integrator("GimmeMCK", 1.0, 0.0, 0.0)
     ops.analysis("Transient")
-    with _quiet():
+    with quiet():
         ops.analyze(1, 0.0)
     size = ops.systemSize()
     return np.array(ops.printA("-ret"), float).reshape(size, size)
@@ -123,7 +126,7 @@ def with_mass_20():
     """FE frequencies with beam mass at the reference's mesh (20 elements), Y1o → result."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     return {y: compare_frequencies(_sr4dof(Y1o=y), elements_per_beam=20) for y in REFERENCE}
 
@@ -137,7 +140,9 @@ def test_sr4dof_with_beam_mass_matches_the_independent_fe(with_mass_20, y1o):
     # 4 g of beams on the pairs of each 18 g secondary stage lower f3 and f4
     # below the massless lumped model's (measured -7.2, -6.7 % at Y1o = 5 %;
     # -5.9, -6.7 % at 10 %); f1 and f2 move by ~1 %.
-    assert np.all((-0.08 < result.relative_difference[2:]) & (result.relative_difference[2:] < -0.05))
+    massless = modes(flexnet.load(SR4DOF, Y1o=y1o).linearize()).frequencies_hz
+    lowered = result.fe_hz[2:] / massless[2:] - 1
+    assert np.all((-0.08 < lowered) & (lowered < -0.05)), lowered
 
 
 @needs_opensees
@@ -157,7 +162,7 @@ def test_the_lowest_beam_internal_mode_is_a_clamped_beam_bending_mode(with_mass_
 def test_beam_mass_frequencies_converge_with_the_mesh():
     # The discretization error falls as 1/n² (the shortening law): f3 at
     # Y1o = 10 % moves 0.0066 % from 32 to 64 elements (measured).
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = _sr4dof(Y1o=0.10)
     f32, f64 = (compare_frequencies(mech, elements_per_beam=n).fe_hz for n in (32, 64))
@@ -167,7 +172,8 @@ def test_beam_mass_frequencies_converge_with_the_mesh():
 @needs_opensees
 def test_beams_with_mass_cannot_be_condensed():
     from flexnet.errors import ModelError
-    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees
+    from flexnet.fe import build_fe_model, fe_parts, opensees
+    from flexnet.fe_modes import fe_frequencies
 
     fe = build_fe_model(fe_parts(_sr4dof()), 4)
     try:
@@ -177,9 +183,95 @@ def test_beams_with_mass_cannot_be_condensed():
         opensees().wipe()
 
 
-def test_a_negative_beam_mass_is_refused():
-    from flexnet.errors import ModelError
-    from flexnet.fe import with_beam_mass
+def test_a_negative_beam_density_is_a_user_error(run_cli):
+    # rho < 0 makes every beam_mass = 2 rho H T L negative: exit 2, the field named.
+    code, out, err = run_cli("fe-check", SR4DOF, "--set", "rho=-2700")
+    assert code == 2 and out == ""
+    assert "elements.0.beam_mass" in err and "must not be negative" in err and "Traceback" not in err
 
-    with pytest.raises(ModelError, match="beam mass"):
-        with_beam_mass(flexnet.load(SR4DOF), -1e-3)
+
+# --- the lumped model's beam mass against the FE --------------------------------------
+
+Y1O = (0.0, 0.025, 0.05, 0.075, 0.10)
+DM23 = (0.0, 0.05)
+#: Measured FE / lumped - 1 with beam mass on both sides (32 elements per
+#: beam), modes 1-4, by (Y1o, dm23); docs/validation-fe.md.
+LUMPED_MEASURED = {
+    (0.0, 0.0): (5.0589e-08, -1.9471e-06, -3.2209e-04, -3.0085e-04),
+    (0.025, 0.0): (-3.7457e-07, 2.3893e-04, -7.7888e-05, -5.4092e-05),
+    (0.05, 0.0): (-1.0244e-06, 9.6209e-04, 6.4996e-04, 6.7147e-04),
+    (0.075, 0.0): (-1.7271e-06, 2.1691e-03, 1.8476e-03, 1.8358e-03),
+    (0.10, 0.0): (-2.3416e-06, 3.8625e-03, 3.3837e-03, 3.4938e-03),
+    (0.0, 0.05): (5.0540e-08, -1.9450e-06, -2.9707e-04, -3.0026e-04),
+    (0.025, 0.05): (-3.7472e-07, 2.3893e-04, -5.1800e-05, -5.4890e-05),
+    (0.05, 0.05): (-1.0247e-06, 9.6209e-04, 6.7847e-04, 6.6779e-04),
+    (0.075, 0.05): (-1.7275e-06, 2.1691e-03, 1.8676e-03, 1.8413e-03),
+    (0.10, 0.05): (-2.3415e-06, 3.8625e-03, 3.4354e-03, 3.4710e-03),
+}
+#: Issue 10's goal: within 0.1 % (met up to Y1o = 5 %).
+GOAL = 0.001
+
+
+@pytest.fixture(scope="module")
+def lumped_against_fe():
+    """FE against the lumped model, both with beam mass, at every (Y1o, dm23) (≈ 5 s)."""
+    if OPENSEES_PROBLEM is not None:
+        pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
+    from flexnet.fe_compare import compare_frequencies
+
+    return {(y, dm): compare_frequencies(_sr4dof(Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
+
+
+@needs_opensees
+@pytest.mark.parametrize("key", sorted(LUMPED_MEASURED))
+def test_lumped_beam_mass_is_within_half_a_percent_of_the_fe(lumped_against_fe, key):
+    # Issue 10's target, 0.5 %, for every frequency up to Y1o = 10 %; the
+    # goal, 0.1 %, holds up to Y1o = 5 % (largest measured: 0.032 % at 0,
+    # 0.024 % at 2.5 %, 0.096 % at 5 %, 0.217 % at 7.5 %, 0.386 % at 10 %).
+    result = lumped_against_fe[key]
+    assert result.beam_mass > 0 and not np.isnan(result.next_fe_hz)
+    assert np.all(np.abs(result.relative_difference) < FREQUENCY_TOLERANCE)
+    if key[0] <= 0.05:
+        assert np.all(np.abs(result.relative_difference) < GOAL)
+    np.testing.assert_allclose(result.relative_difference, LUMPED_MEASURED[key], atol=REGRESSION_TOLERANCE)
+    assert np.all(result.mac > 0.9999)  # measured 0.999994 at worst
+
+
+@needs_opensees
+def test_the_lumped_beam_mass_errs_only_by_its_static_shapes_at_rest(lumped_against_fe):
+    # At Y1o = 0 the beams are straight and the lumped stiffness is exact, so
+    # what is left is the beam mass: its guided-beam (static) shape is a
+    # Rayleigh-Ritz estimate, an upper bound, which the FE's free beam
+    # interior lowers by 0.030-0.032 % in f3, f4 (the modes in which the 4 g
+    # beams swing against 18 g stages); f1 and f2 stay within 2e-6.
+    for dm23 in DM23:
+        d = lumped_against_fe[(0.0, dm23)].relative_difference
+        assert np.all(np.abs(d[:2]) < 2e-6)
+        assert np.all((-3.5e-4 < d[2:]) & (d[2:] < -2.5e-4))
+
+
+#: Measured change of the lumped frequencies when the deflection term κτ² of
+#: the lumped beam mass is dropped (BEAM_MASS_DEFLECTION = 0), modes 1-4:
+#: (without / with) - 1, by Y1o at dm23 = 0 (docs/validation-fe.md).
+DEFLECTION_TERM = {
+    0.05: (2.84e-11, 3.53e-07, 9.91e-06, 1.01e-05),
+    0.10: (4.55e-10, 1.41e-06, 3.70e-05, 3.81e-05),
+}
+
+
+@pytest.mark.parametrize("y1o", sorted(DEFLECTION_TERM))
+def test_the_deflection_term_of_the_lumped_beam_mass_is_small(monkeypatch, y1o):
+    # The arc-length motion of the beam material adds κ (t/L)² ṫ² to the
+    # kinetic energy (κ = 162/1925); without it f3 and f4 rise by at most
+    # 3.8e-5 (0.0038 %) at Y1o = 10 % and 1.0e-5 at 5 %, about 1 % of the
+    # lumped-against-FE differences there (0.34 %, 0.066 %, set by the
+    # beams' large-deflection stiffening the lumped energy lacks).
+    # Tolerance: 2 % of each measured change (rounded to 3 digits) plus 1e-12
+    # of roundoff.
+    import flexnet.elements.parallelogram as parallelogram
+
+    full = modes(_sr4dof(Y1o=y1o).linearize()).frequencies_hz
+    monkeypatch.setattr(parallelogram, "BEAM_MASS_DEFLECTION", 0.0)
+    plain = modes(_sr4dof(Y1o=y1o).linearize()).frequencies_hz
+    measured = np.array(DEFLECTION_TERM[y1o])
+    np.testing.assert_allclose(plain / full - 1, measured, rtol=0.02, atol=1e-12)

@@ -4,9 +4,10 @@ elements (OpenSeesPy)").
 The FE model (flexnet.fe) is massless corotational elastic beams, stages as
 lumped masses with rotation held, pushed to the operating point by
 displacement control; its tangent eigenvalues are compared with flexnet's
-lumped frequencies.  Reference numbers marked "measured" were produced by
-this code (32 elements per beam, EA/L = 10⁶ · 12EI/L³, 20 steps) and are
-recorded in docs/validation-fe.md; they guard against silent changes.
+lumped frequencies (flexnet.fe_compare).  Reference numbers marked
+"measured" were produced by this code (32 elements per beam,
+EA/L = 10⁶ · 12EI/L³, 20 steps) and are recorded in docs/validation-fe.md
+(benchmarks/fe_tables.py prints them); they guard against silent changes.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def sr4dof_comparisons():
     """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
 
@@ -132,8 +133,11 @@ def test_lumped_error_grows_with_the_operating_point(sr4dof_comparisons):
 @needs_opensees
 def test_sr4dof_mode_shapes_agree_with_beam_elements(sr4dof_comparisons):
     # Mass-weighted MAC; the lowest measured is 0.999996 (Y1o = 10 %, dm23 = 5 %).
+    # Paired by shape, the four modes are the four lowest FE modes in order,
+    # and the FE modes left over (the axial ones) lie above them.
     for result in sr4dof_comparisons.values():
         assert np.all(result.mac > 0.9999), result.mac
+        assert list(result.fe_rank) == [1, 2, 3, 4] and result.fe_unpaired_hz.size == 0
 
 
 @needs_opensees
@@ -150,7 +154,8 @@ def test_sr4dof_operating_point_agrees_with_beam_elements(sr4dof_comparisons):
 
 @needs_opensees
 def test_condensed_tangent_matches_opensees_eigen():
-    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees, solve_operating_point
+    from flexnet.fe import build_fe_model, fe_parts, opensees, solve_operating_point
+    from flexnet.fe_modes import fe_frequencies
 
     mech = flexnet.load(SR4DOF, Y1o=0.10)
     fe = build_fe_model(fe_parts(mech))
@@ -183,7 +188,7 @@ def test_condensed_tangent_matches_opensees_eigen():
 def test_xy_stage_confirms_the_load_stiffening_term():
     # Held by the Y actuator, the beams between ms and yb carry up to 63 N
     # (λ ≠ 0): the lumped model needs its geometric stiffness Σλ∇²g to match.
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = flexnet.load(XY_STAGE, Ymso=0.10)
     result = compare_frequencies(mech)
@@ -213,7 +218,7 @@ _PRESCRIPTION = '    - {coordinate: 1.y, value: "Y1o*L"}'
 @needs_opensees
 def test_sr4dof_under_an_axial_load_matches_beam_elements():
     # A constant 5 N on 4.x loads every parallelogram axially (±4.4 N).
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = _sr4dof_variant(
         "  prescribed:", '  loads:\n    - {stage: "4", direction: +x, force: 5.0}\n  prescribed:', Y1o=0.08
@@ -229,7 +234,7 @@ def test_several_prescriptions_are_pushed_together():
     # 1.y and 4.x prescribed, each held on itself: the FE Newton iteration on
     # the holding forces must land on both values and agree with the lumped
     # holding forces to the beams' stiffening (measured 0.16 % and 0.002 %).
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = _sr4dof_variant(_PRESCRIPTION, _PRESCRIPTION + "\n    - {coordinate: 4.x, value: 0.001}", Y1o=0.08)
     result = compare_frequencies(mech)
@@ -283,7 +288,7 @@ def _elastica_shortening_ratio(t_over_L: float) -> float:
 def dpfm_shifts():
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import dpfm_axial_shift
+    from flexnet.fe_compare import dpfm_axial_shift
 
     return dpfm_axial_shift([*PUSHES, 0.20])
 
@@ -315,7 +320,7 @@ def test_beam_elements_reproduce_the_exact_elastica(dpfm_shifts):
 def test_one_element_per_beam_gives_the_rigid_link_law():
     # A single corotational element keeps its chord: shortening t²/(2L),
     # 5/6 of the 3/5 law.  This is why each beam is subdivided.
-    from flexnet.fe import dpfm_axial_shift
+    from flexnet.fe_compare import dpfm_axial_shift
 
     (point,) = dpfm_axial_shift([0.02], elements_per_beam=1)
     assert point.relative_error == pytest.approx(-1 / 6, abs=1e-3)

@@ -16,7 +16,6 @@ import pytest
 import flexnet
 from flexnet.errors import ModelError
 from flexnet.fedata import FEBeam, FEChannel, FEParts, FEPrescription, FEStage, FETie
-from flexnet.graph import Stage
 
 from .conftest import SR4DOF
 from .test_fe_crosscheck import OPENSEES_PROBLEM, REGRESSION_TOLERANCE, needs_opensees
@@ -46,7 +45,8 @@ def _stage_on_two_beams(push: float, inertia: float | None = J) -> FEParts:
 
 
 def _solve(parts: FEParts, elements: int):
-    from flexnet.fe import build_fe_model, fe_frequencies, opensees, solve_operating_point
+    from flexnet.fe import build_fe_model, opensees, solve_operating_point
+    from flexnet.fe_modes import fe_frequencies
 
     fe = build_fe_model(parts, elements)
     try:
@@ -132,17 +132,14 @@ def test_two_beams_act_as_one_equivalent_beam_on_a_stage_that_cannot_rotate():
     assert state_pair.holding_forces["s.y"] == pytest.approx(state_one.holding_forces["s.y"], rel=1e-9)
 
 
-@dataclasses.dataclass(frozen=True)
-class _RigidStage(Stage):
-    """A stage with a moment of inertia, as the adapter reads it (getattr)."""
-
-    inertia: float | None = None
-
-
 def _sr4dof_with_rotating_motion_stage(**params) -> flexnet.Mechanism:
+    """The SR4DOF's data with a moment of inertia on stage 1, for the FE model
+    only: ideal parallelograms hold its rotation through rotation ties.  (A
+    mechanism file cannot say this: in the lumped model the parallelograms 12
+    and 13 would both hold θ₁ = 0, a redundant constraint.)"""
     mech = flexnet.load(SR4DOF, **params)
     stages = dict(mech.data.stages)
-    stages["1"] = _RigidStage(**dataclasses.asdict(stages["1"]), inertia=2e-4)
+    stages["1"] = dataclasses.replace(stages["1"], inertia=2e-4)
     return flexnet.Mechanism(dataclasses.replace(mech.data, stages=stages), mech.spec, mech.overrides)
 
 
@@ -155,7 +152,8 @@ def test_rotation_ties_hold_a_rotating_stage_like_a_parallelogram(ratio):
     # model within the regression tolerance (measured 5.2e-7, 5.2e-8, 5.2e-9:
     # the tie's compliance, falling as 1/ratio), and the extra rotation mode
     # lies far above (measured 24, 71 and 225 kHz).
-    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees, solve_operating_point
+    from flexnet.fe import build_fe_model, fe_parts, opensees, solve_operating_point
+    from flexnet.fe_modes import fe_frequencies
 
     plain = flexnet.load(SR4DOF, Y1o=0.1, dm23=0.05)
     rotating = _sr4dof_with_rotating_motion_stage(Y1o=0.1, dm23=0.05)
@@ -170,7 +168,7 @@ def test_rotation_ties_hold_a_rotating_stage_like_a_parallelogram(ratio):
             opensees().wipe()
         results.append((parts, state, hz))
     (_, plain_state, plain_hz), (parts, state, hz) = results
-    assert parts.coordinates[-1] == "1.theta" and [t.name for t in parts.ties] == ["12.tie", "13.tie"]
+    assert "1.theta" in parts.coordinates and [t.name for t in parts.ties] == ["12.tie", "13.tie"]
     np.testing.assert_allclose(hz[:4] / plain_hz[:4] - 1, 0.0, atol=REGRESSION_TOLERANCE)
     for c, value in plain_state.displacements.items():
         assert state.displacements[c] == pytest.approx(value, abs=1e-9)

@@ -2,7 +2,8 @@
 
 The reference quartets are recorded in docs/validation-fe.md ("Zeros"): an
 independent beam FE with distributed mass (and a consistent-mass lumped
-model) at Y1o = 5 %, dm23 = 5 %, channel P → X1.
+model) at Y1o = 5 %, dm23 = 5 %, channel P → X1; beam mass is the shipped
+SR4DOF's ``rho=2700`` (aluminium beams).
 """
 
 from __future__ import annotations
@@ -15,13 +16,15 @@ import pytest
 import flexnet
 
 from .conftest import SR4DOF
-from .test_fe_beam_mass import BEAM_MASS
+from .test_fe_beam_mass import RHO
 from .test_fe_crosscheck import OPENSEES_PROBLEM, needs_opensees
 
 pytestmark = pytest.mark.fe
 
 #: Independent beam FE with mass: the CNMP quartet s/2π = ±re ± im·j [Hz].
 FE_QUARTET = (1.01, 144.97)
+#: Independent lumped model with consistent beam mass, same point.
+LUMPED_MASS_QUARTET = (1.02, 144.87)
 #: flexnet's massless lumped model at the same point (docs/validation-fe.md).
 LUMPED_QUARTET = (1.29, 155.61)
 
@@ -36,9 +39,9 @@ def _quartet(zeros_hz: np.ndarray) -> tuple[float, float]:
 
 
 def _upper(zeros_hz: np.ndarray) -> np.ndarray:
-    """The zeros with Im > 0, by imaginary part (one of each ± pair)."""
+    """The zeros with Im > 0, by imaginary part (to 1 µHz), then real part (one of each ± pair)."""
     z = zeros_hz[zeros_hz.imag > 0]
-    return z[np.argsort(z.imag)]
+    return z[np.lexsort((z.real, np.round(z.imag, 6)))]
 
 
 @pytest.fixture(scope="module")
@@ -46,12 +49,12 @@ def asymmetric():
     """Y1o = 5 %, dm23 = 5 %: zero comparisons with and without beam mass (≈ 2 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import compare_zeros, with_beam_mass
+    from flexnet.fe_compare import compare_zeros
 
     mech = flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05)
     return {
         "massless": compare_zeros(mech, "P", "X1"),
-        "mass": compare_zeros(with_beam_mass(mech, BEAM_MASS), "P", "X1"),
+        "mass": compare_zeros(mech.with_parameters(rho=RHO), "P", "X1"),
     }
 
 
@@ -71,10 +74,26 @@ def test_beam_fe_with_mass_has_the_independent_cnmp_quartet(asymmetric):
 
 
 @needs_opensees
-def test_the_lumped_zeros_are_those_of_the_massless_lumped_model(asymmetric):
-    # Lumped model of the file (massless): ±1.2914 ± 155.6147j Hz, rounded
-    # to 0.01 Hz in the reference.
-    re, im = _quartet(asymmetric["mass"].lumped_zeros_hz)
+def test_the_lumped_zeros_with_beam_mass_are_the_independent_lumped_ones(asymmetric):
+    # The lumped model with the file's beam mass: measured ±1.0173 ± 144.8702j
+    # Hz against the independent consistent-mass lumped model's ±1.02 ± 144.87j
+    # (rounded to 0.01 Hz; tolerance half a unit of that digit).  The FE's
+    # quartet lies 0.07 % higher in Im, 0.2 % lower in Re: the large-deflection
+    # stiffening at Y1o = 5 %, like the frequencies (+0.068 %).
+    z = asymmetric["mass"]
+    re, im = _quartet(z.lumped_zeros_hz)
+    assert re == pytest.approx(LUMPED_MASS_QUARTET[0], abs=0.005)
+    assert im == pytest.approx(LUMPED_MASS_QUARTET[1], abs=0.005)
+    fe = _quartet(z.fe.zeros_hz)
+    assert fe[1] / im - 1 == pytest.approx(6.57e-4, abs=1e-5)  # measured: 144.9654 / 144.8702 - 1
+    assert fe[0] / re - 1 == pytest.approx(-2.28e-3, abs=1e-4)  # measured: 1.0150 / 1.0173 - 1
+    np.testing.assert_allclose(np.abs(_upper(z.fe.zeros_hz)), np.abs(_upper(z.lumped_zeros_hz)), rtol=1e-3)
+
+
+@needs_opensees
+def test_the_massless_lumped_zeros_are_recorded(asymmetric):
+    # Lumped model of the file with rho = 0: ±1.2914 ± 155.6147j Hz (docs/validation-fe.md).
+    re, im = _quartet(asymmetric["massless"].lumped_zeros_hz)
     assert re == pytest.approx(LUMPED_QUARTET[0], abs=0.005)
     assert im == pytest.approx(LUMPED_QUARTET[1], abs=0.005)
 
@@ -98,7 +117,7 @@ def test_beam_internal_zeros_are_kept_apart(asymmetric):
     # own (the beams' bending modes from 1.5 kHz); they are listed up to 100×
     # the band edge with their classes and never counted in the band.
     fe = asymmetric["mass"].fe
-    assert fe.band_edge_hz == pytest.approx(2 * 156.92, rel=1e-3)  # lumped f4 = 156.92 Hz
+    assert fe.band_edge_hz == pytest.approx(2 * 146.085, rel=1e-4)  # lumped f4 with beam mass: 146.085 Hz
     sizes = np.abs(fe.internal_zeros_hz)
     assert sizes.size and sizes.min() > 1500 and sizes.max() < fe.limit_hz
     assert fe.internal_classes["CNMP"] >= 2  # measured: quartets near 1.58 and 4.19 kHz
@@ -109,23 +128,13 @@ def test_beam_internal_zeros_are_kept_apart(asymmetric):
 def test_condensed_and_full_pencils_give_the_same_zeros_for_massless_beams():
     # The condensed DOFs carry no mass, input or output, so condensing them
     # keeps the zeros exactly; only roundoff differs (measured 1e-8).
-    from flexnet.fe import (
-        _full_linear,
-        build_fe_model,
-        fe_parts,
-        fe_zeros,
-        linearize,
-        opensees,
-        solve_operating_point,
-    )
+    from flexnet.fe import fe_parts, solve
+    from flexnet.fe_modes import fe_zeros
 
-    fe = build_fe_model(fe_parts(flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05)))
-    try:
-        solve_operating_point(fe)
-        condensed = fe_zeros(linearize(fe), "P", "X1", 314.0)
-        full = fe_zeros(_full_linear(fe), "P", "X1", 314.0)
-    finally:
-        opensees().wipe()
+    parts = fe_parts(flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05))
+    condensed = fe_zeros(solve(parts)[1], "P", "X1", 314.0)
+    full = fe_zeros(solve(parts, full=True)[1], "P", "X1", 314.0)
+    assert condensed.condensed and not full.condensed
     assert condensed.classes == full.classes
     np.testing.assert_allclose(_upper(full.zeros_hz), _upper(condensed.zeros_hz), rtol=1e-7)
 
@@ -136,7 +145,7 @@ def test_symmetric_stages_cancel_modes_as_in_the_lumped_model():
     # unobservable); in the FE the same modes meet a zero to ~1e-10 and are
     # listed as cancelled, leaving one real pair next to the lumped one.
     from flexnet.analysis import modes
-    from flexnet.fe import compare_zeros
+    from flexnet.fe_compare import compare_zeros
 
     mech = flexnet.load(SR4DOF, Y1o=0.05)
     z = compare_zeros(mech, "P", "X1")
@@ -172,6 +181,37 @@ def test_fe_check_json_reports_both_zero_sets(run_cli):
     # massless beams: beyond the band only a real pair near the axial modes (±7.38 kHz)
     assert data["fe_beam_internal_classes"]["MMP"] == len(data["fe_beam_internal_zeros_hz"]) == 2
     assert len(data["relative_difference"]) == 4  # the frequency comparison is still there
+
+
+@needs_opensees
+def test_fe_check_compares_the_lumped_and_fe_models_both_with_beam_mass(run_cli):
+    # --set rho=2700 gives the lumped model and the FE the same beams' mass:
+    # the quartets are the lumped ±1.0173 ± 144.8702j and the FE ±1.0150 ±
+    # 144.9654j Hz (measured above; 1e-4 Hz covers their printed digits), and
+    # the band edge is twice the lumped f4 with beam mass.
+    code, out, err = run_cli(
+        "fe-check",
+        SR4DOF,
+        "--set",
+        "dm23=0.05",
+        "--set",
+        "rho=2700",
+        "--input",
+        "P",
+        "--output",
+        "X1",
+        "--json",
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["lumped_cnmp"] == data["fe_cnmp"] == 2 and not data["fe_condensed"]
+    assert data["beam_mass_kg"] == pytest.approx(4 * 2 * RHO * 0.025 * 0.000625 * 0.0475, rel=1e-12)
+    fe = np.array([complex(z["re"], z["im"]) for z in data["fe_zeros_hz"]])
+    lumped = np.array([complex(z["re"], z["im"]) for z in data["lumped_zeros_hz"]])
+    np.testing.assert_allclose(_quartet(lumped), (1.0173, 144.8702), atol=1e-4)
+    np.testing.assert_allclose(_quartet(fe), (1.0150, 144.9654), atol=1e-4)
+    assert data["band_edge_hz"] == pytest.approx(2 * max(data["lumped_hz"]))
+    assert data["next_fe_hz"] == pytest.approx(1525.6, abs=0.1)  # the beams' first bending mode
 
 
 @needs_opensees

@@ -1,6 +1,6 @@
 """``fe-check``: the lumped model's frequencies (and, for a channel, its
 zeros) against corotational beam finite elements (OpenSeesPy), for any
-mechanism of parallelograms."""
+mechanism of parallelograms, DPFMs, beams and springs."""
 
 from __future__ import annotations
 
@@ -34,21 +34,34 @@ def _text(result, overrides) -> str:
         f"{result.mechanism}{f' ({settings})' if settings else ''}: lumped model vs corotational beam finite elements",
         f"(OpenSeesPy; {result.elements_per_beam} elements per beam, EA/L = {result.axial_stiffness_ratio:g} x 12EI/L^3, "
         f"{result.steps} steps to the operating point)",
-        f"{'mode':>4} {'lumped [Hz]':>12} {'FE [Hz]':>12} {'FE-lumped':>10} {'MAC':>9}",
+        f"{'mode':>4} {'lumped [Hz]':>12} {'FE [Hz]':>12} {'FE mode':>7} {'FE-lumped':>10} {'MAC':>9}",
     ]
-    rows = zip(result.lumped_hz, result.fe_hz, result.relative_difference, result.mac)
-    for k, (f_l, f_fe, rel, mac) in enumerate(rows, start=1):
-        lines.append(f"{k:>4} {f_l:>12.4f} {f_fe:>12.4f} {rel:>+10.4%} {mac:>9.6f}")
+    rows = zip(result.lumped_hz, result.fe_hz, result.fe_rank, result.relative_difference, result.mac)
+    for k, (f_l, f_fe, rank, rel, mac) in enumerate(rows, start=1):
+        lines.append(f"{k:>4} {f_l:>12.4f} {f_fe:>12.4f} {rank:>7} {rel:>+10.4%} {mac:>9.6f}")
     worst = int(abs(result.relative_difference).argmax())
     lines.append(f"largest difference: {result.relative_difference[worst]:+.4%} (mode {worst + 1})")
+    beyond = [k + 1 for k, f in enumerate(result.lumped_hz) if f >= result.band_edge_hz]
+    if beyond:
+        lines.append(
+            f"modes {', '.join(map(str, beyond))} lie above {result.band_edge_hz:.6g} Hz, half the first FE mode "
+            "the lumped model lacks: beyond the band it describes"
+        )
+    if result.fe_unpaired_hz.size:
+        listed = ", ".join(f"{f:.6g}" for f in result.fe_unpaired_hz)
+        lines.append(f"FE modes without a lumped counterpart among them [Hz] (beam-internal): {listed}")
     lines.append(
         f"operating point: largest |FE - lumped| stage displacement {result.displacement_difference:.3g} m"
+        + (f", rotation {result.rotation_difference:.3g} rad" if "theta" in " ".join(result.fe_state) else "")
     )
     for c, force in result.lumped_holding.items():
         lines.append(f"holding force on {c}: lumped {force:.6g} N, FE {result.fe_holding[c]:.6g} N")
-    lines.append(
-        f"next FE mode: {result.next_fe_hz:.6g} Hz (axial or beam-internal; outside the lumped model)"
-    )
+    if result.next_fe_hz == result.next_fe_hz:  # not NaN
+        lines.append(
+            f"next FE mode: {result.next_fe_hz:.6g} Hz (axial or beam-internal; outside the lumped model)"
+        )
+    else:
+        lines.append("next FE mode: none (the FE model has no mode the lumped model lacks)")
     if result.beam_mass:
         lines.append(f"beams carry {result.beam_mass:.6g} kg in all (consistent mass; full FE pencil)")
     if result.zeros is not None:
@@ -72,18 +85,23 @@ def _counts(classes: dict) -> str:
 def _zeros_text(z) -> list[str]:
     fe = z.fe
     lines = [
-        f"zeros {z.input} -> {z.output} [Hz] in the lumped band |s|/2pi < {fe.band_edge_hz:.4g} Hz "
+        f"zeros {z.input} -> {z.output} [Hz] in the lumped band |s|/2pi < {fe.band_edge_hz:.6g} Hz "
         f"(+/- each, Im >= 0 shown; FE pencil {'condensed onto the stages' if fe.condensed else 'over every DOF'}):",
         f"  lumped: {', '.join(_hz(s) for s in _upper(z.lumped_zeros_hz)) or 'none'}",
         f"  FE:     {', '.join(_hz(s) for s in _upper(fe.zeros_hz)) or 'none'}",
         f"  CNMP zeros: lumped {z.lumped_classes['CNMP']}, FE {fe.cnmp}",
+        *(
+            [f"  lumped zeros beyond the band: {', '.join(_hz(s) for s in _upper(z.lumped_beyond_band_hz))}"]
+            if z.lumped_beyond_band_hz.size
+            else []
+        ),
         f"FE zeros beyond the band up to {fe.limit_hz:.4g} Hz (beam-internal): {_counts(fe.internal_classes)}",
     ]
     if fe.cancelled_hz.size:
         lines.append(
             f"  FE zeros on FE poles (cancelled modes): {', '.join(_hz(s) for s in _upper(fe.cancelled_hz))}"
         )
-    lowest = _upper(fe.internal_zeros_hz)[:6]
+    lowest = sorted(_upper(fe.internal_zeros_hz), key=abs)[:6]
     if lowest:
         lines.append(f"  lowest: {', '.join(_hz(s) for s in lowest)}")
     if fe.beyond_limit:
@@ -125,7 +143,8 @@ def _fe_check(parser):
     parser.add_argument("--output", metavar="NAME", help="output of the channel (with --input)")
 
     def run(args):
-        from ..fe import compare_frequencies, opensees
+        from ..fe import opensees
+        from ..fe_compare import compare_frequencies
 
         if (args.input is None) != (args.output is None):
             raise UsageError("fe-check: give --input and --output together")
