@@ -1,26 +1,31 @@
-"""The FE CNMP map of the SR4DOF (channel P → X1) with beam mass, against the
-lumped model's maps at the same points.
+"""The FE CNMP map of the SR4DOF (channel P → X1) with beam mass, beside the
+lumped model's maps with and without beam mass at the same points.
 
-Every point is a full beam finite-element solution (flexnet.fe): the
-operating point by displacement control, the tangent stiffness and consistent
-mass of 32 corotational elements per beam, and the channel's zeros from the
-structured pencil; CNMP zeros are counted in the band the lumped model
-describes (|s|/2π below twice its highest natural frequency).  The band edges
-in Y1o are then refined by bisection at a few values of dm23.  The lumped maps
-come from flexnet.studies.cnmp_map on the same mechanism: once without beam
-mass, and once with the beam mass the FE model uses (today the lumped model
-ignores ``beam_mass``; when it stops doing so this script compares with it
-unchanged).  The band edges are also found for the FE model with massless
-beams, which tells the beam mass's share of the difference.
+Every FE point is a full beam finite-element solution (flexnet.fe_maps): the
+operating point by displacement control, the tangent stiffness and
+consistent mass of 32 corotational elements per beam, and the channel's
+zeros from the structured pencil; CNMP zeros are counted in the band the
+lumped model describes (|s|/2π below twice its highest natural frequency,
+and below the first FE mode it lacks).  The lumped maps come from
+flexnet.studies.cnmp_map on the same file: once with the beam mass the FE
+model has (the file's ``rho``), once with massless beams (``rho = 0``).  The
+band edges in Y1o are then refined by bisection at a few values of dm23, for
+both lumped maps, for the FE with beam mass and for the FE with massless
+beams (which tells what in a disagreement is the beams' mass and what the
+lumped model's kinematics).
 
-Run by hand (about 5 minutes on 2 cores; prints progress and wall time)::
+How long it takes and how to regenerate the cache: about 4-5 minutes on 2
+shared cores (the FE map ~0.8 s per point, then the refined edges); it
+prints progress and the wall time, and records the wall time in the cache.
+Run from the checkout::
 
-    python benchmarks/fe_cnmp_map.py                   # writes the cache and the figure
+    python benchmarks/fe_cnmp_map.py                   # rewrites the cache and the figure
     python benchmarks/fe_cnmp_map.py --smoke --out /tmp/map.json --plot none   # seconds
 
-It writes flexnet/data/fe_cnmp_sr4dof.json (settings, every point with its FE
-CNMP count and band zeros, the band edges) and docs/fe-cnmp-map.png, and
-prints the band edges and where the FE and lumped maps disagree.
+It writes flexnet/data/fe_cnmp_sr4dof.json (package data, read by
+flexnet.fe_maps.cached_cnmp_map: settings, every point with its FE and lumped
+CNMP counts and FE band zeros, the band edges, the disagreements) and
+docs/fe-cnmp-map.png, and prints the band edges and where the maps disagree.
 """
 
 from __future__ import annotations
@@ -37,24 +42,20 @@ import numpy as np
 
 import flexnet
 from flexnet import analysis
-from flexnet.fe import (
-    AXIAL_STIFFNESS_RATIO,
-    BAND_FACTOR,
-    ELEMENTS_PER_BEAM,
-    LOAD_STEPS,
-    cnmp_bands,
-    fe_cnmp_map,
-    fe_point_zeros,
-    with_beam_mass,
-)
+from flexnet.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
+from flexnet.fe_compare import BAND_FACTOR
+from flexnet.fe_maps import cnmp_bands, fe_cnmp_map, fe_point_zeros
 from flexnet.studies import cnmp_map
 
 ROOT = Path(__file__).resolve().parent.parent
 SR4DOF = ROOT / "mechanisms" / "sr4dof.yaml"
 CACHE = ROOT / "flexnet" / "data" / "fe_cnmp_sr4dof.json"
 FIGURE = ROOT / "docs" / "fe-cnmp-map.png"
-#: Aluminium [kg/m³]: with the file's L × H × T, 2 ρ H T L = 4.0 g per parallelogram.
-DENSITY = 2700.0
+#: Aluminium beams [kg/m³]: with the file's L × H × T, 2 ρ H T L = 4.0 g per parallelogram.
+DENSITY = "rho=2700"
+#: The parameter that makes the beams massless.
+MASSLESS = "rho=0"
+REGENERATE = "python benchmarks/fe_cnmp_map.py"
 
 
 def _grid(text: str) -> tuple[str, np.ndarray]:
@@ -68,13 +69,13 @@ def _options(argv=None) -> argparse.Namespace:
     p.add_argument("file", nargs="?", default=str(SR4DOF), help="mechanism file (default: the SR4DOF)")
     p.add_argument("--input", default="P")
     p.add_argument("--output", default="X1")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="parameter override")
     p.add_argument(
-        "--beam-mass",
-        default=None,
-        help="beam mass per parallelogram [kg], or 'file' for the elements' own "
-        f"(default: 2 rho H T L from the file's parameters, rho = {DENSITY:g} kg/m^3)",
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help=f"parameter override (default: {DENSITY}, aluminium beams)",
     )
+    p.add_argument("--massless", default=MASSLESS, metavar="NAME=VALUE", help="what makes the beams massless")
     p.add_argument("--grid", action="append", type=_grid, metavar="NAME=START:STOP:COUNT")
     p.add_argument("--edges-at", default="0.01,0.02,0.05", help="values of the second axis for band edges")
     p.add_argument("--edge-tolerance", type=float, default=1e-4, help="bracket of a refined edge")
@@ -83,6 +84,7 @@ def _options(argv=None) -> argparse.Namespace:
     p.add_argument("--plot", default=str(FIGURE), help="PNG figure to write ('none': no figure)")
     p.add_argument("--smoke", action="store_true", help="a 3 x 2 grid and coarse edges (seconds)")
     args = p.parse_args(argv)
+    args.set = args.set if args.set is not None else [DENSITY]
     if args.smoke:
         args.grid = args.grid or [_grid("Y1o=0.04:0.06:3"), _grid("dm23=0.0:0.05:2")]
         args.edges_at, args.edge_tolerance, args.elements_per_beam = "0.05", 5e-3, 8
@@ -103,15 +105,6 @@ def _parameters(items) -> dict[str, float | str]:
     return out
 
 
-def _beam_mass(args, mech) -> float | None:
-    if args.beam_mass == "file":
-        return None
-    if args.beam_mass is not None:
-        return float(args.beam_mass)
-    p = mech.parameters
-    return 2 * DENSITY * p["H"] * p["T"] * p["L"]
-
-
 def _progress(t0: float):
     def report(done: int, total: int) -> None:
         if done == total or done % 10 == 0:
@@ -120,33 +113,42 @@ def _progress(t0: float):
     return report
 
 
-def _lumped_count(mech, beam_mass, input, output):
-    def count(point: dict[str, float]) -> int:
-        m = mech.with_parameters(**point)
-        if beam_mass is not None:
-            m = with_beam_mass(m, beam_mass)
-        return analysis.zeros(m.linearize(), input, output).classes["CNMP"]
+def _models(args) -> dict[str, flexnet.Mechanism]:
+    """The mechanism with beam mass (the file with --set) and with massless beams."""
+    loaded = flexnet.load(args.file, **_parameters(args.set))
+    return {"mass": loaded, "massless": loaded.with_parameters(**_parameters([args.massless]))}
+
+
+def _lumped_maps(models, args, axes) -> dict[str, np.ndarray]:
+    """CNMP counts of the lumped model with the FE's beam mass and with massless beams."""
+    return {
+        f"lumped_{'with_beam_mass' if kind == 'mass' else 'massless'}": cnmp_map(
+            mech, args.input, args.output, dict(axes), progress=False
+        ).cnmp
+        for kind, mech in models.items()
+    }
+
+
+def _fe_count(mech, args, first, second, at):
+    def count(value: float) -> int:
+        point = {first: value, second: at}
+        return fe_point_zeros(mech, args.input, args.output, point, args.elements_per_beam).cnmp
 
     return count
 
 
-def _lumped_maps(mech, beam_mass, args, axes) -> dict[str, tuple[np.ndarray, float | None]]:
-    """CNMP counts of the lumped model: without beam mass, and with the FE's."""
-    grid = dict(axes)
-    massless = cnmp_map(with_beam_mass(mech, 0.0), args.input, args.output, grid, progress=False)
-    maps = {"lumped_massless": (massless.cnmp, 0.0)}
-    loaded = mech if beam_mass is None else with_beam_mass(mech, beam_mass)
-    maps["lumped_with_beam_mass"] = (
-        cnmp_map(loaded, args.input, args.output, grid, progress=False).cnmp,
-        beam_mass,
-    )
-    return maps
+def _lumped_count(mech, args, first, second, at):
+    def count(value: float) -> int:
+        model = mech.with_parameters(**{first: value, second: at}).linearize()
+        return analysis.zeros(model, args.input, args.output).classes["CNMP"]
+
+    return count
 
 
-def _edges(mech, beam_mass, args, axes, fe_counts, lumped) -> dict[str, dict]:
+def _edges(models, args, axes, fe_counts, lumped) -> dict[str, dict]:
     """Band edges along the first axis at each value of --edges-at: the FE
-    model with beam mass, the FE model with massless beams (its column of
-    the grid computed here), and the lumped maps."""
+    model with beam mass and with massless beams (its column of the grid
+    computed here), and the two lumped maps."""
     (first, values), (second, others) = axes.items()
     edges = {}
     for text in args.edges_at.split(","):
@@ -154,23 +156,18 @@ def _edges(mech, beam_mass, args, axes, fe_counts, lumped) -> dict[str, dict]:
         column = int(np.argmin(np.abs(others - at)))
         if abs(others[column] - at) > 1e-12:
             raise SystemExit(f"--edges-at {at:g} is not on the {second} grid")
-        row = {}
-        for name, mass in (("fe", beam_mass), ("fe_massless", 0.0)):
-
-            def count(value, at=at, mass=mass):
-                point = {first: value, second: at}
-                return fe_point_zeros(mech, args.input, args.output, point, mass, args.elements_per_beam).cnmp
-
-            counts = fe_counts[:, column] if name == "fe" else [count(v) for v in values]
-            row[name] = cnmp_bands(values, counts, count, args.edge_tolerance)
-        for name, (counts, mass) in lumped.items():
-            lumped_count = _lumped_count(mech, mass, args.input, args.output)
-            row[name] = cnmp_bands(
-                values,
-                counts[:, column],
-                lambda v, at=at, c=lumped_count: c({first: v, second: at}),
-                args.edge_tolerance,
-            )
+        fe_mass = _fe_count(models["mass"], args, first, second, at)
+        fe_massless = _fe_count(models["massless"], args, first, second, at)
+        row = {
+            "fe": cnmp_bands(values, fe_counts[:, column], fe_mass, args.edge_tolerance),
+            "fe_massless": cnmp_bands(
+                values, [fe_massless(v) for v in values], fe_massless, args.edge_tolerance
+            ),
+        }
+        for name, counts in lumped.items():
+            mech = models["mass" if name == "lumped_with_beam_mass" else "massless"]
+            count = _lumped_count(mech, args, first, second, at)
+            row[name] = cnmp_bands(values, counts[:, column], count, args.edge_tolerance)
         edges[f"{at:g}"] = row
     return edges
 
@@ -178,7 +175,7 @@ def _edges(mech, beam_mass, args, axes, fe_counts, lumped) -> dict[str, dict]:
 def _disagreements(axes, fe_counts, lumped) -> dict[str, list[dict[str, float]]]:
     (first, values), (second, others) = axes.items()
     out = {}
-    for name, (counts, _) in lumped.items():
+    for name, counts in lumped.items():
         differ = np.argwhere((fe_counts > 0) != (counts > 0))
         out[name] = [
             {
@@ -206,7 +203,12 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _record(args, mech, beam_mass, result, lumped, edges, disagree, elapsed) -> dict:
+def _beam_mass(mech) -> float:
+    """The largest beam mass of one flexure of the file [kg] (the SR4DOF's are all equal)."""
+    return max((e.mass_value for e in mech.elements if e.mass_field == "beam_mass"), default=0.0)
+
+
+def _record(args, models, result, lumped, edges, disagree, elapsed) -> dict:
     (first, values), (second, others) = result.axes.items()
     points = []
     for k, (i, j) in enumerate(np.ndindex(result.cnmp.shape)):
@@ -215,7 +217,8 @@ def _record(args, mech, beam_mass, result, lumped, edges, disagree, elapsed) -> 
                 first: float(values[i]),
                 second: float(others[j]),
                 "fe_cnmp": int(result.cnmp[i, j]),
-                "lumped_massless_cnmp": int(lumped["lumped_massless"][0][i, j]),
+                "lumped_cnmp": int(lumped["lumped_with_beam_mass"][i, j]),
+                "lumped_massless_cnmp": int(lumped["lumped_massless"][i, j]),
                 "band_edge_hz": float(result.band_edge_hz[i, j]),
                 "zeros_hz": _complex(result.zeros_hz[k]),
             }
@@ -225,14 +228,17 @@ def _record(args, mech, beam_mass, result, lumped, edges, disagree, elapsed) -> 
     except ValueError:
         file = args.file
     return {
-        "description": "FE CNMP map (flexnet.fe) of a channel over two parameters, with the lumped maps; "
-        "zeros s/2pi in Hz in the band |s|/2pi < band_factor x the lumped model's highest natural frequency",
+        "description": "FE CNMP map (flexnet.fe_maps) of a channel over two parameters, with the lumped maps "
+        "with and without beam mass; zeros s/2pi in Hz in the band |s|/2pi < band_factor x the lumped model's "
+        "highest natural frequency (and below the first FE mode it lacks)",
+        "regenerate": f"{REGENERATE} (about 4-5 minutes; wall_time_s is this run's)",
         "settings": {
             "mechanism": file,
             "input": args.input,
             "output": args.output,
             "parameters": _parameters(args.set),
-            "beam_mass_kg": beam_mass,
+            "massless": _parameters([args.massless]),
+            "beam_mass_kg": _beam_mass(models["mass"]),
             "elements_per_beam": args.elements_per_beam,
             "axial_stiffness_ratio": AXIAL_STIFFNESS_RATIO,
             "steps": LOAD_STEPS,
@@ -244,6 +250,7 @@ def _record(args, mech, beam_mass, result, lumped, edges, disagree, elapsed) -> 
         "points": points,
         "band_edges": edges,
         "disagreements": disagree,
+        "fe_map_time_s": result.elapsed_s,
         "wall_time_s": elapsed,
     }
 
@@ -255,32 +262,41 @@ def _plot(path: str, axes, fe_counts, lumped, edges) -> None:
     import matplotlib.pyplot as plt
 
     (first, values), (second, others) = axes.items()
-    fig, ax = plt.subplots(figsize=(5.2, 3.3), dpi=100)
+    fig, ax = plt.subplots(figsize=(5.6, 3.6), dpi=100)
     step = lambda v: np.r_[v[0] - (v[1] - v[0]) / 2, (v[1:] + v[:-1]) / 2, v[-1] + (v[-1] - v[-2]) / 2]  # noqa: E731
     ax.pcolormesh(step(values) * 100, step(others) * 100, (fe_counts > 0).T, cmap="Blues", vmin=0, vmax=1.6)
-    massless = lumped["lumped_massless"][0] > 0
-    ys, xs = np.nonzero(massless.T)
-    ax.scatter(
-        values[xs] * 100,
-        others[ys] * 100,
-        s=6,
-        c="k",
-        marker="x",
-        linewidths=0.6,
-        label="lumped, massless beams",
-    )
-    for at, row in edges.items():
-        for low, high in row["fe"]:
-            ax.plot([low * 100, high * 100], [float(at) * 100 + 0.15] * 2, "r|-", lw=1.2, ms=7)
-        for low, high in row["lumped_massless"]:
-            ax.plot([low * 100, high * 100], [float(at) * 100 - 0.15] * 2, "k|--", lw=0.9, ms=7)
+    markers = {"lumped_with_beam_mass": ("o", "none", "C1"), "lumped_massless": ("x", None, "k")}
+    labels = {"lumped_with_beam_mass": "lumped, beam mass", "lumped_massless": "lumped, massless beams"}
+    for name, (marker, face, colour) in markers.items():
+        ys, xs = np.nonzero((lumped[name] > 0).T)
+        ax.scatter(
+            values[xs] * 100,
+            others[ys] * 100,
+            s=14 if marker == "o" else 6,
+            marker=marker,
+            facecolors=face,
+            edgecolors=colour if face else None,
+            c=None if face else colour,
+            linewidths=0.7,
+            label=labels[name],
+        )
+    styles = {  # name: colour, line style, vertical offset [%], label
+        "fe": ("r", "-", 0.3, "FE band, beam mass (refined)"),
+        "lumped_with_beam_mass": ("C1", "-", 0.1, "lumped band, beam mass"),
+        "fe_massless": ("g", ":", -0.1, "FE band, massless beams"),
+        "lumped_massless": ("k", "--", -0.3, "lumped band, massless beams"),
+    }
+    for name, (colour, line, shift, label) in styles.items():
+        for at, row in edges.items():
+            for low, high in row[name]:
+                y = float(at) * 100 + shift
+                ax.plot([low * 100, high * 100], [y, y], color=colour, ls=line, marker="|", lw=1.1, ms=6)
+        ax.plot([], [], color=colour, ls=line, marker="|", label=label)
     ax.plot([], [], "s", c=plt.get_cmap("Blues")(0.6), label="FE with beam mass: CNMP")
-    ax.plot([], [], "r|-", label="FE band, edges refined")
-    ax.plot([], [], "k|--", label="lumped massless band, refined")
     ax.set_xlabel(f"{first} [% of L]")
     ax.set_ylabel(f"{second} [%]")
     ax.set_title("SR4DOF, P -> X1: CNMP zeros, beam FE vs lumped", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
+    ax.legend(fontsize=6, loc="lower right", framealpha=0.9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -299,46 +315,40 @@ def _print_edges(edges) -> None:
 def main(argv=None) -> int:
     args = _options(argv)
     t0 = time.perf_counter()
-    mech = flexnet.load(args.file, **_parameters(args.set))
-    beam_mass = _beam_mass(args, mech)
+    models = _models(args)
     axes = dict(args.grid)
     total = int(np.prod([v.size for v in axes.values()]))
     print(
-        f"{mech.name}: {args.input} -> {args.output}, beam mass {beam_mass} kg per parallelogram, {total} points"
+        f"{models['mass'].name}: {args.input} -> {args.output}, {', '.join(args.set)} "
+        f"(beam mass {_beam_mass(models['mass']):.6g} kg per flexure), {total} points"
     )
     result = fe_cnmp_map(
-        mech,
+        models["mass"],
         args.input,
         args.output,
         axes,
-        beam_mass=beam_mass,
         elements_per_beam=args.elements_per_beam,
         progress=_progress(t0),
     )
     print(f"FE map: {result.elapsed_s:.1f} s ({result.elapsed_s / total:.2f} s per point)")
-    lumped = _lumped_maps(mech, beam_mass, args, axes)
+    lumped = _lumped_maps(models, args, axes)
     t_edges = time.perf_counter()
-    edges = _edges(mech, beam_mass, args, axes, result.cnmp, lumped)
+    edges = _edges(models, args, axes, result.cnmp, lumped)
     print(f"band edges: {time.perf_counter() - t_edges:.1f} s")
     disagree = _disagreements(axes, result.cnmp, lumped)
     elapsed = time.perf_counter() - t0
-    record = _record(args, mech, beam_mass, result, lumped, edges, disagree, elapsed)
+    record = _record(args, models, result, lumped, edges, disagree, elapsed)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(record, indent=1) + "\n")
     if args.plot != "none":
         _plot(args.plot, axes, result.cnmp, lumped, edges)
     _print_edges(edges)
-    same = np.array_equal(lumped["lumped_massless"][0], lumped["lumped_with_beam_mass"][0])
-    if same:
-        print(
-            "the lumped map with beam mass equals the massless one: the lumped model does not use beam_mass"
-        )
     for name, points in disagree.items():
-        print(f"FE (CNMP > 0) differs from {name} at {len(points)} of {total} points")
+        print(f"FE with beam mass (CNMP > 0) differs from {name} at {len(points)} of {total} points")
         for p in points:
             print("   ", ", ".join(f"{k}={v:g}" for k, v in p.items()))
     print(f"wrote {args.out}" + ("" if args.plot == "none" else f" and {args.plot}"))
-    print(f"wall time: {elapsed:.1f} s", flush=True)
+    print(f"wall time: {elapsed:.1f} s (regenerate with: {REGENERATE})", flush=True)
     os.dup2(os.open(os.devnull, os.O_WRONLY), 2)  # OpenSees says "Process 0 Terminating" at exit
     return 0
 
