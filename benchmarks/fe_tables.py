@@ -13,6 +13,8 @@ cores, each prints its wall time):
                 deflection term of the lumped beam mass, zeros
   beam          the beam element against FE: meshes, segments, orientations
   sr4dof-beams  mechanisms/sr4dof_beams.yaml against its FE: 11 modes, quartets
+  stiffening    the elastica's stiffening, and the lumped model with its quartic
+                energy term (a proposed change, patched in for the measurement)
 
 Run from the checkout: ``python benchmarks/fe_tables.py [--only beam,...]``;
 ``--smoke`` runs one small case of every section (seconds).
@@ -34,7 +36,7 @@ sys.path.insert(0, str(ROOT))  # tests/beam_stage.py: the stage on two beams at 
 
 import flexnet  # noqa: E402
 from flexnet.fe_compare import compare_frequencies, compare_zeros, dpfm_axial_shift  # noqa: E402
-from tests import beam_stage  # noqa: E402
+from tests import beam_stage, guided_beam  # noqa: E402
 
 RHO = 2700.0
 
@@ -292,6 +294,36 @@ def sr4dof_beams(smoke: bool) -> None:
                     print(_row(f"{y1o:.0%}", label, *_zero_cells(zeros), f"{z.fe.band_edge_hz:.1f}"))
 
 
+def stiffening(smoke: bool) -> None:
+    with _section("The guided-beam elastica: secant stiffness F/t over 12EI/L³"):
+        print(_header("t / L", "F/t / (12EI/L³)", "(ratio − 1) / (t/L)²"))
+        for tl in (0.05,) if smoke else (0.01, 0.02, 0.03, 0.05, 0.07, 0.10):
+            ratio = guided_beam.secant_stiffness_ratio(tl)
+            print(_row(f"{tl:.2f}", f"{ratio:.6f}", f"{(ratio - 1) / tl**2:.4f}"))
+    cases = [
+        ("sr4dof", {"Y1o": y, "dm23": dm, "rho": rho})
+        for rho in (0.0, RHO)
+        for dm in (0.0, 0.05)
+        for y in (0.05, 0.10)
+    ]
+    cases += [("xy_stage", {"Ymso": y}) for y in (0.05, 0.10)]
+    with _section("Lumped with ½kt² + (9/35)kt⁴/L² → FE (FE/lumped − 1), and the holding force"):
+        print(
+            _header(
+                "mechanism", "parameters", "FE/lumped − 1 per mode", "largest", "holding force FE/lumped − 1"
+            )
+        )
+        for name, params in cases[-1:] if smoke else cases:
+            with guided_beam.quartic_parallelogram():
+                r = compare_frequencies(flexnet.load(name, **params))
+            holder = next(iter(r.lumped_holding))
+            hold = r.fe_holding[holder] / r.lumped_holding[holder] - 1
+            cells = ", ".join(f"{d:+.4%}" for d in r.relative_difference)
+            text = ", ".join(f"{k}={v:g}" for k, v in params.items())
+            print(_row(name, text, cells, f"{abs(r.relative_difference).max():.4%}", f"{hold:+.5%}"))
+            print("  <!-- FE/lumped - 1: " + ", ".join(f"{d:.4e}" for d in r.relative_difference) + " -->")
+
+
 SECTIONS = {
     "sr4dof": sr4dof,
     "xy": xy,
@@ -301,6 +333,7 @@ SECTIONS = {
     "beam-mass": beam_mass,
     "beam": beam,
     "sr4dof-beams": sr4dof_beams,
+    "stiffening": stiffening,
 }
 
 

@@ -17,13 +17,12 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 import flexnet
 from flexnet.elements import Element
 from flexnet.errors import FlexnetError
 
+from . import guided_beam
 from .conftest import SR4DOF, XY_STAGE
 
 
@@ -252,38 +251,6 @@ PUSHES = (0.02, 0.04, 0.06, 0.08, 0.10)
 SHIFT_MEASURED = (-7.8062e-04, -6.7795e-04, -5.0675e-04, -2.6689e-04, 4.1828e-05, 2.6284e-03)
 
 
-def _elastica_shortening_ratio(t_over_L: float) -> float:
-    """Exact inextensible elastica of a guided beam (ends clamped, no axial
-    force): shortening / ((3/5) t²/L).
-
-    By symmetry the midpoint is an inflection point; integrating
-    θ'' = -cos θ (unit tip force and EI, arc length s) from there with slope
-    θm until θ = 0 gives the half beam (length s*, rise y*, run x*); θm is
-    chosen so that y*/s* = t/L.
-    """
-
-    def half_beam(theta_mid):
-        def clamp(s, z):
-            return z[0]
-
-        clamp.terminal, clamp.direction = True, -1
-        sol = solve_ivp(
-            lambda s, z: [z[1], -np.cos(z[0]), np.cos(z[0]), np.sin(z[0])],
-            [0, 10],
-            [theta_mid, 0.0, 0.0, 0.0],
-            events=clamp,
-            rtol=1e-12,
-            atol=1e-14,
-        )
-        s = sol.t_events[0][0]
-        _, _, x, y = sol.y_events[0][0]
-        return s, x, y
-
-    theta = brentq(lambda a: (lambda s, x, y: y / s)(*half_beam(a)) - t_over_L, 1e-6, 1.0, xtol=1e-15)
-    s, x, y = half_beam(theta)
-    return (s - x) * s / (0.6 * y * y)
-
-
 @pytest.fixture(scope="module")
 def dpfm_shifts():
     if OPENSEES_PROBLEM is not None:
@@ -309,11 +276,11 @@ def test_beam_elements_reproduce_the_exact_elastica(dpfm_shifts):
     # elastica the FE shortening is off only by its discretization error,
     # about -(1/1.2)/n² = -0.081 % at n = 32 (measured -0.082 % throughout).
     for point in dpfm_shifts:
-        exact = _elastica_shortening_ratio(point.transverse / 0.0475)
+        exact = guided_beam.shortening_ratio(point.transverse / 0.0475)
         fe = point.fe_shift / point.law_shift
         assert fe / exact - 1 == pytest.approx(-0.00081, abs=0.0002)
     # At t = 0.1 L the elastica shortens 0.345 % more than the 3/5 law.
-    assert _elastica_shortening_ratio(0.1) - 1 == pytest.approx(0.00345, abs=1e-5)
+    assert guided_beam.shortening_ratio(0.1) - 1 == pytest.approx(0.00345, abs=1e-5)
 
 
 @needs_opensees
@@ -324,6 +291,49 @@ def test_one_element_per_beam_gives_the_rigid_link_law():
 
     (point,) = dpfm_axial_shift([0.02], elements_per_beam=1)
     assert point.relative_error == pytest.approx(-1 / 6, abs=1e-3)
+
+
+# --- what the lumped parallelogram lacks ----------------------------------------------
+
+
+def test_the_guided_beam_elastica_stiffens_as_36_over_35():
+    # F/t = (1 + a (t/L)²) 12EI/L³ with a → 36/35 = 1.02857 (measured 1.0287 at
+    # t/L = 0.01, 1.0316 at 0.05, 1.0407 at 0.1: the next term is ~0.12 (t/L)⁴).
+    for t_over_L, a in ((0.01, 1.0287), (0.05, 1.0316), (0.10, 1.0407)):
+        assert (guided_beam.secant_stiffness_ratio(t_over_L) - 1) / t_over_L**2 == pytest.approx(a, abs=1e-4)
+    assert guided_beam.secant_stiffness_ratio(0.003) - 1 == pytest.approx(
+        guided_beam.STIFFENING * 0.003**2, rel=1e-3
+    )
+
+
+#: Measured FE / lumped - 1 with the lumped energy ½kt² + (9/35)kt⁴/L² (a
+#: proposed change, docs/validation-fe.md), by (mechanism, operating point).
+QUARTIC_MEASURED = {
+    ("sr4dof", 0.10, 0.0): (-5.1133e-06, 1.4114e-05, -1.9990e-04, -5.9778e-05),
+    ("sr4dof", 0.10, 2700.0): (-5.2030e-06, 1.2724e-05, -4.5060e-04, -3.5170e-04),
+    ("xy_stage", 0.10, 0.0): (-7.1934e-05, 1.3943e-05, -2.4314e-04, -2.1567e-04, -2.2624e-04,
+                              -7.6806e-05, -1.7678e-05, -2.2782e-05, -6.8610e-05, -9.4696e-05),
+}  # fmt: skip
+
+
+@needs_opensees
+@pytest.mark.parametrize("key", sorted(QUARTIC_MEASURED))
+def test_the_elastica_quartic_term_would_bring_the_lumped_model_within_the_goal(key):
+    # The lumped error grows as (t/L)² because ½kt² lacks the elastica's
+    # stiffening: with (9/35)kt⁴/L² added the worst difference at 10 % falls
+    # from 0.386 % to 0.020 % (massless SR4DOF), 0.045 % (with beam mass,
+    # where the beam mass's own -0.03 % remains) and 0.024 % (XY stage), and
+    # the holding force from +0.26 % to +0.0005 %: inside issue 10's 0.1 % goal.
+    from flexnet.fe_compare import compare_frequencies
+
+    name, operating_point, rho = key
+    parameters = {"Ymso": operating_point} if name == "xy_stage" else {"Y1o": operating_point, "rho": rho}
+    with guided_beam.quartic_parallelogram():
+        result = compare_frequencies(flexnet.load(name, **parameters))
+    assert np.all(np.abs(result.relative_difference) < 5e-4)
+    np.testing.assert_allclose(result.relative_difference, QUARTIC_MEASURED[key], atol=REGRESSION_TOLERANCE)
+    holder = next(iter(result.lumped_holding))
+    assert result.fe_holding[holder] / result.lumped_holding[holder] - 1 == pytest.approx(4.5e-6, abs=1e-6)
 
 
 # --- errors and the command line ---------------------------------------------------
