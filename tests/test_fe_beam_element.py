@@ -84,8 +84,8 @@ def test_the_beam_element_meets_the_targets_against_the_fe(solved, push):
     assert all(goal.values()) or (push == 0.10 and [n for n, ok in goal.items() if not ok] == ["theta"])
     if push:
         np.testing.assert_allclose(list(errors.values()), MEASURED[push], atol=REGRESSION_TOLERANCE)
-    else:  # straight beams: both are exact to roundoff (measured 6.8e-9 on f1, the soft
-        # transverse stiffness next to the axial one, EA/L ~ 1e9 N/m, in the condensation)
+    else:  # straight beams: both are exact to roundoff (measured 6.8e-9 on f1: the beams'
+        # 4e3 N/m transverse stiffness next to the FE elements' axial 3e9 N/m)
         np.testing.assert_allclose(list(errors.values()), 0.0, atol=5e-8)
 
 
@@ -95,7 +95,7 @@ def test_the_beam_element_converges_to_the_fe_limit(solved, push):
     # Two independent discretizations of the same beam: 32 corotational
     # shallow-arch sub-elements and the FE's mesh limit agree to 7.1e-5 at
     # worst (f2 at 10 %); 1e-4.  At 8 segments the error of the rotation falls
-    # as 1/n² (measured -0.140 %, -0.014 %, -0.0007 % at 8, 16, 32 segments
+    # as 1/n² (measured -0.140 %, -0.014 %, -0.007 % at 8, 16, 32 segments
     # at 10 %).
     _, fine, fe = solved[push]
     for name, error in _errors(fine, fe).items():
