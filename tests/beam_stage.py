@@ -32,14 +32,6 @@ DATA = yaml.safe_load(FILE.read_text())
 L = 0.0475
 #: The orientations checked [degrees].
 ORIENTATIONS = (0.0, 30.0, 90.0, 135.0, 210.0)
-_AXES = {
-    "+x": (1.0, 0.0),
-    "x": (1.0, 0.0),
-    "-x": (-1.0, 0.0),
-    "+y": (0.0, 1.0),
-    "y": (0.0, 1.0),
-    "-y": (0.0, -1.0),
-}
 
 
 @dataclass
@@ -77,7 +69,7 @@ def text(push: float, degrees: float = 0.0, unrotated: Solution | None = None, *
         element["start"], element["end"] = _turn(element["start"], c, s), _turn(element["end"], c, s)
     for group in ("inputs", "outputs"):
         for channel in data[group].values():
-            dx, dy = _AXES[channel["direction"]]
+            dx, dy = channel["direction"]  # the file gives vectors
             channel["direction"] = [dx * c - dy * s, dx * s + dy * c]
     (prescribed,) = data["operating_point"]["prescribed"]
     x0, y0 = unrotated.x, unrotated.y

@@ -387,3 +387,33 @@ def test_fe_check_rejects_a_bad_step_count(run_cli):
     code, _, err = run_cli("fe-check", SR4DOF, "--steps", "0")
     assert code == 2
     assert "at least 1" in err
+
+
+@needs_opensees
+def test_the_tables_script_prints_every_section(tmp_path):
+    # benchmarks/fe_tables.py prints the tables of docs/validation-fe.md; its
+    # smoke run does one case per section.
+    import subprocess
+
+    from .conftest import ROOT
+
+    script = ROOT / "benchmarks" / "fe_tables.py"
+    done = subprocess.run(
+        [sys.executable, str(script), "--smoke"], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    for title in (
+        "SR4DOF, massless beams",
+        "XY stage",
+        "3/5 law",
+        "Convergence",
+        "from FE parts",
+        "lumped (with beam mass) → FE",
+        "deflection term",
+        "The beam element against FE",
+        "Orientation",
+        "sr4dof_beams against its FE, rho = 2700",
+        "(9/35)kt⁴/L²",
+    ):
+        assert title in done.stdout, title
+    assert "wall time" in done.stdout

@@ -156,26 +156,24 @@ def test_symmetric_stages_cancel_modes_as_in_the_lumped_model():
     np.testing.assert_allclose(np.abs(_upper(z.fe.zeros_hz)), np.abs(_upper(z.lumped_zeros_hz)), rtol=5e-3)
 
 
-@needs_opensees
-def test_fe_check_json_reports_both_zero_sets(run_cli):
-    code, out, err = run_cli(
-        "fe-check",
-        SR4DOF,
-        "--set",
-        "Y1o=0.05",
-        "--set",
-        "dm23=0.05",
-        "--input",
-        "P",
-        "--output",
-        "X1",
-        "--json",
-    )
+def _fe_check_zeros(run_cli, *settings: str):
+    """``fe-check`` of the SR4DOF with ``--set`` each setting, channel P → X1,
+    ``--json``: the data, the FE zeros and the lumped zeros in the band [Hz]."""
+    sets = [arg for setting in settings for arg in ("--set", setting)]
+    code, out, err = run_cli("fe-check", SR4DOF, *sets, "--input", "P", "--output", "X1", "--json")
     assert code == 0, err
     data = json.loads(out)
+
+    def zeros(key: str) -> np.ndarray:
+        return np.array([complex(z["re"], z["im"]) for z in data[key]])
+
+    return data, zeros("fe_zeros_hz"), zeros("lumped_zeros_hz")
+
+
+@needs_opensees
+def test_fe_check_json_reports_both_zero_sets(run_cli):
+    data, fe, lumped = _fe_check_zeros(run_cli, "Y1o=0.05", "dm23=0.05")
     assert data["lumped_cnmp"] == 2 and data["fe_cnmp"] == 2
-    fe = np.array([complex(z["re"], z["im"]) for z in data["fe_zeros_hz"]])
-    lumped = np.array([complex(z["re"], z["im"]) for z in data["lumped_zeros_hz"]])
     assert _quartet(fe)[1] / _quartet(lumped)[1] - 1 == pytest.approx(0.00097, abs=1e-4)
     assert data["band_edge_hz"] == pytest.approx(2 * max(data["lumped_hz"]))
     # massless beams: beyond the band only a real pair near the axial modes (±7.38 kHz)
@@ -189,25 +187,9 @@ def test_fe_check_compares_the_lumped_and_fe_models_both_with_beam_mass(run_cli)
     # the quartets are the lumped ±1.0173 ± 144.8702j and the FE ±1.0150 ±
     # 144.9654j Hz (measured above; 1e-4 Hz covers their printed digits), and
     # the band edge is twice the lumped f4 with beam mass.
-    code, out, err = run_cli(
-        "fe-check",
-        SR4DOF,
-        "--set",
-        "dm23=0.05",
-        "--set",
-        "rho=2700",
-        "--input",
-        "P",
-        "--output",
-        "X1",
-        "--json",
-    )
-    assert code == 0, err
-    data = json.loads(out)
+    data, fe, lumped = _fe_check_zeros(run_cli, "dm23=0.05", "rho=2700")
     assert data["lumped_cnmp"] == data["fe_cnmp"] == 2 and not data["fe_condensed"]
     assert data["beam_mass_kg"] == pytest.approx(4 * 2 * RHO * 0.025 * 0.000625 * 0.0475, rel=1e-12)
-    fe = np.array([complex(z["re"], z["im"]) for z in data["fe_zeros_hz"]])
-    lumped = np.array([complex(z["re"], z["im"]) for z in data["lumped_zeros_hz"]])
     np.testing.assert_allclose(_quartet(lumped), (1.0173, 144.8702), atol=1e-4)
     np.testing.assert_allclose(_quartet(fe), (1.0150, 144.9654), atol=1e-4)
     assert data["band_edge_hz"] == pytest.approx(2 * max(data["lumped_hz"]))

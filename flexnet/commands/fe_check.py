@@ -5,6 +5,7 @@ mechanism of parallelograms, DPFMs, beams and springs."""
 from __future__ import annotations
 
 import atexit
+import math
 import os
 
 from ..cli import UsageError, add_common, command, emit, load_from_args, parse_assignments
@@ -52,11 +53,11 @@ def _text(result, overrides) -> str:
         lines.append(f"FE modes without a lumped counterpart among them [Hz] (beam-internal): {listed}")
     lines.append(
         f"operating point: largest |FE - lumped| stage displacement {result.displacement_difference:.3g} m"
-        + (f", rotation {result.rotation_difference:.3g} rad" if "theta" in " ".join(result.fe_state) else "")
+        + (f", rotation {result.rotation_difference:.3g} rad" if _rotates(result) else "")
     )
     for c, force in result.lumped_holding.items():
         lines.append(f"holding force on {c}: lumped {force:.6g} N, FE {result.fe_holding[c]:.6g} N")
-    if result.next_fe_hz == result.next_fe_hz:  # not NaN
+    if not math.isnan(result.next_fe_hz):
         lines.append(
             f"next FE mode: {result.next_fe_hz:.6g} Hz (axial or beam-internal; outside the lumped model)"
         )
@@ -67,6 +68,11 @@ def _text(result, overrides) -> str:
     if result.zeros is not None:
         lines += _zeros_text(result.zeros)
     return "\n".join(lines)
+
+
+def _rotates(result) -> bool:
+    """Whether any stage of the compared mechanism rotates (has a ``.theta`` coordinate)."""
+    return any(c.endswith(".theta") for c in result.lumped_state)
 
 
 def _hz(z: complex) -> str:

@@ -26,9 +26,9 @@ elements:
      thickness: T, height: H, modulus: E}
 
 inputs:
-  F: {stage: s, direction: +y}        # transverse force [N]
+  F: {stage: s, direction: [0, 1]}    # transverse force [N]
 outputs:
-  Y: {stage: s, direction: +y}        # transverse displacement [m]
+  Y: {stage: s, direction: [0, 1]}    # transverse displacement [m]
 
 operating_point:
   prescribed:
