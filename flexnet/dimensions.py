@@ -141,9 +141,14 @@ class _Walker:
 
 
 def _is_zero(node: ast.AST) -> bool:
-    """A literal 0 (possibly signed): adding it is dimensionally neutral."""
+    """A literal 0, possibly signed or times (over) something: adding it is
+    dimensionally neutral."""
     while isinstance(node, ast.UnaryOp):
         node = node.operand
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
+        return _is_zero(node.left) or _is_zero(node.right)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+        return _is_zero(node.left)
     return isinstance(node, ast.Constant) and not isinstance(node.value, bool) and node.value == 0
 
 

@@ -4,9 +4,10 @@ elements (OpenSeesPy)").
 The FE model (flexnet.fe) is massless corotational elastic beams, stages as
 lumped masses with rotation held, pushed to the operating point by
 displacement control; its tangent eigenvalues are compared with flexnet's
-lumped frequencies.  Reference numbers marked "measured" were produced by
-this code (32 elements per beam, EA/L = 10⁶ · 12EI/L³, 20 steps) and are
-recorded in docs/validation-fe.md; they guard against silent changes.
+lumped frequencies (flexnet.fe_compare).  Reference numbers marked
+"measured" were produced by this code (32 elements per beam,
+EA/L = 10⁶ · 12EI/L³, 20 steps) and are recorded in docs/validation-fe.md
+(benchmarks/fe_tables.py prints them); they guard against silent changes.
 """
 
 from __future__ import annotations
@@ -16,13 +17,12 @@ import sys
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 import flexnet
 from flexnet.elements import Element
 from flexnet.errors import FlexnetError
 
+from . import guided_beam
 from .conftest import SR4DOF, XY_STAGE
 
 
@@ -81,7 +81,7 @@ def sr4dof_comparisons():
     """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
 
@@ -132,8 +132,11 @@ def test_lumped_error_grows_with_the_operating_point(sr4dof_comparisons):
 @needs_opensees
 def test_sr4dof_mode_shapes_agree_with_beam_elements(sr4dof_comparisons):
     # Mass-weighted MAC; the lowest measured is 0.999996 (Y1o = 10 %, dm23 = 5 %).
+    # Paired by shape, the four modes are the four lowest FE modes in order,
+    # and the FE modes left over (the axial ones) lie above them.
     for result in sr4dof_comparisons.values():
         assert np.all(result.mac > 0.9999), result.mac
+        assert list(result.fe_rank) == [1, 2, 3, 4] and result.fe_unpaired_hz.size == 0
 
 
 @needs_opensees
@@ -150,7 +153,8 @@ def test_sr4dof_operating_point_agrees_with_beam_elements(sr4dof_comparisons):
 
 @needs_opensees
 def test_condensed_tangent_matches_opensees_eigen():
-    from flexnet.fe import build_fe_model, fe_frequencies, fe_parts, opensees, solve_operating_point
+    from flexnet.fe import build_fe_model, fe_parts, opensees, solve_operating_point
+    from flexnet.fe_modes import fe_frequencies
 
     mech = flexnet.load(SR4DOF, Y1o=0.10)
     fe = build_fe_model(fe_parts(mech))
@@ -183,7 +187,7 @@ def test_condensed_tangent_matches_opensees_eigen():
 def test_xy_stage_confirms_the_load_stiffening_term():
     # Held by the Y actuator, the beams between ms and yb carry up to 63 N
     # (λ ≠ 0): the lumped model needs its geometric stiffness Σλ∇²g to match.
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = flexnet.load(XY_STAGE, Ymso=0.10)
     result = compare_frequencies(mech)
@@ -213,7 +217,7 @@ _PRESCRIPTION = '    - {coordinate: 1.y, value: "Y1o*L"}'
 @needs_opensees
 def test_sr4dof_under_an_axial_load_matches_beam_elements():
     # A constant 5 N on 4.x loads every parallelogram axially (±4.4 N).
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = _sr4dof_variant(
         "  prescribed:", '  loads:\n    - {stage: "4", direction: +x, force: 5.0}\n  prescribed:', Y1o=0.08
@@ -229,7 +233,7 @@ def test_several_prescriptions_are_pushed_together():
     # 1.y and 4.x prescribed, each held on itself: the FE Newton iteration on
     # the holding forces must land on both values and agree with the lumped
     # holding forces to the beams' stiffening (measured 0.16 % and 0.002 %).
-    from flexnet.fe import compare_frequencies
+    from flexnet.fe_compare import compare_frequencies
 
     mech = _sr4dof_variant(_PRESCRIPTION, _PRESCRIPTION + "\n    - {coordinate: 4.x, value: 0.001}", Y1o=0.08)
     result = compare_frequencies(mech)
@@ -247,43 +251,11 @@ PUSHES = (0.02, 0.04, 0.06, 0.08, 0.10)
 SHIFT_MEASURED = (-7.8062e-04, -6.7795e-04, -5.0675e-04, -2.6689e-04, 4.1828e-05, 2.6284e-03)
 
 
-def _elastica_shortening_ratio(t_over_L: float) -> float:
-    """Exact inextensible elastica of a guided beam (ends clamped, no axial
-    force): shortening / ((3/5) t²/L).
-
-    By symmetry the midpoint is an inflection point; integrating
-    θ'' = -cos θ (unit tip force and EI, arc length s) from there with slope
-    θm until θ = 0 gives the half beam (length s*, rise y*, run x*); θm is
-    chosen so that y*/s* = t/L.
-    """
-
-    def half_beam(theta_mid):
-        def clamp(s, z):
-            return z[0]
-
-        clamp.terminal, clamp.direction = True, -1
-        sol = solve_ivp(
-            lambda s, z: [z[1], -np.cos(z[0]), np.cos(z[0]), np.sin(z[0])],
-            [0, 10],
-            [theta_mid, 0.0, 0.0, 0.0],
-            events=clamp,
-            rtol=1e-12,
-            atol=1e-14,
-        )
-        s = sol.t_events[0][0]
-        _, _, x, y = sol.y_events[0][0]
-        return s, x, y
-
-    theta = brentq(lambda a: (lambda s, x, y: y / s)(*half_beam(a)) - t_over_L, 1e-6, 1.0, xtol=1e-15)
-    s, x, y = half_beam(theta)
-    return (s - x) * s / (0.6 * y * y)
-
-
 @pytest.fixture(scope="module")
 def dpfm_shifts():
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import dpfm_axial_shift
+    from flexnet.fe_compare import dpfm_axial_shift
 
     return dpfm_axial_shift([*PUSHES, 0.20])
 
@@ -304,21 +276,64 @@ def test_beam_elements_reproduce_the_exact_elastica(dpfm_shifts):
     # elastica the FE shortening is off only by its discretization error,
     # about -(1/1.2)/n² = -0.081 % at n = 32 (measured -0.082 % throughout).
     for point in dpfm_shifts:
-        exact = _elastica_shortening_ratio(point.transverse / 0.0475)
+        exact = guided_beam.shortening_ratio(point.transverse / 0.0475)
         fe = point.fe_shift / point.law_shift
         assert fe / exact - 1 == pytest.approx(-0.00081, abs=0.0002)
     # At t = 0.1 L the elastica shortens 0.345 % more than the 3/5 law.
-    assert _elastica_shortening_ratio(0.1) - 1 == pytest.approx(0.00345, abs=1e-5)
+    assert guided_beam.shortening_ratio(0.1) - 1 == pytest.approx(0.00345, abs=1e-5)
 
 
 @needs_opensees
 def test_one_element_per_beam_gives_the_rigid_link_law():
     # A single corotational element keeps its chord: shortening t²/(2L),
     # 5/6 of the 3/5 law.  This is why each beam is subdivided.
-    from flexnet.fe import dpfm_axial_shift
+    from flexnet.fe_compare import dpfm_axial_shift
 
     (point,) = dpfm_axial_shift([0.02], elements_per_beam=1)
     assert point.relative_error == pytest.approx(-1 / 6, abs=1e-3)
+
+
+# --- what the lumped parallelogram lacks ----------------------------------------------
+
+
+def test_the_guided_beam_elastica_stiffens_as_36_over_35():
+    # F/t = (1 + a (t/L)²) 12EI/L³ with a → 36/35 = 1.02857 (measured 1.0287 at
+    # t/L = 0.01, 1.0316 at 0.05, 1.0407 at 0.1: the next term is ~0.12 (t/L)⁴).
+    for t_over_L, a in ((0.01, 1.0287), (0.05, 1.0316), (0.10, 1.0407)):
+        assert (guided_beam.secant_stiffness_ratio(t_over_L) - 1) / t_over_L**2 == pytest.approx(a, abs=1e-4)
+    assert guided_beam.secant_stiffness_ratio(0.003) - 1 == pytest.approx(
+        guided_beam.STIFFENING * 0.003**2, rel=1e-3
+    )
+
+
+#: Measured FE / lumped - 1 with the lumped energy ½kt² + (9/35)kt⁴/L² (a
+#: proposed change, docs/validation-fe.md), by (mechanism, operating point).
+QUARTIC_MEASURED = {
+    ("sr4dof", 0.10, 0.0): (-5.1133e-06, 1.4114e-05, -1.9990e-04, -5.9778e-05),
+    ("sr4dof", 0.10, 2700.0): (-5.2030e-06, 1.2724e-05, -4.5060e-04, -3.5170e-04),
+    ("xy_stage", 0.10, 0.0): (-7.1934e-05, 1.3943e-05, -2.4314e-04, -2.1567e-04, -2.2624e-04,
+                              -7.6806e-05, -1.7678e-05, -2.2782e-05, -6.8610e-05, -9.4696e-05),
+}  # fmt: skip
+
+
+@needs_opensees
+@pytest.mark.parametrize("key", sorted(QUARTIC_MEASURED))
+def test_the_elastica_quartic_term_would_bring_the_lumped_model_within_the_goal(key):
+    # The lumped error grows as (t/L)² because ½kt² lacks the elastica's
+    # stiffening: with (9/35)kt⁴/L² added the worst difference at 10 % falls
+    # from 0.386 % to 0.020 % (massless SR4DOF), 0.045 % (with beam mass,
+    # where the beam mass's own -0.03 % remains) and 0.024 % (XY stage), and
+    # the holding force from +0.26 % to +0.0005 %: inside issue 10's 0.1 % goal.
+    from flexnet.fe_compare import compare_frequencies
+
+    name, operating_point, rho = key
+    parameters = {"Ymso": operating_point} if name == "xy_stage" else {"Y1o": operating_point, "rho": rho}
+    with guided_beam.quartic_parallelogram():
+        result = compare_frequencies(flexnet.load(name, **parameters))
+    assert np.all(np.abs(result.relative_difference) < 5e-4)
+    np.testing.assert_allclose(result.relative_difference, QUARTIC_MEASURED[key], atol=REGRESSION_TOLERANCE)
+    holder = next(iter(result.lumped_holding))
+    assert result.fe_holding[holder] / result.lumped_holding[holder] - 1 == pytest.approx(4.5e-6, abs=1e-6)
 
 
 # --- errors and the command line ---------------------------------------------------
@@ -372,3 +387,33 @@ def test_fe_check_rejects_a_bad_step_count(run_cli):
     code, _, err = run_cli("fe-check", SR4DOF, "--steps", "0")
     assert code == 2
     assert "at least 1" in err
+
+
+@needs_opensees
+def test_the_tables_script_prints_every_section(tmp_path):
+    # benchmarks/fe_tables.py prints the tables of docs/validation-fe.md; its
+    # smoke run does one case per section.
+    import subprocess
+
+    from .conftest import ROOT
+
+    script = ROOT / "benchmarks" / "fe_tables.py"
+    done = subprocess.run(
+        [sys.executable, str(script), "--smoke"], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    for title in (
+        "SR4DOF, massless beams",
+        "XY stage",
+        "3/5 law",
+        "Convergence",
+        "from FE parts",
+        "lumped (with beam mass) → FE",
+        "deflection term",
+        "The beam element against FE",
+        "Orientation",
+        "sr4dof_beams against its FE, rho = 2700",
+        "(9/35)kt⁴/L²",
+    ):
+        assert title in done.stdout, title
+    assert "wall time" in done.stdout
