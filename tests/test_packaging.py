@@ -84,3 +84,7 @@ def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
     for kind in starter_names():
         assert f"flexnet/starters/{kind}.yaml" in listed
     assert "flexnet/commands/structure.py" in listed and "flexnet/library.py" in listed
+    # every module of the source tree, subpackages included, and the cached FE map
+    for module in (ROOT / "flexnet").rglob("*.py"):
+        assert module.relative_to(ROOT).as_posix() in listed, module
+    assert "flexnet/data/fe_cnmp_sr4dof.json" in listed
