@@ -3,6 +3,7 @@ addressable by name, and the wheel carries them."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -59,7 +60,13 @@ def test_check_accepts_a_name(run_cli, tmp_path, monkeypatch):
 
 
 def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
-    # pip builds in an isolated environment, as for a user's `pip install .`
+    # pip builds in an isolated environment, as for a user's `pip install .`, from a
+    # copy of the sources without earlier build products (a stale build/ folder
+    # would hide a package missing from the package list)
+    source = tmp_path / "source"
+    shutil.copytree(
+        ROOT, source, ignore=shutil.ignore_patterns(".git", "build", "dist", "*.egg-info", "__pycache__", "site")
+    )
     done = subprocess.run(
         [
             sys.executable,
@@ -70,7 +77,7 @@ def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
             "--no-deps",
             "-w",
             tmp_path,
-            ROOT,
+            source,
         ],
         capture_output=True,
         text=True,
