@@ -185,6 +185,7 @@ _ORDER = [
     "modes",
     "zeros",
     "bode",
+    "limits",
     "sweep",
     "veering",
     "tolerance",

@@ -154,8 +154,12 @@ def test_readme_commands_run_from_any_folder(tmp_path, monkeypatch, capsys):
         code = main(shlex.split(line, comments=True)[1:])
         out, err = capsys.readouterr()
         assert code == 0, f"`{line}` exited {code}:\n{err}"
-        if line.startswith("flexnet zeros"):
+        if line.startswith("flexnet zeros") and "," not in line:
             assert "CMP " in out and "CNMP" in out and "sign −" in out
+        if line.startswith("flexnet zeros") and "," in line:  # the 2 × 2 XY plant
+            assert "right-half-plane transmission zeros: 0" in out
+        if line.startswith("flexnet limits"):
+            assert "||S||inf >=" in out
         if line.startswith("flexnet report"):
             assert (tmp_path / "flexnet-report-sr4dof" / "report.html").exists()
 

@@ -139,14 +139,21 @@ def _matrices_text(mech, model) -> str:
     lines.append(
         f"(entries below {ROUNDOFF:g} of the largest in their matrix, vector or list are shown as 0)"
     )
-    lines.append(matrix_text("M", model.M, model.independent, "kg"))
-    lines.append(matrix_text("K", model.K, model.independent, "N/m"))
+    turning = any(c.endswith(".theta") for c in model.independent)
+    mass_unit = "kg; kg m between x or y and theta; kg m^2 between thetas" if turning else "kg"
+    stiffness_unit = "N/m; N between x or y and theta; N m/rad between thetas" if turning else "N/m"
+    lines.append(matrix_text("M", model.M, model.independent, mass_unit))
+    lines.append(matrix_text("K", model.K, model.independent, stiffness_unit))
+    rotations = {n for n, ch in mech.data.outputs.items() if ch.direction[2]}
+    moments = {n for n, ch in mech.data.inputs.items() if ch.direction[2]}
     for name, q in model.inputs.items():
+        per = "N m" if name in moments else "N"
         lines.append(
-            f"input {name} (generalized force per N over {', '.join(model.independent)}): {_vector_text(q)}"
+            f"input {name} (generalized force per {per} over {', '.join(model.independent)}): {_vector_text(q)}"
         )
     for name, c in model.outputs.items():
-        lines.append(f"output {name} (m per unit of {', '.join(model.independent)}): {_vector_text(c)}")
+        unit = "rad" if name in rotations else "m"
+        lines.append(f"output {name} ({unit} per unit of {', '.join(model.independent)}): {_vector_text(c)}")
     return "\n".join(lines)
 
 
