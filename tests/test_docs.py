@@ -151,12 +151,14 @@ def test_readme_commands_run_from_any_folder(tmp_path, monkeypatch, capsys):
     lines = [c for c in tutorial_commands(README.read_text()) if not c.startswith("flexnet reproduce")]
     assert len(lines) >= 8
     for line in lines:
-        code = main(shlex.split(line, comments=True)[1:])
+        argv = shlex.split(line, comments=True)
+        code = main(argv[1:])
         out, err = capsys.readouterr()
         assert code == 0, f"`{line}` exited {code}:\n{err}"
-        if line.startswith("flexnet zeros") and "," not in line:
+        channel_set = "," in argv[argv.index("--input") + 1] if "--input" in argv else False
+        if line.startswith("flexnet zeros") and not channel_set:
             assert "CMP " in out and "CNMP" in out and "sign −" in out
-        if line.startswith("flexnet zeros") and "," in line:  # the 2 × 2 XY plant
+        if line.startswith("flexnet zeros") and channel_set:  # the 2 × 2 XY plant
             assert "right-half-plane transmission zeros: 0" in out
         if line.startswith("flexnet limits"):
             assert "||S||inf >=" in out
