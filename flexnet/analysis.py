@@ -447,12 +447,15 @@ def _has_cluster(w2: np.ndarray) -> np.ndarray:
     return np.any(np.abs(gap) <= CLUSTER_TOLERANCE * np.maximum(np.abs(w2[..., 1:]), 1e-300), axis=-1)
 
 
-def relative_degree_batch(K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray) -> np.ndarray:
+def relative_degree_batch(
+    K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray, factored: tuple | None = None
+) -> np.ndarray:
     """ρ per point: the relative degree in u of G(u) = c(K + uM)⁻¹Q.
 
     The first k ≥ 1 whose Markov parameter c(M⁻¹K)^(k-1)M⁻¹Q exceeds
     :data:`MARKOV_TOLERANCE` of its largest possible size, from the physical
-    matrices.  G has k_retained - ρ finite zeros.
+    matrices in the symmetric form (cL⁻ᵀ)(L⁻¹KL⁻ᵀ)^(k-1)(L⁻¹Q) with M = LLᵀ.
+    G has k_retained - ρ finite zeros.
 
     Parameters
     ----------
@@ -460,14 +463,21 @@ def relative_degree_batch(K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.nda
         (n × n) or (P × n × n) [N/m, kg].
     Q, c
         (n) or (P × n).
+    factored
+        ``(L⁻¹, L⁻¹KL⁻ᵀ)`` when the caller has them (the sweep's modes), for
+        the same points.
     """
     M = np.asarray(M, float)
     M = M.reshape((-1, *M.shape[-2:]))
     points, n = M.shape[0], M.shape[-1]
-    A = np.linalg.solve(M, np.broadcast_to(K, M.shape))
+    if factored is None:
+        Linv = np.linalg.inv(np.linalg.cholesky(M))
+        A = Linv @ np.broadcast_to(K, M.shape) @ Linv.swapaxes(-1, -2)
+    else:
+        Linv, A = factored
     A = A / np.maximum(np.abs(A).sum(axis=1).max(axis=1), np.finfo(float).tiny)[:, None, None]  # ‖A‖₁ = 1
-    v = np.linalg.solve(M, np.broadcast_to(np.asarray(Q, float), (points, n))[..., None])[..., 0]
-    c = np.broadcast_to(np.asarray(c, float), (points, n))
+    v = np.einsum("pij,pj->pi", Linv, np.broadcast_to(np.asarray(Q, float), (points, n)))
+    c = np.einsum("pij,pj->pi", Linv, np.broadcast_to(np.asarray(c, float), (points, n)))
     size = np.linalg.norm(c, axis=1) * np.linalg.norm(v, axis=1)
     rho = np.full(points, n)
     open_ = np.ones(points, bool)
@@ -495,8 +505,12 @@ def _zero_dynamics(w: np.ndarray, r: np.ndarray, rho: int) -> np.ndarray:
     N = orthogonal_complement(rows.swapaxes(1, 2))  # (R × k × k-ρ)
     lead = rows[:, -1, :]
     gain = np.einsum("rk,rk->r", lead, r)
-    PF = F[:, :, None] * np.eye(w.shape[1]) - r[:, :, None] * (lead * F)[:, None, :] / gain[:, None, None]
-    Z = N.swapaxes(1, 2) @ PF @ N
+    # Nᵀ F N - (Nᵀb)(cF^ρ N)/gain, F diagonal: no k × k product
+    Nt = N.swapaxes(1, 2)
+    Z = Nt @ (F[:, :, None] * N)
+    left = np.einsum("rjk,rk->rj", Nt, r)  # Nᵀb
+    right = np.einsum("rk,rkj->rj", lead * F, N)  # cF^ρ N
+    Z -= left[:, :, None] * right[:, None, :] / gain[:, None, None]
     return scale * np.linalg.eigvals(Z)
 
 
@@ -539,7 +553,10 @@ def modal_zeros_batch(
     kept = keep.sum(axis=1)
     u = np.full((points, max(n - 1, 0)), np.nan, complex)
     done = ~_has_cluster(w2) & (kept >= 1)
-    for k, degree in {(int(k), int(d)) for k, d in zip(kept[done], rho[done]) if k > d}:
+    pairs = (
+        np.unique(np.column_stack([kept[done], rho[done]]), axis=0) if done.any() else np.zeros((0, 2), int)
+    )
+    for k, degree in ((int(k), int(d)) for k, d in pairs if k > d):
         rows = np.flatnonzero(done & (kept == k) & (rho == degree))
         order = np.argsort(~keep[rows], axis=1, kind="stable")[:, :k]  # retained modes first, in order
         wk = np.take_along_axis(w2[rows], order, axis=1)

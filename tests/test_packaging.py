@@ -42,7 +42,9 @@ def test_an_existing_path_wins_over_a_shipped_name(tmp_path, monkeypatch):
 
 def test_an_unknown_name_lists_the_shipped_ones(tmp_path, monkeypatch, run_cli):
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(SchemaError, match="shipped: dpfm, lever_amplifier, sr4dof, sr4dof_beams, xy_stage, xy_stage_beams"):
+    with pytest.raises(
+        SchemaError, match="shipped: dpfm, lever_amplifier, sr4dof, sr4dof_beams, xy_stage, xy_stage_beams"
+    ):
         flexnet.load("sr5dof")
     code, _, err = run_cli("info", "sr5dof")
     assert code == 2
@@ -65,7 +67,9 @@ def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
     # would hide a package missing from the package list)
     source = tmp_path / "source"
     shutil.copytree(
-        ROOT, source, ignore=shutil.ignore_patterns(".git", "build", "dist", "*.egg-info", "__pycache__", "site")
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(".git", "build", "dist", "*.egg-info", "__pycache__", "site"),
     )
     done = subprocess.run(
         [

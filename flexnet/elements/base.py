@@ -61,8 +61,11 @@ _JZ = np.array([[0.0, -1.0], [1.0, 0.0]])  # d/dθ R(θ) = R(θ) J_z
 
 def rotation(theta: np.ndarray) -> np.ndarray:
     """R(θ) = [[cos θ, -sin θ], [sin θ, cos θ]], shape ``theta.shape + (2, 2)``."""
+    theta = np.asarray(theta, float)
     c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    R = np.empty(theta.shape + (2, 2))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1] = c, -s, s, c
+    return R
 
 
 def attachment_motion(pose: np.ndarray, arm: np.ndarray):

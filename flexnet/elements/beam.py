@@ -57,6 +57,9 @@ SEGMENTS = 8
 #: is the square of this (quadratic convergence), far below roundoff.
 _INNER_TOLERANCE = 1e-10
 _INNER_ITERATIONS = 30
+#: A Newton increment below this (relative to L) is roundoff: the state it would
+#: correct is already the equilibrium, and its chain needs no second evaluation.
+_ROUNDOFF_STEP = 1e-14
 #: |t|/L up to which the eight-segment chain is accurate (frequencies within
 #: 0.15 %, parasitic rotation within 0.25 % of a 32-segment chain, which
 #: converges to the elastica; docs/theory.md, "Beams") and beyond which it is
@@ -152,7 +155,7 @@ def consistent_mass(c, s, l0, mass_per_length):
         T[..., k + 1, k] = -s
         T[..., k + 1, k + 1] = c
         T[..., k + 2, k + 2] = 1.0
-    return np.einsum("...ki,...kl,...lj->...ij", T, local, T)
+    return T.swapaxes(-1, -2) @ local @ T
 
 
 @dataclass
@@ -358,9 +361,9 @@ class Beam(Element):
         M = _assemble_matrix(Ms, E, N)
         del phi
         T = _guyan(st["X"], N)
-        Mc = np.einsum("eki,ekl,elj->eij", T, M, T)
+        Mc = T.swapaxes(1, 2) @ M @ T
         J = st["J"]
-        return np.einsum("eki,ekl,elj->eij", J, Mc, J)
+        return J.swapaxes(1, 2) @ Mc @ J
 
     @classmethod
     def deflection_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
@@ -427,7 +430,7 @@ def _chain(bank: _Bank, x: np.ndarray, phi: np.ndarray):
     """Energies, gradient and tangent of the whole chain at node states x (E, N+1, 2), φ (E, N+1)."""
     E, N = x.shape[0], bank.segments
     V, g, H = sub_element(x[:, :-1], x[:, 1:], phi[:, :-1], phi[:, 1:], *bank.sub)
-    return V, _assemble_vector(g, E, N), _assemble_matrix(H, E, N)
+    return V.sum(axis=1), _assemble_vector(g, E, N), _assemble_matrix(H, E, N)
 
 
 def _ends_and_interior(N: int):
@@ -476,16 +479,23 @@ def _equilibrium(bank: _Bank, ends_now: np.ndarray, start):
             return x, phi, V, G, K
         step = np.linalg.solve(K[:, interior][:, :, interior], G[:, interior][..., None])[..., 0]
         step = step.reshape(E, N - 1, 3)
-        inner_x = inner_x - step[..., :2]
-        inner_phi = inner_phi - step[..., 2]
         size = max(
             float(np.max(np.abs(step[..., :2]) / bank.length[:, None, None])),
             float(np.max(np.abs(step[..., 2]))),
         )
+        if size < _ROUNDOFF_STEP:  # already at equilibrium to roundoff: this chain is the answer
+            return x, phi, V, G, K
+        inner_x = inner_x - step[..., :2]
+        inner_phi = inner_phi - step[..., 2]
         if size < _INNER_TOLERANCE:
+            # the last increment s is tiny: carry the chain to the new interior to first
+            # order, G ← G - K[:, i] s and V ← V - G_i·s (errors O(s²) ~ 1e-20 relative;
+            # the tangent's, O(s), is far below the outer Newton's tolerance)
             x = np.concatenate([p0[:, None], inner_x, pN[:, None]], axis=1)
             phi = np.concatenate([phi0[:, None], inner_phi, phiN[:, None]], axis=1)
-            V, G, K = _chain(bank, x, phi)
+            flat = step.reshape(E, -1)
+            V = V - np.einsum("ei,ei->e", G[:, interior], flat)
+            G = G - np.einsum("eij,ej->ei", K[:, :, interior], flat)
             return x, phi, V, G, K
     worst = bank.names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
     raise ConvergenceError(
@@ -509,19 +519,19 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
     ends, interior = _ends_and_interior(N)
     if N > 1:
         X = np.linalg.solve(K[:, interior][:, :, interior], K[:, interior][:, :, ends])
-        Kc = K[:, ends][:, :, ends] - np.einsum("eki,ekj->eij", K[:, interior][:, :, ends], X)
+        Kc = K[:, ends][:, :, ends] - K[:, interior][:, :, ends].swapaxes(1, 2) @ X
     else:
         X, Kc = np.zeros((E, 0, ENDS)), K[:, ends][:, :, ends]
     g_e = G[:, ends]
     gradient = np.einsum("eki,ek->ei", J, g_e)
-    hessian = np.einsum("eki,ekl,elj->eij", J, 0.5 * (Kc + Kc.swapaxes(1, 2)), J)
+    hessian = J.swapaxes(1, 2) @ (0.5 * (Kc + Kc.swapaxes(1, 2))) @ J
     hessian[:, 2, 2] += np.einsum("ek,ek->e", g_e[:, 0:2], d2a)
     hessian[:, 5, 5] += np.einsum("ek,ek->e", g_e[:, 3:5], d2b)
     D = x[:, 1:] - x[:, :-1]
     chord = np.hypot(D[..., 0], D[..., 1])
     axial = (bank.EA[:, None] * (chord / (bank.length / N)[:, None] - 1)).mean(axis=1)
     result = {
-        "V": V.sum(axis=1),
+        "V": V,
         "gradient": gradient,
         "hessian": hessian,
         "X": X,

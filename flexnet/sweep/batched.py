@@ -73,9 +73,6 @@ class ChannelGroup:
     element_fields: list[Any] = field(default_factory=list)  # expressions μₑ
     element_units: list[str] = field(default_factory=list)
     element_basis: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))  # Bₑ (T × n × n)
-    #: Relative degree of the channel (one channel; None for a channel set): structural,
-    #: so the same at every mass of the group (see flexnet.analysis.relative_degree_batch).
-    relative_degree: int | None = None
 
 
 Channel = str | Sequence[str]
@@ -161,9 +158,6 @@ def _group(
     fields, units, coordinate_field = _stage_fields(mech)
     element_fields, element_units, basis = _element_terms(mech, model, set(mass_parameters or ()))
     Q, c = channel_vectors(model, input, output)
-    # structural unless a swept beam mass changes which stages the mass matrix couples
-    fixed_pattern = np.ndim(Q) == 1 and not len(element_fields)
-    rho = int(relative_degree_batch(model.K, model.M, Q, c)[0]) if fixed_pattern else None
     return ChannelGroup(
         model.K,
         model.C,
@@ -176,7 +170,6 @@ def _group(
         element_fields,
         element_units,
         basis,
-        rho,
     )
 
 
@@ -212,18 +205,31 @@ def _stage_masses(
     return stage, element
 
 
-def batched_modes(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """ω² [rad²/s²] (P × n, ascending) and mass-normalized shapes φ (P × n × n) [1/√kg].
+def batched_modes(K: np.ndarray, M: np.ndarray, factors: bool = False):
+    """ω² [rad²/s²] (P × n, ascending) and mass-normalized shapes φ (P × n × n)
+    [1/√kg]; with ``factors`` also (L⁻¹, L⁻¹KL⁻ᵀ).
 
     M = LLᵀ, L⁻¹KL⁻ᵀψ = ω²ψ, φ = L⁻ᵀψ, by batched Cholesky and eigh.  One
     batched inverse of the Cholesky factor replaces three triangular solves;
     the per-point check against scipy eigh (tests/test_sweep.py, 1e-9)
-    covers its accuracy.
+    covers its accuracy.  A diagonal M (stages on massless beams, no
+    constraints) gives L⁻¹ = diag(1/√m) directly.
     """
-    Linv = np.linalg.inv(np.linalg.cholesky(M))
-    A = Linv @ K @ Linv.swapaxes(-1, -2)
-    w2, psi = np.linalg.eigh(0.5 * (A + A.swapaxes(-1, -2)))
-    return np.clip(w2, 0.0, None), Linv.swapaxes(-1, -2) @ psi
+    n = M.shape[-1]
+    if not np.any(M[:, ~np.eye(n, dtype=bool)]):
+        scale = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))  # (P × n)
+        A = scale[:, :, None] * K * scale[:, None, :]
+        w2, psi = np.linalg.eigh(A)  # reads the lower triangle: A is symmetric to roundoff
+        phi = scale[:, :, None] * psi
+        Linv = None if not factors else scale[:, :, None] * np.eye(n)
+    else:
+        Linv = np.linalg.inv(np.linalg.cholesky(M))
+        A = Linv @ K @ Linv.swapaxes(-1, -2)
+        w2, psi = np.linalg.eigh(A)  # reads the lower triangle: A is symmetric to roundoff
+        phi = Linv.swapaxes(-1, -2) @ psi
+    if factors:
+        return np.clip(w2, 0.0, None), phi, (Linv, A)
+    return np.clip(w2, 0.0, None), phi
 
 
 def mass_matrices(group: ChannelGroup, masses) -> np.ndarray:
@@ -268,8 +274,7 @@ def analyze_chunk(
     """Dynamics of a batch of models: masses M (P × n × n) with K (n × n, or
     P × n × n), inputs Q (n × p, P × n × p, or a vector n for p = 1) and
     outputs c (p × n, P × p × n, or a vector n).  ``rho`` is the relative
-    degree of each point's channel (p = 1; :class:`ChannelGroup` knows it for
-    its points), computed here when not given.
+    degree of each point's channel (p = 1), computed here when not given.
 
     Modes by :func:`batched_modes`; zeros in u = s² from the minimal modal
     form of :func:`flexnet.analysis.zeros` (one channel,
@@ -297,7 +302,7 @@ def analyze_chunk(
         ‖S‖∞ ≤ MS the point's right-half-plane zeros allow
         (:func:`flexnet.limits.max_band_batch`; NaN: not limited).
     """
-    w2, phi = batched_modes(K, M)
+    w2, phi, factored = batched_modes(K, M, factors=True)
     points, n = w2.shape
     out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
     Q, c = channel_shapes(Q, c, n)
@@ -305,9 +310,9 @@ def analyze_chunk(
     p = CP.shape[1]
     infinite = np.zeros(points, int)  # zeros at infinity beyond the first (relative degree - 1)
     if p == 1:
-        rho = relative_degree_batch(
-            K, M, Q[:, 0] if Q.ndim == 2 else Q[..., 0], c[0] if c.ndim == 2 else c[:, 0]
-        )
+        if rho is None:
+            rho = relative_degree_batch(K, M, Q[..., 0], c[..., 0, :], factored)
+        rho = np.broadcast_to(np.asarray(rho, int), (points,))
         u, done = modal_zeros_batch(w2, CP[:, 0], PQ[:, :, 0], rho)
         infinite = rho - 1
     else:
@@ -341,6 +346,40 @@ def analyze_chunk(
     if not zeros:
         del out["u"]
     return out
+
+
+#: Points below which a chunk is not split across threads (thread start-up and
+#: the concatenation cost more than they save).
+THREAD_MIN_POINTS = 4000
+
+
+def analyze_chunk_threaded(K, M, Q, c, threads: int, **options) -> dict[str, np.ndarray]:
+    """:func:`analyze_chunk` with the points split across ``threads`` threads.
+
+    numpy's batched LAPACK calls release the GIL, so the slices run on
+    separate cores.  Every point is computed by the same operations as in one
+    call; LAPACK's kernels may round differently on differently aligned
+    slices, so results agree with one call to roundoff (frequencies to
+    1e-12 relative on sr4dof_beams; bit for bit on the SR4DOF), and a sweep is
+    bit-reproducible for a given number of cores.
+    """
+    points = M.shape[0]
+    if threads < 2 or points < THREAD_MIN_POINTS:
+        return analyze_chunk(K, M, Q, c, **options)
+    from concurrent.futures import ThreadPoolExecutor
+
+    bounds = np.linspace(0, points, threads + 1).astype(int)
+
+    def part(a: int, b: int):
+        def take(x):  # per-point K, Q and c are stacks (P × …); shared ones are not
+            return x[a:b] if np.ndim(x) == 3 else x
+
+        local = {k: (v[a:b] if np.ndim(v) and np.shape(v)[0] == points else v) for k, v in options.items()}
+        return analyze_chunk(take(K), M[a:b], take(Q), take(c), **local)
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        parts = list(pool.map(lambda ab: part(*ab), zip(bounds[:-1], bounds[1:])))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:

@@ -23,7 +23,7 @@ from .batched import (
     _chunk_size,
     _group,
     _stage_masses,
-    analyze_chunk,
+    analyze_chunk_threaded,
     channel_shapes,
     mass_matrices,
 )
@@ -44,8 +44,16 @@ def _progress(total: int, enabled: bool | None):
     return tqdm(total=total, unit="pt", unit_scale=True, mininterval=0.5, delay=2.0, file=sys.stderr)
 
 
-def _chunk_task(K, M, Q, c, options):
-    return analyze_chunk(K, M, Q, c, **options)
+def _chunk_task(K, M, Q, c, options, threads: int = 1):
+    return analyze_chunk_threaded(K, M, Q, c, threads, **options)
+
+
+def _cores() -> int:
+    """Cores this process may use (the chunk's linear algebra is split across them)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
 
 
 def channel_label(names: Channel) -> str:
@@ -253,7 +261,7 @@ def _submit_chunks(mech, input, output, plan: _Plan, done: np.ndarray, chunk_siz
     moves_operating_point_only = bool(plan.structural) and set(plan.structural) <= operating_only_parameters(
         mech
     )
-    path: list = []  # the last two operating points, for continuation
+    path: list = []  # the last operating points (with their structural values), for continuation
     masses_for: dict[bytes, np.ndarray] = {}  # stage masses by mass-only values (shared across groups)
     for g, key in enumerate(plan.unique):
         index = np.flatnonzero(plan.inverse == g)
@@ -262,11 +270,13 @@ def _submit_chunks(mech, input, output, plan: _Plan, done: np.ndarray, chunk_siz
         if moves_operating_point_only:
             # same mechanism, new equilibrium: continue Newton from the previous point (also
             # through groups already done, so that a resumed sweep follows the same path)
-            path = [*path[-1:], mech.operating_point_at(_predict(path), **values)]
+            at = np.asarray(key, float)
+            path = [*path[-2:], (at, mech.operating_point_at(_predict(path, at), **values))]
             if not todo.size:
                 continue
             group_mech = mech
-            group = _group(mech, input, output, mech.linearize(operating_point=path[-1]), set(plan.mass_only))
+            model = mech.linearize(operating_point=path[-1][1])
+            group = _group(mech, input, output, model, set(plan.mass_only))
         else:
             if not todo.size:
                 continue
@@ -412,18 +422,30 @@ def _result(
     return result
 
 
-def _predict(path: list):
-    """Initial guess for the next operating point: the last one, or the secant
-    through the last two (the grid's structural values are sorted)."""
+def _predict(path: list, at: np.ndarray | None = None):
+    """Initial guess for the next operating point from the last ones,
+    ``path`` = [(structural values, operating point), …]: the last one, or
+    its Lagrange extrapolation to ``at`` through the last two or three along
+    the path's arc length (the grid's structural values are sorted)."""
     if not path:
         return None
-    if len(path) == 1:
-        return path[-1]
-    last, before = path[-1], path[-2]
-    guess = copy.copy(last)
-    guess.q = 2 * last.q - before.q
-    guess.multipliers = 2 * last.multipliers - before.multipliers
-    guess.holding_forces = {k: 2 * v - before.holding_forces[k] for k, v in last.holding_forces.items()}
+    if len(path) == 1 or at is None:
+        return path[-1][1]
+    points = [p for _, p in path]
+    s = np.cumsum([0.0, *(np.linalg.norm(b - a) for (a, _), (b, _) in zip(path[:-1], path[1:]))])
+    target = s[-1] + float(np.linalg.norm(at - path[-1][0]))
+    weights = np.array(
+        [np.prod([(target - s[j]) / (s[i] - s[j]) for j in range(len(s)) if j != i]) for i in range(len(s))]
+    )
+    if not np.all(np.isfinite(weights)):  # repeated values: no extrapolation
+        return points[-1]
+    guess = copy.copy(points[-1])
+    guess.q = sum(w * p.q for w, p in zip(weights, points))
+    guess.multipliers = sum(w * p.multipliers for w, p in zip(weights, points))
+    guess.holding_forces = {
+        k: float(sum(w * p.holding_forces[k] for w, p in zip(weights, points)))
+        for k in points[-1].holding_forces
+    }
     return guess
 
 
@@ -456,10 +478,6 @@ class _Batch:
             channels = [channel_shapes(g.Q, g.c, n) for _, g, _ in self.parts]
             K = per_point([g.K for _, g, _ in self.parts])
             Q, c = per_point([q for q, _ in channels]), per_point([r for _, r in channels])
-        degrees = [g.relative_degree for _, g, _ in self.parts]
-        if None not in degrees:  # one channel: the groups know their structural relative degree
-            rho = np.concatenate([np.full(i.size, d) for (i, _, _), d in zip(self.parts, degrees)])
-            options = {**options, "rho": rho}
         handle = runner.submit(K, M, Q, c, options)
         self.parts, self.size = [], 0
         return idx, handle
@@ -492,6 +510,7 @@ class _Runner:
 
     def __init__(self, backend: str, scheduler: str | None, client: Any):
         self.local = backend == "local"
+        self.threads = _cores() if self.local else 1
         self.client = None
         self.resubmitted = 0
         self._own = False
@@ -517,7 +536,7 @@ class _Runner:
     def submit(self, K, M, Q, c, options):
         """The chunk's result (local), or (future, arguments) on Dask."""
         if self.local:
-            return _chunk_task(K, M, Q, c, options)
+            return _chunk_task(K, M, Q, c, options, self.threads)
         args = (K, M, Q, c, options)
         return self.client.submit(_chunk_task, *args, pure=False), args
 
