@@ -24,6 +24,7 @@ __all__ = [
     "pole_zero_figure",
     "cnmp_map_figure",
     "cnmp_line_figure",
+    "cnmp_comparison_figure",
     "veering_figure",
     "tolerance_figure",
     "parameter_label",
@@ -217,6 +218,53 @@ def cnmp_map_figure(study, title: str = ""):
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     ax.set_title(_map_title(study, title))
+    return fig
+
+
+#: Cell colours of :func:`cnmp_comparison_figure`: neither map, only the
+#: first, only the second, both.
+COMPARISON_COLOURS = ("white", "tab:blue", "tab:orange", "black")
+
+
+def cnmp_comparison_figure(axes: dict, panels, title: str = ""):
+    """Two CNMP regions over the same two-parameter grid, cell by cell.
+
+    Parameters
+    ----------
+    axes
+        Parameter → values (two entries, grid order; the first on x).
+    panels
+        One panel per ``(title, first_label, first_region, second_label,
+        second_region)``; the regions are booleans of the grid's shape (True:
+        CNMP zeros).  Cells are black where both maps have CNMP zeros, blue
+        or orange where only the first or only the second has them, white
+        where neither does; the legend counts the cells of each kind.
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    (xn, xv), (yn, yv) = list(axes.items())
+    (xl, xs), (yl, ys) = parameter_label(xn), parameter_label(yn)
+    x, y = np.asarray(xv, float) * xs, np.asarray(yv, float) * ys
+    fig = new_figure((6.2 * len(panels), 5.2))
+    for ax, (name, first_label, first, second_label, second) in zip(
+        np.atleast_1d(fig.subplots(1, len(panels), squeeze=False)[0]), panels
+    ):
+        first, second = np.asarray(first, bool), np.asarray(second, bool)
+        kind = first.astype(int) + 2 * second.astype(int)
+        _cells(ax, x, y, kind.T, cmap=ListedColormap(COMPARISON_COLOURS), vmin=-0.5, vmax=3.5)
+        labels = ("neither", f"only {first_label}", f"only {second_label}", "both")
+        handles = [
+            Patch(facecolor=c, edgecolor="0.5", label=f"{label} ({np.count_nonzero(kind == k)})")
+            for k, (c, label) in enumerate(zip(COMPARISON_COLOURS, labels))
+            if k > 0
+        ]
+        ax.legend(handles=handles, loc="upper left", fontsize="small", title="CNMP zeros (cells)")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(name, fontsize="medium")
+    if title:
+        fig.suptitle(title)
     return fig
 
 

@@ -70,13 +70,18 @@ def check_folder(out: Path, kind: str, force: bool = False) -> None:
 
 @dataclass
 class Section:
-    """One result: a title, HTML body, a note on agreement, and JSON data."""
+    """One result: a title, HTML body, a note on agreement, and JSON data.
+
+    ``figures`` keeps the matplotlib figures embedded in the body, by name,
+    for scripts that also save them as files (benchmarks/beyond_the_paper.py).
+    """
 
     key: str
     title: str
     body: list[str] = field(default_factory=list)
     note: str = ""
     data: dict[str, Any] = field(default_factory=dict)
+    figures: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -155,6 +160,15 @@ def table_html(header: list[str], rows: list[list[Any]], left: int = 1) -> str:
     head = "".join(cell("th", i, h) for i, h in enumerate(header))
     body = "".join("<tr>" + "".join(cell("td", i, v) for i, v in enumerate(r)) + "</tr>" for r in rows)
     return f"<table><tr>{head}</tr>{body}</table>"
+
+
+#: The grid of the paper's Fig. 6: Y1o ∈ [0, 10 %] × Δm23 ∈ [−5 %, 5 %], 201 × 201 points.
+FIG6_GRID = {"Y1o": np.linspace(0, 0.10, 201), "dm23": np.linspace(-0.05, 0.05, 201)}
+
+
+def plain_text(markup: str) -> str:
+    """A note of report.html as plain text (tags removed, entities decoded), for the terminal."""
+    return html.unescape(re.sub(r"<[^>]+>", "", markup))
 
 
 def _degrees(value: float) -> str:
@@ -338,13 +352,20 @@ def mode_shapes_section(path: Path, modes_shown=(2, 3, 4)) -> Section:
 
 
 def cnmp_map_section(
-    path: Path, input: str, output: str, grid: dict[str, np.ndarray], key="fig6", title="Fig. 6 — CNMP map"
+    path: Path,
+    input: str,
+    output: str,
+    grid: dict[str, np.ndarray],
+    key="fig6",
+    title="Fig. 6 — CNMP map",
+    study=None,
 ) -> Section:
-    """Fig. 6: D (eq. 8) and the CNMP region over a parameter grid."""
+    """Fig. 6: D (eq. 8) and the CNMP region over a parameter grid (``study``: the
+    :func:`flexnet.studies.cnmp_map` of ``path`` on ``grid`` if already computed)."""
     from .figures import cnmp_map_figure
     from .studies import cnmp_map
 
-    study = cnmp_map(load(path), input, output, grid)
+    study = study or cnmp_map(load(path), input, output, grid)
     body = [figure_html(cnmp_map_figure(study), title)]
     names = list(study.axes)
     data = {
@@ -525,19 +546,42 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None, force: b
     )
     report.sections.append(fig5)
     step("Fig. 6")
-    report.sections.append(
-        cnmp_map_section(
-            sr4dof, "P", "X1", {"Y1o": np.linspace(0, 0.10, 201), "dm23": np.linspace(-0.05, 0.05, 201)}
-        )
-    )
+    from .studies import cnmp_map
+
+    fig6 = cnmp_map(load(sr4dof), "P", "X1", FIG6_GRID)
+    report.sections.append(cnmp_map_section(sr4dof, "P", "X1", FIG6_GRID, study=fig6))
     step("Fig. 7")
     report.sections.append(
         veering_section(sr4dof, "Y1o", np.linspace(0.0, 0.10, 41), {"dm23": [0.0, 0.02, 0.05]})
     )
     step("Table 2")
     report.sections.append(table2_section(xy))
+    report.sections += beyond_the_paper(fig6, step)
     report.write(out, force)
     return report
+
+
+def beyond_the_paper(fig6_study, step: Callable[[str], None]) -> list[Section]:
+    """The sections beyond the paper (:mod:`flexnet.report_beyond`) on the shipped
+    mechanisms; ``fig6_study`` is the paper model's CNMP map on :data:`FIG6_GRID`."""
+    from . import report_beyond as beyond
+
+    sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")
+    xy_beams = resolve("xy_stage_beams")
+    return [
+        beyond.beam_mass_section(sr4dof, FIG6_GRID, fig6_study, step),
+        beyond.rotating_beams_section(
+            sr4dof,
+            resolve("sr4dof_beams"),
+            xy,
+            xy_beams,
+            resolve("lever_amplifier"),
+            FIG6_GRID,
+            fig6_study,
+            step,
+        ),
+        beyond.control_section(sr4dof, xy, xy_beams, FIG6_GRID, step),
+    ]
 
 
 def mechanism_report(

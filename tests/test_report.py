@@ -8,7 +8,18 @@ import pytest
 
 from .conftest import SR4DOF, XY_STAGE
 
-REPRODUCE_SECTIONS = ["dof", "table1", "fig4", "fig5", "fig6", "fig7", "table2"]
+REPRODUCE_SECTIONS = [
+    "dof",
+    "table1",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "table2",
+    "beam_mass",
+    "rotating_beams",
+    "control",
+]
 
 
 @pytest.fixture(scope="module")

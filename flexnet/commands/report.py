@@ -34,17 +34,17 @@ def _reproduce(parser):
     _add_force(parser)
 
     def run(args):
-        from ..report import reproduce
+        from ..report import plain_text, reproduce
 
         report = reproduce(Path(args.out), _progress(args), force=args.force)
         out = Path(args.out)
-        summary = {s.key: s.note for s in report.sections}
+        summary = {s.key: plain_text(s.note) for s in report.sections}
         emit(
             args,
             {"report": str(out / "report.html"), "results": str(out / "results.json"), "notes": summary},
             lambda: "\n".join(
                 [f"wrote {out / 'report.html'} and {out / 'results.json'}"]
-                + [f"- {s.title}: {s.note}" for s in report.sections]
+                + [f"- {s.title}: {plain_text(s.note)}" for s in report.sections]
             ),
         )
 
