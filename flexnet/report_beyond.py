@@ -396,6 +396,24 @@ def _fe_map_text(cache: dict, summary: dict, data: dict) -> str:
     )
 
 
+def _beam_mass_summary(data: dict) -> str:
+    table = data["table1"]["cases"].values()
+    drops = [-100 * float(d["beam_mass_shift"][k]) for d in table for k in (2, 3)]
+    worst = max(100 * float(np.max(np.abs(d["fe_minus_lumped"]))) for d in table)
+    shifts = [v for edge in data["cnmp_map"]["edge_shifts"].values() for v in edge.values() if v is not None]
+    veer = data["veering"]
+    same = data["fe_map"]["same_state_as_fe"]
+    return (
+        f"Aluminium beams ({1e3 * data['beam_mass_per_parallelogram_kg']:.2f} g per parallelogram) lower f3 and f4 "
+        f"at Y1o = 5 % by {min(drops):.1f}–{max(drops):.1f} %, and the lumped model with beam mass is within "
+        f"{worst:.3f} % of the beam FE (cached). They move the CNMP band's edges up by "
+        f"{100 * min(shifts):.2f}–{100 * max(shifts):.2f} % of L and the crossing of modes 3 and 4 at dm23 = 0 "
+        f"from Y1o = {100 * veer['massless']['Y1o']:.2f} % to {100 * veer['beam_mass']['Y1o']:.2f} %. The cached FE "
+        f"CNMP map has the lumped model's state at {same['lumped_with_beam_mass']} of {data['fe_map']['cache']['points']} "
+        f"points with beam mass, at {same['lumped_massless']} without."
+    )
+
+
 def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
     """Beyond the paper: the SR4DOF with aluminium beams (Table 1, CNMP map and
     band edges, veering) beside the cached beam FE (Table 1, CNMP map).
@@ -405,7 +423,7 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
     step("beam mass: Table 1")
     body = ["<h3>Table 1 with beam mass</h3>"]
     table_body, table, table_text = _table1_with_beam_mass(path)
-    body += table_body
+    body += [*table_body, f"<p>{table_text}</p>"]
     step("beam mass: CNMP map and band edges")
     map_body, maps, map_text, figures = _beam_mass_maps(path, grid, massless)
     body += ["<h3>The CNMP map with beam mass</h3>", *map_body, f"<p>{map_text}</p>"]
@@ -417,7 +435,11 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
         },
         np.linspace(0.0, 0.10, 41),
     )
-    body += ["<h3>The veering point</h3>", _veering_html(cases)]
+    body += [
+        "<h3>The veering point</h3>",
+        _veering_html(cases),
+        f"<p>The veering point: {_veering_text(cases)}.</p>",
+    ]
     step("beam mass: cached FE map")
     fe_body, fe_map, fe_text, fe_figures = _fe_map(maps["band_edges"]["beam_mass"])
     body += ["<h3>The FE CNMP map (cached)</h3>", *fe_body, f"<p>{fe_text}</p>"]
@@ -429,8 +451,9 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
         "veering": cases,
         "fe_map": fe_map,
     }
-    note = f"{table_text} {map_text} The veering point: {_veering_text(cases)}. {fe_text}"
-    section = Section("beam_mass", "Beyond the paper: the beams' own mass", body, note, data)
+    section = Section(
+        "beam_mass", "Beyond the paper: the beams' own mass", body, _beam_mass_summary(data), data
+    )
     section.figures = {**figures, **fe_figures}
     return section
 
@@ -674,6 +697,34 @@ def _lever(path: Path) -> tuple[str, dict]:
     return table_html(header, rows), {"arm_ratio": arms, "strokes": strokes}
 
 
+def _rotating_summary(data: dict) -> str:
+    modes = data["modes"]
+    new = modes["new_modes"]
+    middle = modes["cases"][f"Y1o={modes['levels'][len(modes['levels']) // 2]}"]
+    maps = data["cnmp_map"]
+    shifts = [v for edge in maps["edge_shifts"].values() for v in edge.values() if v is not None]
+    veer = data["veering"]
+    xy = data["xy_stage_beams"]
+    return (
+        f"sr4dof_beams has {len(new)} modes the ideal model lacks, from {middle['beams_hz'][new[0] - 1]:.0f} Hz "
+        f"up at Y1o = 5 % (mode {new[0]}: {modes['what_moves'][new[0] - 1]}). The CNMP region "
+        f"{'survives' if maps['beams_points'] else 'vanishes'} ({maps['beams_points']} points of the Fig. 6 grid "
+        f"against {maps['ideal_points']}), its edges moved by {100 * min(shifts):+.2f} to {100 * max(shifts):+.2f} % "
+        f"of L, and the crossing of modes 3 and 4 moves to Y1o = {100 * veer['beams']['Y1o']:.2f} %. The XY stage "
+        "of real beams yaws "
+        + " and ".join(f"{1e6 * d['yaw_rad']:.0f} µrad at Ymso = {100 * d['Ymso']:g} %" for d in xy)
+        + "; its Fx → Xms has "
+        + (
+            "CNMP zeros at both"
+            if all(d["cnmp"] for d in xy)
+            else " and ".join(f"{d['cnmp']} CNMP zeros at {100 * d['Ymso']:g} %" for d in xy)
+        )
+        + ". The lever amplifier's out.y / in.y is "
+        + " and ".join(f"{s['ratio']:.3f}" for s in data["lever_amplifier"]["strokes"])
+        + f" (arms {data['lever_amplifier']['arm_ratio']:g} : 1)."
+    )
+
+
 def rotating_beams_section(
     ideal_path: Path,
     beams_path: Path,
@@ -725,15 +776,15 @@ def rotating_beams_section(
         *map_body,
         "<h3>The veering point</h3>",
         _veering_html(cases),
+        f"<p>The veering point: {_veering_text(cases)}.</p>",
         "<h3>The XY stage of real beams (mechanisms/xy_stage_beams.yaml)</h3>",
         xy_html,
+        f"<p>{xy_text[0].upper()}{xy_text[1:]}.</p>",
         "<h3>The lever amplifier (mechanisms/lever_amplifier.yaml)</h3>",
         lever_html,
+        f"<p>Arms {lever['arm_ratio']:g} : 1 (r_out / r_in); out.y / in.y = {lever_text} (the output moves "
+        "against the input; the pivot and the links give way a little, more at a large stroke).</p>",
     ]
-    note = (
-        f"{modes_text} {map_text} The veering point: {_veering_text(cases)}. XY stage of real beams: {xy_text}. "
-        f"Lever amplifier (arms {lever['arm_ratio']:g} : 1): out.y / in.y = {lever_text}."
-    )
     data = {
         "modes": modes,
         "cnmp_map": maps,
@@ -742,7 +793,11 @@ def rotating_beams_section(
         "lever_amplifier": lever,
     }
     section = Section(
-        "rotating_beams", "Beyond the paper: stages that rotate on beams that stretch", body, note, data
+        "rotating_beams",
+        "Beyond the paper: stages that rotate on beams that stretch",
+        body,
+        _rotating_summary(data),
+        data,
     )
     section.figures = figures
     return section
@@ -834,9 +889,9 @@ def _design_row(path: Path, label: str, dm23: float) -> tuple[list, dict]:
 def _designs(path: Path) -> tuple[list[str], dict, str]:
     design = _recommended_asymmetry(path)
     chosen = design.chosen["dm23"] if design.chosen else None
-    cases = [("symmetric", 0.0), ("asymmetric the wrong way", 0.05)]
+    cases = [("symmetric", 0.0), ("m2 > m3", 0.05)]
     if chosen is not None:
-        cases.append(("asymmetric, recommended", chosen))
+        cases.append(("m2 < m3, recommended", chosen))
     rows, data = [], []
     for label, dm23 in cases:
         row, entry = _design_row(path, label, dm23)
@@ -940,7 +995,13 @@ def _in_band(rhp_hz: np.ndarray, top_hz: float) -> tuple[np.ndarray, np.ndarray]
 
 
 def _zeros_text(zeros_hz: np.ndarray) -> str:
-    return ", ".join(f"{s.real:.3f} + {s.imag:.3f}j" for s in zeros_hz) or "none"
+    """Zeros s/2π [Hz] of the upper half plane as text; real ones marked."""
+    return (
+        ", ".join(
+            f"{s.real:.3f} (real)" if s.imag == 0 else f"{s.real:.3f} + {s.imag:.3f}j" for s in zeros_hz
+        )
+        or "none"
+    )
 
 
 def _plant_row(model, case: dict, inputs: list[str], outputs: list[str]) -> tuple[list, dict]:
@@ -1033,6 +1094,48 @@ def _xy_plants_text(data: list[dict]) -> str:
     return text
 
 
+def _dm23(value: float) -> str:
+    """A mass asymmetry in %, signed, without '+0'."""
+    return "0" if value == 0 else f"{100 * value:+g} %".replace("-", "−")
+
+
+def _control_summary(data: dict) -> str:
+    band = data["band_limit_map"]
+    designs = data["designs"]
+    quartet = data["residues"]["quartets"]
+    plants = data["xy_plants"]
+    ideal_square = plants[1]
+    beams_square = [d for d in plants[2:] if d["square"] and d["rhp_zeros_hz"].size]
+    text = (
+        f"RHP zeros limit the band (‖S‖∞ ≤ {PEAK:g}, |S| ≤ {EPSILON:g}) at {band['limited_points']} points of "
+        f"the Fig. 6 grid, {band['limited_points_at_nonpositive_dm23']} of them with dm23 ≤ 0"
+    )
+    if band["limited_points"]:
+        text += f", to {band['lowest_band_hz']:.1f}–{band['highest_band_hz']:.1f} Hz"
+    text += (
+        f". At Y1o = 5 %, with every stage mass off by σ = {100 * MC_SIGMA:g} %, a CNMP wall stops "
+        + ", ".join(
+            f"{100 * d['wall_probability']:.2f} % of the units at dm23 = {_dm23(d['dm23'])} ({d['label']})"
+            for d in designs
+        )
+        + "."
+    )
+    if quartet:
+        q = quartet[0]
+        text += f" The quartet comes from modes {q['modes'][0]} and {q['modes'][1]}."
+    text += (
+        " The ideal XY stage's 2 × 2 plant has "
+        + ("no" if not ideal_square["rhp_zeros_hz"].size else "a")
+        + " right-half-plane transmission zero where Fx → Xms has a CNMP pair; "
+        + (
+            "the 2 × 2 plant of real beams has one."
+            if beams_square
+            else "so has the 2 × 2 plant of real beams."
+        )
+    )
+    return text
+
+
 def control_section(path: Path, xy_path: Path, xy_beams_path: Path, grid: dict, step: Step) -> Section:
     """What CNMP zeros cost a controller: the band-limit map of the SR4DOF, the
     symmetric and asymmetric designs under mass tolerances, the modal residues
@@ -1060,8 +1163,7 @@ def control_section(path: Path, xy_path: Path, xy_beams_path: Path, grid: dict, 
         f"<p>{plant_text}</p>",
         f"<p>{link}</p>",
     ]
-    note = f"{map_text} {design_text} {residue_text} {plant_text} {link}"
     data = {"band_limit_map": band_map, **designs, "residues": residues, "xy_plants": plants}
-    section = Section("control", "What CNMP zeros cost a controller", body, note, data)
+    section = Section("control", "What CNMP zeros cost a controller", body, _control_summary(data), data)
     section.figures = figures
     return section
