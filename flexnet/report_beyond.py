@@ -511,13 +511,14 @@ def describe_mode(mech: Mechanism, shape: np.ndarray, weights: np.ndarray) -> st
     for axis, indices in groups.items():
         stages = [mech.coordinates[i].rpartition(".")[0] for i in indices]
         lead = np.sign(shape[indices[0]])
-        together = [s for s, i in zip(stages, indices) if np.sign(shape[i]) == lead]
-        against = [s for s, i in zip(stages, indices) if np.sign(shape[i]) != lead]
+        together = sorted(s for s, i in zip(stages, indices) if np.sign(shape[i]) == lead)
+        against = sorted(s for s, i in zip(stages, indices) if np.sign(shape[i]) != lead)
+        stages = sorted(stages)
         word = _motion_word(mech, stages, axis)
         if len(against) == 0:
             parts.append(f"{_stage_list(stages)} {word}" + (" (together)" if len(stages) > 1 else ""))
         elif len(together) == 1 and len(against) == 1:
-            parts.append(f"{_stage_list(sorted(stages))} {word} (opposed)")
+            parts.append(f"{_stage_list(stages)} {word} (opposed)")
         else:
             parts.append(f"{_stage_list(together)} against {', '.join(against)}, {word}")
     return "; ".join(parts)
@@ -1043,14 +1044,17 @@ def _xy_plants(xy_path: Path, xy_beams_path: Path) -> tuple[list[str], list[dict
     360° row and the XY stage of real beams at its operating points."""
     row360 = next(r for r in paper.TABLE2 if r.phase_drop_deg == 360.0)
     where = f"Table 2's 360° row (Ymso = {100 * row360.Ymso:g} % and its mass deviations)"
-    cases = [({"mechanism": "xy_stage", "where": where}, xy_path, row360.parameters())]
+    cases = [({"mechanism": "xy_stage", "where": where, "parameters": row360.parameters()}, xy_path)]
     cases += [
-        ({"mechanism": "xy_stage_beams", "where": f"Ymso = {100 * y:g} %"}, xy_beams_path, {"Ymso": y})
+        (
+            {"mechanism": "xy_stage_beams", "where": f"Ymso = {100 * y:g} %", "parameters": {"Ymso": y}},
+            xy_beams_path,
+        )
         for y in XY_OPERATING_POINTS
     ]
     rows, data = [], []
-    for case, path, params in cases:
-        model = load(path, **params).linearize()
+    for case, path in cases:
+        model = load(path, **case["parameters"]).linearize()
         for inputs, outputs in ((["Fx"], ["Xms"]), (["Fx", "Fy"], ["Xms", "Yms"])):
             row, entry = _plant_row(model, case, inputs, outputs)
             rows.append(row)
