@@ -28,6 +28,7 @@ nav:
   - Results:
       - Comparison with the paper: paper-comparison.md
       - Validation against beam FE: validation-fe.md
+      - Beyond the paper: beyond-the-paper.md
       - Performance: performance.md
   - Reference:
       - Mechanism file: yaml-reference.md

@@ -26,7 +26,7 @@ from .jsonable import to_jsonable
 from .library import resolve
 from .mechanism import Mechanism, load
 
-__all__ = ["Section", "Report", "check_folder"]
+__all__ = ["Section", "Report", "check_folder", "plain_text", "beyond_the_paper", "FIG6_GRID"]
 
 #: ``<meta name=...>`` of report.html naming which report a folder holds.
 _MARKER = "flexnet-report"

@@ -461,3 +461,105 @@ def test_the_xy_single_channel_has_a_cnmp_pair_and_the_ideal_2x2_plant_none(resu
                 assert sigma[1] / sigma[0] > 1e-3
             else:
                 assert sigma[1] / sigma[0] < bound
+
+
+def _minus(text: str) -> str:
+    return text.replace("-", "−")
+
+
+def _zero(z: dict) -> str:
+    return f"{z['re']:.3f} + {z['im']:.3f}j"
+
+
+def _beam_mass_quotes(results: dict) -> list[str]:
+    from flexnet.report_beyond import _bands_text
+
+    data = results["beam_mass"]
+    quotes = []
+    for case in data["table1"]["cases"].values():
+        for key in ("massless_hz", "beam_mass_hz", "fe_hz"):
+            quotes += [f"| {f:.2f} " for f in case[key]]
+        quotes += [f"| {f:g} " for f in case["paper_hz"]]
+    drops = [-100 * d["beam_mass_shift"][k] for d in data["table1"]["cases"].values() for k in (2, 3)]
+    worst = max(100 * abs(v) for d in data["table1"]["cases"].values() for v in d["fe_minus_lumped"])
+    quotes += [f"{min(drops):.1f}–{max(drops):.1f} %", f"within {worst:.3f} %"]
+    quotes.append(f"differ at {data['cnmp_map']['points_differing']} points")
+    edges = {**data["cnmp_map"]["band_edges"], **data["fe_map"]["band_edges"]}
+    for key in ("massless", "beam_mass", "fe", "fe_massless"):
+        quotes += [f"| {_bands_text(bands, 0.1)} |" for bands in edges[key].values()]
+    shifts = data["cnmp_map"]["edge_shifts"]
+    quotes.append(", ".join(f"{100 * shifts[k]['lower']:+.2f}" for k in ("0.01", "0.02")))
+    quotes.append(f"{100 * shifts['0.01']['upper']:+.2f} and {100 * shifts['0.02']['upper']:+.2f} %")
+    for case in data["veering"].values():
+        quotes.append(f"{100 * case['Y1o']:.2f} % ({case['frequency_hz']:.1f} Hz)")
+    same = data["fe_map"]["same_state_as_fe"]
+    quotes += [
+        f"at {same['lumped_with_beam_mass']} of 231 points",
+        f"massless lumped model at {same['lumped_massless']}",
+    ]
+    return quotes
+
+
+def _rotating_quotes(results: dict) -> list[str]:
+    from flexnet.report_beyond import _bands_text
+
+    data = results["rotating_beams"]
+    modes = data["modes"]
+    quotes = [f"| {k + 1} | {name}" for k, name in enumerate(modes["what_moves"])]
+    for case in modes["cases"].values():
+        quotes += [f"{f:.2f}" for f in case["beams_hz"]] + [f"/ {f:.2f}" for f in case["ideal_hz"]]
+    maps = data["cnmp_map"]
+    quotes += [
+        f"at {maps['beams_points']} of",
+        f"model {maps['ideal_points']}, {maps['common_points']} in common",
+    ]
+    quotes += [f"| {_bands_text(bands, 0.1)} |" for bands in maps["band_edges"]["beams"].values()]
+    shifts = maps["edge_shifts"]
+    quotes.append(", ".join(f"{100 * shifts[k]['lower']:+.2f}" for k in ("0.01", "0.02")))
+    quotes.append(f"{100 * shifts['0.01']['upper']:+.2f} and {100 * shifts['0.02']['upper']:+.2f} %")
+    beams = data["veering"]["beams"]
+    quotes.append(f"Y1o = {100 * beams['Y1o']:.2f} % ({beams['frequency_hz']:.1f} Hz)")
+    for case in data["xy_stage_beams"]:
+        quotes += [f"{1e6 * case['yaw_rad']:.0f} µrad", _zero(case["cnmp_zeros_hz"][0])]
+    quotes += [_minus(f"{s['ratio']:.3f}") for s in data["lever_amplifier"]["strokes"]]
+    return quotes
+
+
+def _control_quotes(results: dict) -> list[str]:
+    data = results["control"]
+    band = data["band_limit_map"]
+    quotes = [
+        f"at {band['limited_points']} points",
+        f"{band['lowest_band_hz']:.1f}–{band['highest_band_hz']:.1f} Hz",
+    ]
+    search = data["search"]
+    quotes += [
+        _minus(f"Δm23 = {100 * search['chosen']:+.0f} %"),
+        _minus(f"{100 * search['boundary']:+.2f} %"),
+    ]
+    for d in data["designs"]:
+        quotes += [f"{100 * d['wall_probability']:.2f} %", f"| {d['peak_for_band']:.4g} |"]
+        quotes += [_zero(z) for z in d["rhp_zeros_hz"]]
+        quotes += [] if d["max_band_hz"] is None else [f"{d['max_band_hz']:.2f} Hz"]
+    residues = data["residues"]
+    quotes += [
+        f"{r['residue']:+.4e}".replace("-", "−", 1 if r["residue"] < 0 else 0) for r in residues["residues"]
+    ]
+    (q,) = residues["quartets"]
+    quotes.append(f"±{q['approximation_hz']['re']:.3f} ± {q['approximation_hz']['im']:.3f}j Hz")
+    quotes.append(f"{q['relative_error_u']:.1e} in u, {100 * q['relative_error_re_s']:.1f} % in Re s")
+    for plant in data["xy_plants"]:
+        quotes += [_zero(z) for z in plant["rhp_zeros_hz"] if z["im"] > 0]
+        quotes += [] if plant["max_band_hz"] is None else [f"{plant['max_band_hz']:.2f}"]
+    return quotes
+
+
+def test_the_docs_page_quotes_what_the_library_computes(results):
+    # docs/beyond-the-paper.md quotes the report's numbers; the other tests here check those against the
+    # library, so the page cannot drift from it
+    page = (ROOT / "docs" / "beyond-the-paper.md").read_text(encoding="utf-8")
+    quotes = _beam_mass_quotes(results) + _rotating_quotes(results) + _control_quotes(results)
+    missing = [q for q in quotes if q not in page]
+    assert not missing, f"docs/beyond-the-paper.md does not quote {missing}"
+    for figure in ("beam-mass-map", "fe-map", "beams-map", "band-limit-map"):
+        assert f"(beyond-{figure}.png)" in page and (ROOT / "docs" / f"beyond-{figure}.png").is_file()
