@@ -300,38 +300,39 @@ def _beam_mass_maps(path: Path, grid: dict, massless) -> tuple[list[str], dict, 
     return body, data, text, {"beam-mass-map": fig}
 
 
-def _fe_map(edges_live: dict) -> tuple[list[str], dict, str, dict]:
-    """The cached FE CNMP map beside the lumped maps it holds."""
-    from .fe_maps import cached_cnmp_map
+def _fe_map_figure(axes: dict, regions: dict):
+    """The cached FE CNMP region against the lumped ones, with and without beam mass."""
     from .figures import cnmp_comparison_figure
+
+    fe = regions["fe_cnmp"]
+    return cnmp_comparison_figure(
+        axes,
+        [
+            ("FE against lumped, both with beam mass", "FE", fe, "lumped", regions["lumped_cnmp"]),
+            (
+                "FE with beam mass against massless lumped",
+                "FE",
+                fe,
+                "lumped, massless",
+                regions["lumped_massless_cnmp"],
+            ),
+        ],
+    )
+
+
+def _fe_map(edges_live: dict) -> tuple[list[str], dict, str, dict]:
+    """The cached FE CNMP map beside the lumped maps it holds; ``edges_live``: today's lumped
+    band edges with beam mass."""
+    from .fe_maps import cached_cnmp_map
 
     cache = cached_cnmp_map()
     axes = {k: np.asarray(v, float) for k, v in cache["axes"].items()}
     shape = tuple(v.size for v in axes.values())
-    counts = {
+    regions = {
         key: np.array([p[key] for p in cache["points"]]).reshape(shape) > 0
         for key in ("fe_cnmp", "lumped_cnmp", "lumped_massless_cnmp")
     }
-    fig = cnmp_comparison_figure(
-        axes,
-        [
-            (
-                "FE against lumped, both with beam mass",
-                "FE",
-                counts["fe_cnmp"],
-                "lumped",
-                counts["lumped_cnmp"],
-            ),
-            (
-                "FE with beam mass against massless lumped",
-                "FE",
-                counts["fe_cnmp"],
-                "lumped, massless",
-                counts["lumped_massless_cnmp"],
-            ),
-        ],
-    )
-    end = float(axes["Y1o"][-1])
+    fig = _fe_map_figure(axes, regions)
     labels = {
         "fe": "FE, beam mass",
         "lumped_with_beam_mass": "lumped, beam mass",
@@ -339,23 +340,27 @@ def _fe_map(edges_live: dict) -> tuple[list[str], dict, str, dict]:
         "lumped_massless": "lumped, massless beams",
     }
     cached_edges = {key: {k: v[key] for k, v in cache["band_edges"].items()} for key in labels}
-    agree = {k: int(np.count_nonzero(counts["fe_cnmp"] == v)) for k, v in counts.items() if k != "fe_cnmp"}
-    drift = _largest_edge_difference(cached_edges["lumped_with_beam_mass"], edges_live)
     summary = _cache_summary(cache, cache["regenerate"].split(" (")[0])
     summary.update(fe_map_time_s=cache.get("fe_map_time_s"), points=len(cache["points"]))
+    fe = regions["fe_cnmp"]
     data = {
         "cache": summary,
         "axes": axes,
-        "fe_cnmp": counts["fe_cnmp"],
+        "fe_cnmp": fe,
         "band_edges": cached_edges,
         "same_state_as_fe": {
-            "lumped_with_beam_mass": agree["lumped_cnmp"],
-            "lumped_massless": agree["lumped_massless_cnmp"],
+            "lumped_with_beam_mass": int(np.count_nonzero(fe == regions["lumped_cnmp"])),
+            "lumped_massless": int(np.count_nonzero(fe == regions["lumped_massless_cnmp"])),
         },
-        "live_lumped_edge_difference": drift,
+        "live_lumped_edge_difference": _largest_edge_difference(
+            cached_edges["lumped_with_beam_mass"], edges_live
+        ),
     }
-    body = [figure_html(fig, "cached FE CNMP map"), _edges_table(cached_edges, labels, end)]
-    return body, data, _fe_map_text(cache, summary, data), {"fe-map": fig}
+    body = [
+        figure_html(fig, "cached FE CNMP map"),
+        _edges_table(cached_edges, labels, float(axes["Y1o"][-1])),
+    ]
+    return body, data, _fe_map_text(summary, data), {"fe-map": fig}
 
 
 def _largest_edge_difference(cached: dict, live: dict) -> float | None:
@@ -370,7 +375,7 @@ def _largest_edge_difference(cached: dict, live: dict) -> float | None:
     return worst
 
 
-def _fe_map_text(cache: dict, summary: dict, data: dict) -> str:
+def _fe_map_text(summary: dict, data: dict) -> str:
     points = summary["points"]
     versions = summary["versions"]
     when = f"computed {summary['computed']}" if summary["computed"] else "computed"
@@ -545,7 +550,7 @@ def _paired_modes(ideal: Mechanism, beams: Mechanism) -> dict:
     }
 
 
-def _mode_table(ideal_path: Path, beams_path: Path, levels: Sequence[float]) -> tuple[str, dict]:
+def _mode_table(ideal_path: Path, beams_path: Path, levels: Sequence[float]) -> tuple[list[str], dict]:
     from .fe_compare import coordinate_weights
 
     paired = {y: _paired_modes(load(ideal_path, Y1o=y), load(beams_path, Y1o=y)) for y in levels}
@@ -574,7 +579,13 @@ def _mode_table(ideal_path: Path, beams_path: Path, levels: Sequence[float]) -> 
         "levels": list(levels),
         "cases": {f"Y1o={y}": {k: v for k, v in p.items() if k != "shapes"} for y, p in paired.items()},
     }
-    return table_html(header, rows, left=3), data
+    new = data["new_modes"]
+    text = (
+        f"Of the {len(names)} modes of sr4dof_beams, {len(new)} are new (modes {', '.join(map(str, new))}): "
+        + "; ".join(f"{k} {names[k - 1]}" for k in new)
+        + "; the others are the ideal model's, paired by shape."
+    )
+    return [table_html(header, rows, left=3), f"<p>{text}</p>"], data
 
 
 def _region_text(ideal, beams, label: str) -> tuple[str, dict]:
@@ -630,7 +641,7 @@ def _beams_map(
     return body, data, text, {"beams-map": fig}
 
 
-def _xy_beams(ideal_path: Path, beams_path: Path) -> tuple[str, list[dict]]:
+def _xy_beams(ideal_path: Path, beams_path: Path) -> tuple[list[str], list[dict]]:
     """Yaw of the motion stage and the Fx → Xms CNMP zeros of the XY stage of real beams."""
     rows, data = [], []
     for y in XY_OPERATING_POINTS:
@@ -665,7 +676,12 @@ def _xy_beams(ideal_path: Path, beams_path: Path) -> tuple[str, list[dict]]:
         "CNMP zeros s/2π [Hz]",
         "ideal XY stage: CNMP zeros",
     ]
-    return table_html(header, rows), data
+    text = "; ".join(
+        f"at Ymso = {100 * d['Ymso']:g} % the motion stage turns by {1e6 * d['yaw_rad']:.0f} µrad and Fx → Xms "
+        f"has {d['cnmp']} CNMP zeros (ideal XY stage: {d['ideal_cnmp']})"
+        for d in data
+    )
+    return [table_html(header, rows), f"<p>{text[0].upper()}{text[1:]}.</p>"], data
 
 
 def _cnmp_upper(zeros_hz: np.ndarray) -> np.ndarray:
@@ -674,7 +690,7 @@ def _cnmp_upper(zeros_hz: np.ndarray) -> np.ndarray:
     return np.sort_complex(z[(z.real > 0) & (z.imag > 0)])
 
 
-def _lever(path: Path) -> tuple[str, dict]:
+def _lever(path: Path) -> tuple[list[str], dict]:
     """The lever amplifier's ratio out.y / in.y at a small and a large stroke."""
     mech = load(path)
     arms = mech.parameters["r_out"] / mech.parameters["r_in"]
@@ -695,7 +711,12 @@ def _lever(path: Path) -> tuple[str, dict]:
             {"push_m": push, "ratio": ratio, "lever_theta_rad": d["lever.theta"], "warnings": op.warnings}
         )
     header = ["input stroke [mm]", "out.y / in.y", "lever rotation [mrad]", "warnings"]
-    return table_html(header, rows), {"arm_ratio": arms, "strokes": strokes}
+    ratios = ", ".join(f"{s['ratio']:.3f} at {1e3 * s['push_m']:g} mm" for s in strokes)
+    text = (
+        f"Arms {arms:g} : 1 (r_out / r_in); out.y / in.y = {ratios} (the output moves against the input; the "
+        "pivot and the links give way a little, more at a large stroke)."
+    )
+    return [table_html(header, rows), f"<p>{text}</p>"], {"arm_ratio": arms, "strokes": strokes}
 
 
 def _rotating_summary(data: dict) -> str:
@@ -743,7 +764,7 @@ def rotating_beams_section(
     """
     step("real beams: modes")
     levels = (0.0, 0.05, 0.10)
-    modes_html, modes = _mode_table(ideal_path, beams_path, levels)
+    modes_body, modes = _mode_table(ideal_path, beams_path, levels)
     step("real beams: CNMP map")
     map_body, maps, map_text, figures = _beams_map(ideal_path, beams_path, grid, ideal_map)
     step("real beams: veering, XY stage, lever")
@@ -754,37 +775,20 @@ def rotating_beams_section(
         },
         np.linspace(0.0, 0.10, 41),
     )
-    xy_html, xy = _xy_beams(xy_path, xy_beams_path)
-    lever_html, lever = _lever(lever_path)
-    new = modes["new_modes"]
-    modes_text = (
-        f"Of the {len(modes['what_moves'])} modes of sr4dof_beams, {len(new)} are new (modes "
-        f"{', '.join(map(str, new))}): "
-        + "; ".join(f"{k} {modes['what_moves'][k - 1]}" for k in new)
-        + "; the others are the ideal model's, paired by shape."
-    )
-    xy_text = "; ".join(
-        f"at Ymso = {100 * d['Ymso']:g} % the motion stage turns by {1e6 * d['yaw_rad']:.0f} µrad and Fx → Xms has "
-        f"{d['cnmp']} CNMP zeros (ideal XY stage: {d['ideal_cnmp']})"
-        for d in xy
-    )
-    lever_text = ", ".join(f"{s['ratio']:.3f} at {1e3 * s['push_m']:g} mm" for s in lever["strokes"])
+    xy_body, xy = _xy_beams(xy_path, xy_beams_path)
+    lever_body, lever = _lever(lever_path)
     body = [
         "<h3>Modes: which are new</h3>",
-        modes_html,
-        f"<p>{modes_text}</p>",
+        *modes_body,
         "<h3>The CNMP map of real beams</h3>",
         *map_body,
         "<h3>The veering point</h3>",
         _veering_html(cases),
         f"<p>The veering point: {_veering_text(cases)}.</p>",
         "<h3>The XY stage of real beams (mechanisms/xy_stage_beams.yaml)</h3>",
-        xy_html,
-        f"<p>{xy_text[0].upper()}{xy_text[1:]}.</p>",
+        *xy_body,
         "<h3>The lever amplifier (mechanisms/lever_amplifier.yaml)</h3>",
-        lever_html,
-        f"<p>Arms {lever['arm_ratio']:g} : 1 (r_out / r_in); out.y / in.y = {lever_text} (the output moves "
-        "against the input; the pivot and the links give way a little, more at a large stroke).</p>",
+        *lever_body,
     ]
     data = {
         "modes": modes,
