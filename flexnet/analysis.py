@@ -657,9 +657,8 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
     else:
         u = np.zeros(0, complex)
     scale = float((m.omega**2).max(initial=1.0))
-    inside, _ = split_band(u[None], np.array([scale]))
-    far = u[~np.isfinite(inside[0])]
-    u = u[np.isfinite(inside[0])]
+    inside = np.isfinite(split_band(u[None], np.array([scale]))[0][0])
+    far, u = u[~inside], u[inside]
     classes, labels = classify_u(u, scale)
     residue = obs * ctrl
     disc, reliable = (None, True)

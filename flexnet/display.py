@@ -76,6 +76,21 @@ def zero_pairs(z: ChannelZeros) -> list[tuple[str, str, str]]:
     return [row[1:] for row in sorted(rows, key=lambda row: row[0])]
 
 
+def out_of_band_line(out_of_band: np.ndarray, frequencies_hz: np.ndarray) -> str | None:
+    """One line on the zeros set aside beyond the band (``out_of_band`` s [rad/s]),
+    or None when there are none."""
+    from .analysis import BAND_FACTOR
+
+    if not np.size(out_of_band):
+        return None
+    smallest = float(np.abs(out_of_band).min()) / (2 * np.pi)
+    return (
+        f"{np.size(out_of_band)} zeros beyond {BAND_FACTOR:g} x the highest mode "
+        f"({BAND_FACTOR * float(np.max(frequencies_hz)):.4g} Hz), |s|/2pi >= {smallest:.4g} Hz: "
+        "outside the band a lumped model describes, not classified"
+    )
+
+
 # ------------------------------------------------------------------ HTML
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]], caption: str = "") -> str:
     cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""

@@ -992,11 +992,11 @@ def _residues(path: Path) -> tuple[list[str], dict, str]:
     return [table_html(header, rows), f"<p>{text}</p>"], data, text
 
 
-def _in_band(rhp_hz: np.ndarray, top_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Right-half-plane zeros [Hz] within ``top_hz`` and beyond it."""
-    rhp_hz = np.asarray(rhp_hz)
-    inside = np.abs(rhp_hz) <= top_hz
-    return rhp_hz[inside], rhp_hz[~inside]
+def _rhp_beyond_band_hz(out_of_band: np.ndarray) -> np.ndarray:
+    """The right-half-plane zeros [Hz] of the upper half plane among those set aside
+    beyond the band (``out_of_band`` in rad/s)."""
+    s_hz = np.asarray(out_of_band) / (2 * np.pi)
+    return s_hz[(s_hz.real > 0) & (s_hz.imag >= 0)]
 
 
 def _zeros_text(zeros_hz: np.ndarray) -> str:
@@ -1021,7 +1021,7 @@ def _plant_row(model, case: dict, inputs: list[str], outputs: list[str]) -> tupl
         z = transmission_zeros(model, inputs, outputs)
     limit = channel_limits(z.zeros, z.labels, z.u, peak=PEAK, epsilon=EPSILON)
     top = analysis.BAND_FACTOR * float(np.max(z.frequencies_hz))
-    inside, beyond = _in_band(limit.rhp_zeros_hz, top)
+    inside, beyond = np.asarray(limit.rhp_zeros_hz), _rhp_beyond_band_hz(z.out_of_band)
     channel = f"{', '.join(inputs)} → {', '.join(outputs)}"
     row = [
         f"{case['mechanism']}, {case['where']}",
@@ -1095,8 +1095,8 @@ def _xy_plants_text(data: list[dict]) -> str:
         far = sum(d["rhp_zeros_beyond_band_hz"].size for d in limited)
         if far:
             text += (
-                f", and {far} more beyond {analysis.BAND_FACTOR:g} times its highest natural frequency, outside "
-                "the band flexnet.analysis.zeros classifies for one channel"
+                f"; {far} more lie beyond {analysis.BAND_FACTOR:g} times its highest natural frequency, "
+                "outside the band a lumped model describes, and are set aside unclassified as for one channel"
             )
         text += "."
     return text

@@ -43,6 +43,7 @@ from .analysis import (
     modes,
     orthogonal_complement,
     pencil_zeros,
+    split_band,
 )
 from .errors import ModelError
 from .linear import LinearModel
@@ -85,6 +86,9 @@ class TransmissionZeros:
         no output sees them): ``{"mode", "frequency_hz", "reason"}``.
     frequencies_hz
         Natural frequencies [Hz].
+    out_of_band
+        Zeros s [rad/s] beyond :data:`flexnet.analysis.BAND_FACTOR` times the
+        highest natural frequency: listed, not classified (as for one channel).
     """
 
     inputs: list[str]
@@ -96,6 +100,7 @@ class TransmissionZeros:
     cancellations: list[dict]
     frequencies_hz: np.ndarray
     notes: list[str] = field(default_factory=list)
+    out_of_band: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
 
     @property
     def zeros_hz(self) -> np.ndarray:
@@ -235,9 +240,19 @@ def transmission_zeros(
         )
     u = pencil_zeros(np.diag(w2), -np.eye(w2.size), B, Cm) if w2.size > p else np.zeros(0, complex)
     scale = float((m.omega**2).max(initial=1.0))
+    inside = np.isfinite(split_band(u[None], np.array([scale]))[0][0])
+    far, u = u[~inside], u[inside]
     classes, labels = classify_u(u, scale)
     return TransmissionZeros(
-        list(inputs), list(outputs), u, _s_from_u(u), classes, labels, cancelled, m.frequencies_hz
+        list(inputs),
+        list(outputs),
+        u,
+        _s_from_u(u),
+        classes,
+        labels,
+        cancelled,
+        m.frequencies_hz,
+        out_of_band=_s_from_u(far),
     )
 
 
@@ -257,16 +272,20 @@ def mimo_zeros_batch(w2: np.ndarray, CP: np.ndarray, PQ: np.ndarray) -> tuple[np
         Zeros in u [rad²/s²], (points × n-p), NaN in unused slots, and which
         points were solved here: those with distinct eigenvalues, every mode
         reached by some input and seen by some output (the full modal form
-        is then minimal) and C M⁻¹ Q = CΦΦᵀQ well conditioned (σ_min/σ_max >
-        REGULAR_COSINE: all n - p zeros finite), solved as
+        is then minimal) and C M⁻¹ Q = CΦΦᵀQ far from singular (σ_min >
+        REGULAR_COSINE·‖CΦ‖₂‖ΦᵀQ‖₂: all n - p zeros finite), solved as
         eig(-(N_BᵀN_C)⁻¹N_BᵀΩ²N_C).  The others need
         :func:`transmission_zeros`.
     """
     points, p, n = CP.shape
     size = np.linalg.norm(CP, axis=1) * np.linalg.norm(PQ, axis=2)  # ‖Rⱼ‖ of each rank-one residue
     reached = np.all(size > _residue_floor(CP, PQ)[:, None], axis=1)
+    # C M⁻¹ Q = CΦΦᵀQ against its largest possible size ‖CΦ‖₂‖ΦᵀQ‖₂ (for p = 1
+    # the cosine of analysis.modal_zeros_batch): a small σ_min means some
+    # direction has relative degree two or more, and its zeros are infinite.
     sigma = np.linalg.svd(CP @ PQ, compute_uv=False)
-    well = sigma[:, -1] > REGULAR_COSINE * sigma[:, 0]
+    bound = np.linalg.norm(CP, ord=2, axis=(-2, -1)) * np.linalg.norm(PQ, ord=2, axis=(-2, -1))
+    well = sigma[:, -1] > REGULAR_COSINE * bound
     done = ~_has_cluster(w2) & reached & well & (n > p)
     u = np.full((points, max(n - p, 0)), np.nan, complex)
     rows = np.flatnonzero(done)

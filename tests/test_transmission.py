@@ -263,3 +263,22 @@ def test_cli_bode_of_a_set_writes_the_grid_and_singular_values(run_cli, tmp_path
     assert np.all(sigma[:, 0] >= magnitude.max(axis=(1, 2)) * (1 - 1e-12))
     assert np.all(sigma[:, 0] <= np.linalg.norm(magnitude, axis=(1, 2)) * (1 + 1e-12))
     assert out.stat().st_size > 20_000
+
+
+def test_zeros_beyond_the_band_are_set_aside_as_for_one_channel():
+    # The 39-DOF XY stage of real beams: its deflated 2 x 2 pencil has eigenvalues
+    # near 3e7 Hz, 2000 x its highest mode (roundoff around a cluster of infinite
+    # ones); like flexnet.analysis.zeros, transmission_zeros lists them apart,
+    # unclassified, and the sweep counts them the same way.
+    from flexnet.analysis import BAND_FACTOR
+
+    path = XY_STAGE.parent / "xy_stage_beams.yaml"
+    model = flexnet.load(path, Ymso=0.03).linearize()
+    z = transmission_zeros(model, *XY_SET)
+    top = BAND_FACTOR * 2 * np.pi * z.frequencies_hz.max()
+    assert z.out_of_band.size > 0 and np.all(np.abs(z.out_of_band) > top)
+    assert np.all(np.abs(z.zeros) <= top)
+    assert sum(z.classes.values()) == 2 * z.u.size  # classes count zeros in s, two per u
+    result = sweep(flexnet.load(path), *XY_SET, grid={"Ymso": [0.03]}, progress=False)
+    assert result.data["out_of_band"][0] == z.out_of_band.size // 2
+    assert result.data["cnmp"][0] == z.classes["CNMP"] and result.data["rnmp"][0] == z.classes["RNMP"]

@@ -48,6 +48,8 @@ def _complex_list(values) -> list[dict[str, float]]:
 def mimo_zeros_record(z) -> dict:
     """The JSON of ``flexnet zeros`` for a square set (the SISO keys ``zeros``,
     ``zeros_hz`` and ``classes`` mean the same)."""
+    import numpy as np
+
     from .. import analysis
 
     return {
@@ -59,12 +61,20 @@ def mimo_zeros_record(z) -> dict:
         "cancellations": z.cancellations,
         "rhp_zeros": z.rhp_zeros,
         "poles_hz": z.frequencies_hz,
-        "units": {"zeros": "rad/s", "zeros_hz": "Hz", "poles_hz": "Hz"},
+        "out_of_band_hz": _complex_list(z.out_of_band / (2 * np.pi)),
+        "units": {
+            "zeros": "rad/s",
+            "zeros_hz": "Hz",
+            "poles_hz": "Hz",
+            "out_of_band_hz": f"Hz, zeros beyond {analysis.BAND_FACTOR:g} x the highest mode, not classified",
+        },
     }
 
 
 def mimo_zeros_text(name: str, z) -> str:
     import numpy as np
+
+    from ..display import out_of_band_line
 
     lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
     labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
@@ -76,6 +86,8 @@ def mimo_zeros_text(name: str, z) -> str:
     lines.append(f"classes (zeros): {counts or 'none'}")
     for c in z.cancellations:
         lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
+    if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
+        lines.append(far)
     lines.append(f"right-half-plane transmission zeros: {z.rhp_zeros}")
     return "\n".join(lines)
 

@@ -104,7 +104,9 @@ def zeros_record(
     model, z: analysis.ChannelZeros, measured: float | None = None, damped: dict | None = None
 ) -> dict:
     """The JSON contract of ``flexnet zeros``."""
-    from ..analysis import ZERO_CLASSES
+    import numpy as np
+
+    from ..analysis import BAND_FACTOR, ZERO_CLASSES
 
     return {
         "input": z.input,
@@ -121,10 +123,12 @@ def zeros_record(
         "damped": None if damped is None else {**damped, "zeros_hz": _complex_list(damped["zeros_hz"])},
         "poles_hz": z.frequencies_hz,
         "residues": z.residues,
+        "out_of_band_hz": _complex_list(z.out_of_band / (2 * np.pi)),
         "units": {
             "zeros": "rad/s",
             "zeros_hz": "Hz",
             "poles_hz": "Hz",
+            "out_of_band_hz": f"Hz, zeros beyond {BAND_FACTOR:g} x the highest mode, not classified",
             "residues": "m/(N s^2)",
             "phase_drop_deg": "deg",
             "damped": "zeros_hz and band_hz in Hz; rhp counts right-half-plane zeros in the band",
@@ -176,12 +180,16 @@ def _phase_lines(z: analysis.ChannelZeros, measured: float, damped: dict | None)
 
 
 def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict | None = None) -> str:
+    from ..display import out_of_band_line
+
     lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped model)"]
     lines += _zero_rows(z)
     counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
     lines.append(f"classes (number of zeros): {counts or 'none'}")
     for c in z.cancellations:
         lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
+    if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
+        lines.append(far)
     lines.append(_discriminant_line(z))
     lines += _phase_lines(z, measured, damped)
     return "\n".join(lines)

@@ -410,7 +410,7 @@ def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:
     out["rnmp"][k] = z.classes["RNMP"]
     out["mmp"][k] = z.classes["MMP"] + 2 * len(z.cancellations)
     out["indeterminate"][k] = z.classes["indeterminate"]
-    out["out_of_band"][k] = getattr(z, "out_of_band", np.zeros(0)).size // 2
+    out["out_of_band"][k] = z.out_of_band.size // 2
     out["u"][k] = np.nan
     out["u"][k, : z.u.size] = z.u
 
