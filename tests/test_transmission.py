@@ -279,6 +279,7 @@ def test_zeros_beyond_the_band_are_set_aside_as_for_one_channel():
     assert z.out_of_band.size > 0 and np.all(np.abs(z.out_of_band) > top)
     assert np.all(np.abs(z.zeros) <= top)
     assert sum(z.classes.values()) == 2 * z.u.size  # classes count zeros in s, two per u
+    _compare(model, *XY_SET)  # the zeros in the band are SLICOT's
     result = sweep(flexnet.load(path), *XY_SET, grid={"Ymso": [0.03]}, progress=False)
     assert result.data["out_of_band"][0] == z.out_of_band.size // 2
     assert result.data["cnmp"][0] == z.classes["CNMP"] and result.data["rnmp"][0] == z.classes["RNMP"]
