@@ -283,3 +283,20 @@ def test_zeros_beyond_the_band_are_set_aside_as_for_one_channel():
     result = sweep(flexnet.load(path), *XY_SET, grid={"Ymso": [0.03]}, progress=False)
     assert result.data["out_of_band"][0] == z.out_of_band.size // 2
     assert result.data["cnmp"][0] == z.classes["CNMP"] and result.data["rnmp"][0] == z.classes["RNMP"]
+
+
+@pytest.mark.parametrize("Ymso", [0.03, 0.063])
+def test_the_2x2_plant_is_cnmp_free_with_beam_mass_but_not_with_real_beams(Ymso):
+    # docs/cnmp-physics.md: the beams' own mass (aluminium) leaves the ideal XY
+    # stage's 2 x 2 plant without right-half-plane zeros; the XY stage of real
+    # beams has a CNMP pair near 157 Hz (docs/beyond-the-paper.md).
+    # (masses a few per mille off nominal: at nominal ones the zeros are double
+    # roots on the imaginary axis, labelled indeterminate)
+    off = {"dma": 0.001, "dmb": -0.002, "dmc": 0.0015}
+    ideal = transmission_zeros(flexnet.load(XY_STAGE, Ymso=Ymso, rho=2700.0, **off).linearize(), *XY_SET)
+    assert ideal.rhp_zeros == 0 and ideal.classes["indeterminate"] == 0
+    beams = flexnet.load(XY_STAGE.parent / "xy_stage_beams.yaml", Ymso=Ymso).linearize()
+    z = transmission_zeros(beams, *XY_SET)
+    cnmp = z.zeros_hz[(z.zeros.real > 0) & (z.zeros.imag > 0) & (np.abs(z.zeros_hz) < 200.0)]
+    assert z.classes["CNMP"] == 2 and cnmp.size == 1
+    assert 150.0 < cnmp[0].imag < 160.0
