@@ -14,8 +14,8 @@ both lumped maps, for the FE with beam mass and for the FE with massless
 beams (which tells what in a disagreement is the beams' mass and what the
 lumped model's kinematics).
 
-How long it takes and how to regenerate the cache: about 4-5 minutes on 2
-shared cores (the FE map ~0.8 s per point, then the refined edges); it
+How long it takes and how to regenerate the cache: 1.5 minutes on 2
+quiet cores, 4-7 on busy ones (the FE map 0.3-1.6 s per point, then the refined edges); it
 prints progress and the wall time, and records the wall time in the cache.
 Run from the checkout::
 
@@ -31,6 +31,7 @@ docs/fe-cnmp-map.png, and prints the band edges and where the maps disagree.
 from __future__ import annotations
 
 import argparse
+import datetime
 import importlib.metadata
 import json
 import os
@@ -231,7 +232,8 @@ def _record(args, models, result, lumped, edges, disagree, elapsed) -> dict:
         "description": "FE CNMP map (flexnet.fe_maps) of a channel over two parameters, with the lumped maps "
         "with and without beam mass; zeros s/2pi in Hz in the band |s|/2pi < band_factor x the lumped model's "
         "highest natural frequency (and below the first FE mode it lacks)",
-        "regenerate": f"{REGENERATE} (about 4-5 minutes; wall_time_s is this run's)",
+        "regenerate": f"{REGENERATE} (1.5-7 minutes on 2 cores; wall_time_s is this run's)",
+        "computed_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "settings": {
             "mechanism": file,
             "input": args.input,

@@ -1,6 +1,6 @@
 """The cached FE CNMP map of the SR4DOF (flexnet/data/fe_cnmp_sr4dof.json).
 
-Written by benchmarks/fe_cnmp_map.py (about 4-5 minutes), read by
+Written by benchmarks/fe_cnmp_map.py (1.5-7 minutes), read by
 flexnet.fe_maps.cached_cnmp_map; these tests check the file's consistency,
 recompute a few of its points and the cheap lumped maps, and compare its band
 edges with the independent figures recorded in docs/validation-fe.md ("The FE
