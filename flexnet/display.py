@@ -91,6 +91,20 @@ def out_of_band_line(out_of_band: np.ndarray, frequencies_hz: np.ndarray) -> str
     )
 
 
+def band_line(band_hz: float | None, frequencies_hz, what: str) -> str | None:
+    """One line on the ``what`` (modes, zeros; |frequencies_hz| [Hz]) above the
+    band the model describes, or None when all lie within it."""
+    if band_hz is None:
+        return None
+    beyond = int(np.count_nonzero(np.abs(np.asarray(frequencies_hz)) > band_hz))
+    if not beyond:
+        return None
+    return (
+        f"note: {beyond} {what} above {band_hz:.4g} Hz lie beyond the band the model describes "
+        f"(half the beams' first bending mode, {2 * band_hz:.4g} Hz, which the lumped model lacks)"
+    )
+
+
 # ------------------------------------------------------------------ HTML
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]], caption: str = "") -> str:
     cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""

@@ -37,6 +37,12 @@ class LinearModel:
         Output name → row c over the independent coordinates [-] (y in m).
     damping
         ``{"model": "modal"|"rayleigh", "ratio": ζ, "alpha": α, "beta": β}``.
+    band_hz
+        Upper edge of the band the model describes [Hz]: half the lowest
+        natural frequency of any element's own material (the bending modes of
+        beams with mass, which the lumped model lacks; see
+        :attr:`flexnet.elements.Element.own_mode_hz`).  None when every element
+        is massless: their static condensation is then exact.
     """
 
     M: np.ndarray
@@ -51,6 +57,7 @@ class LinearModel:
     )
     operating_point: object | None = None
     name: str = "mechanism"
+    band_hz: float | None = None
 
     @property
     def dof(self) -> int:

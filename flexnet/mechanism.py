@@ -19,7 +19,13 @@ from .schema import MechanismSpec, validate, validate_ignoring_unknown_keys
 from .source import parse_yaml, read_yaml
 from .statics import OperatingPoint, solve_operating_point
 
-__all__ = ["Mechanism", "load", "loads", "check"]
+__all__ = ["Mechanism", "load", "loads", "check", "OWN_MODE_MARGIN"]
+
+#: The band a lumped model describes ends this factor below the lowest mode it
+#: lacks (the rule of :func:`flexnet.fe_compare.band_edge`; for SR4DOF of real
+#: aluminium beams the beams' first clamped-clamped mode, 1525 Hz, is the FE's
+#: first unmatched mode to 0.1 %, docs/validation-fe.md).
+OWN_MODE_MARGIN = 2.0
 
 
 class Mechanism:
@@ -160,7 +166,16 @@ class Mechanism:
             damping=dict(self.data.damping),
             operating_point=op,
             name=self.name,
+            band_hz=self.band_hz,
         )
+
+    @property
+    def band_hz(self) -> float | None:
+        """Upper edge of the band the lumped model describes [Hz]: the lowest
+        :attr:`~flexnet.elements.Element.own_mode_hz` over the elements divided
+        by :data:`OWN_MODE_MARGIN`, or None when every element is massless."""
+        own = [f for e in self.elements if (f := e.own_mode_hz)]
+        return min(own) / OWN_MODE_MARGIN if own else None
 
     def with_parameters(self, **overrides: Any) -> Mechanism:
         """A new mechanism from the same file with parameters changed."""

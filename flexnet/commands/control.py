@@ -45,7 +45,7 @@ def _complex_list(values) -> list[dict[str, float]]:
 
 
 # ------------------------------------------------------------- MIMO zeros
-def mimo_zeros_record(z) -> dict:
+def mimo_zeros_record(z, band_hz: float | None = None) -> dict:
     """The JSON of ``flexnet zeros`` for a square set (the SISO keys ``zeros``,
     ``zeros_hz`` and ``classes`` mean the same)."""
     import numpy as np
@@ -62,19 +62,21 @@ def mimo_zeros_record(z) -> dict:
         "rhp_zeros": z.rhp_zeros,
         "poles_hz": z.frequencies_hz,
         "out_of_band_hz": _complex_list(z.out_of_band / (2 * np.pi)),
+        "band_hz": band_hz,
         "units": {
             "zeros": "rad/s",
             "zeros_hz": "Hz",
             "poles_hz": "Hz",
             "out_of_band_hz": f"Hz, zeros beyond {analysis.BAND_FACTOR:g} x the highest mode, not classified",
+            "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
         },
     }
 
 
-def mimo_zeros_text(name: str, z) -> str:
+def mimo_zeros_text(name: str, z, band_hz: float | None = None) -> str:
     import numpy as np
 
-    from ..display import out_of_band_line
+    from ..display import band_line, out_of_band_line
 
     lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
     labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
@@ -88,6 +90,8 @@ def mimo_zeros_text(name: str, z) -> str:
         lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
     if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
         lines.append(far)
+    if line := band_line(band_hz, z.zeros_hz, "zeros"):
+        lines.append(line)
     lines.append(f"right-half-plane transmission zeros: {z.rhp_zeros}")
     return "\n".join(lines)
 
@@ -100,7 +104,7 @@ def run_mimo_zeros(args) -> None:
     for w in model.operating_point.warnings:
         note(args, f"warning: {w}")
     z = transmission_zeros(model, inputs, outputs)
-    emit(args, mimo_zeros_record(z), lambda: mimo_zeros_text(model.name, z))
+    emit(args, mimo_zeros_record(z, model.band_hz), lambda: mimo_zeros_text(model.name, z, model.band_hz))
 
 
 def run_mimo_bode(args) -> None:

@@ -21,11 +21,15 @@ def _warn_operating_point(args, model) -> None:
 
 
 def _modes_text(model, m) -> str:
+    from ..display import band_line
+
     head = f"{model.name}: {model.dof} modes"
     lines = [head, "mode  frequency [Hz]   unit-norm shape over " + ", ".join(m.independent)]
     for i, f in enumerate(m.frequencies_hz):
         shape = "  ".join(f"{v:+.4f}" for v in m.shapes_unit[:, i])
         lines.append(f"{i + 1:>4}  {f:>14.4f}   {shape}")
+    if line := band_line(model.band_hz, m.frequencies_hz, "modes"):
+        lines.append(line)
     return "\n".join(lines)
 
 
@@ -46,8 +50,10 @@ def _modes(parser):
             "shapes_mass_normalized": m.shapes.T,
             "coordinates": m.coordinates,
             "shapes_physical": m.shapes_physical.T,
+            "band_hz": model.band_hz,
             "units": {
                 "frequencies_hz": "Hz",
+                "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
                 "shapes": "unit-norm, one row per mode over `independent`",
                 "shapes_mass_normalized": "1/sqrt(kg), one row per mode",
                 "shapes_physical": "one row per mode over `coordinates`",
@@ -124,11 +130,13 @@ def zeros_record(
         "poles_hz": z.frequencies_hz,
         "residues": z.residues,
         "out_of_band_hz": _complex_list(z.out_of_band / (2 * np.pi)),
+        "band_hz": model.band_hz,
         "units": {
             "zeros": "rad/s",
             "zeros_hz": "Hz",
             "poles_hz": "Hz",
             "out_of_band_hz": f"Hz, zeros beyond {BAND_FACTOR:g} x the highest mode, not classified",
+            "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
             "residues": "m/(N s^2)",
             "phase_drop_deg": "deg",
             "damped": "zeros_hz and band_hz in Hz; rhp counts right-half-plane zeros in the band",
@@ -180,7 +188,7 @@ def _phase_lines(z: analysis.ChannelZeros, measured: float, damped: dict | None)
 
 
 def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict | None = None) -> str:
-    from ..display import out_of_band_line
+    from ..display import band_line, out_of_band_line
 
     lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped model)"]
     lines += _zero_rows(z)
@@ -190,6 +198,8 @@ def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict |
         lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
     if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
         lines.append(far)
+    if line := band_line(model.band_hz, z.zeros_hz, "zeros"):
+        lines.append(line)
     lines.append(_discriminant_line(z))
     lines += _phase_lines(z, measured, damped)
     return "\n".join(lines)

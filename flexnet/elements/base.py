@@ -47,6 +47,7 @@ __all__ = [
     "attachment_motion",
     "relative_motion",
     "CAPABILITIES",
+    "CLAMPED_CLAMPED",
 ]
 
 #: Components of one end's pose: x [m], y [m], θ [rad].
@@ -55,6 +56,10 @@ POSE = 3
 ENDS = 2 * POSE
 #: What an element class may declare it supports.
 CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
+
+#: λ₁ of the first bending mode of a uniform beam clamped at both ends
+#: (cos λ cosh λ = 1): ω₁ = λ₁²√(EI/(ρA))/L².
+CLAMPED_CLAMPED = 4.730040745
 
 _JZ = np.array([[0.0, -1.0], [1.0, 0.0]])  # d/dθ R(θ) = R(θ) J_z
 
@@ -190,6 +195,13 @@ class Element:
     @property
     def length_scale(self) -> float | None:
         """A characteristic length [m] (for residual scaling), or None."""
+        return None
+
+    @property
+    def own_mode_hz(self) -> float | None:
+        """The lowest natural frequency [Hz] of the element's own material with
+        both ends held, a mode the lumped model lacks; None for a massless
+        element (whose static condensation is exact)."""
         return None
 
     # --- batched physics -------------------------------------------------

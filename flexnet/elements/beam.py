@@ -46,7 +46,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..errors import ConvergenceError
-from .base import ENDS, POSE, Element, attachment_motion, relative_motion
+from .base import CLAMPED_CLAMPED, ENDS, POSE, Element, attachment_motion, relative_motion
 
 __all__ = ["Beam", "SEGMENTS", "build_beam", "beam_pair", "sub_element"]
 
@@ -255,6 +255,18 @@ class Beam(Element):
     def bending_stiffness(self) -> float:
         """EI [N m²]."""
         return self.modulus * self.height * self.thickness**3 / 12
+
+    @property
+    def own_mode_hz(self) -> float | None:
+        """First clamped-clamped bending mode of the beam [Hz]:
+        ω = λ²√(EI/(ρA))/L² with λ = 4.7300."""
+        if not self.density:
+            return None
+        area = self.height * self.thickness
+        omega = (
+            CLAMPED_CLAMPED**2 * math.sqrt(self.bending_stiffness / (self.density * area)) / self.length**2
+        )
+        return omega / (2 * math.pi)
 
     @property
     def mass_value(self) -> float:

@@ -40,7 +40,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .base import ENDS, POSE, Element, attachment_motion, relative_motion, rotation
+from .base import CLAMPED_CLAMPED, ENDS, POSE, Element, attachment_motion, relative_motion, rotation
 
 __all__ = [
     "Parallelogram",
@@ -174,6 +174,16 @@ class Parallelogram(Element):
     @property
     def length_scale(self) -> float:
         return self.length
+
+    @property
+    def own_mode_hz(self) -> float | None:
+        """First clamped-clamped bending mode of the beams [Hz]:
+        ω = λ²√(EI/(μL⁴)) with λ = 4.7300, and with EI = kL³/12 and μ = m_b/L
+        summed over the beams, ω = λ²√(k/(12 m_b)) (k the transverse stiffness
+        [N/m], m_b the beams' mass [kg])."""
+        if not self.beam_mass:
+            return None
+        return CLAMPED_CLAMPED**2 * math.sqrt(self.stiffness / (12 * self.beam_mass)) / (2 * math.pi)
 
     @property
     def bending_stiffness(self) -> float:
