@@ -12,7 +12,9 @@ Run by hand on the machine being reported::
 Each figure is the best wall-clock time of fresh processes
 (``time.perf_counter`` around ``subprocess.run``), printed with its ratio to
 the baseline and the target ratio.  The heavy modules each command loaded are
-listed, so a regression shows where it comes from.
+listed, so a regression shows where it comes from.  Every command runs once
+before the timing, which fills the unit cache and the bytecode cache (see
+:func:`cache_env`).
 """
 
 from __future__ import annotations
@@ -77,8 +79,17 @@ def cases() -> dict[str, list[str]]:
 
 
 def cache_env(warm: str, cold: bool) -> dict[str, str]:
-    """The environment of a run: the unit cache in ``warm`` (filled), or in a new empty folder."""
-    return {**os.environ, "XDG_CACHE_HOME": tempfile.mkdtemp(prefix="flexnet-cold-") if cold else warm}
+    """The environment of a run: the unit cache in ``warm`` (filled), or in a new empty folder.
+
+    Bytecode is written to and read from ``warm/pycache`` (``PYTHONPYCACHEPREFIX``),
+    for the baseline's modules as for flexnet's, even where the environment sets
+    ``PYTHONDONTWRITEBYTECODE``: an installed package has its bytecode (pip
+    compiles it), and timing the compilation of flexnet's sources would measure
+    a checkout that forbids caching, not the start-up a user sees."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(Path(warm) / "pycache")
+    env["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="flexnet-cold-") if cold else warm
+    return env
 
 
 def best_time(argv: list[str], repeats: int, warm: str, cold: bool = False) -> float:
@@ -134,7 +145,8 @@ def main() -> int:
     repeats = 1 if options.smoke else options.repeats
     print(f"flexnet start-up, best of {repeats} fresh processes; {machine()}")
     with tempfile.TemporaryDirectory(prefix="flexnet-warm-") as warm:
-        subprocess.run(cases()["info"], capture_output=True, cwd=ROOT, env=cache_env(warm, False))  # fill it
+        for argv in cases().values():  # fill the unit cache and the bytecode cache
+            subprocess.run(argv, capture_output=True, cwd=ROOT, env=cache_env(warm, False))
         times = {name: best_time(argv, repeats, warm, name == "cold info") for name, argv in cases().items()}
         _report(times, warm)
     return 0
