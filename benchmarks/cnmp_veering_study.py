@@ -72,33 +72,25 @@ def residue_tables(seeds: int) -> str:
     channel of ``seeds`` random mechanisms, and the model on SR4DOF's CNMP band."""
     from flexnet.analysis import zeros
     from flexnet.cnmp_physics import quartets, retained_modes, sign_rule
-    from flexnet.testing import random_mechanism
+    from flexnet.testing import random_channels
 
     counts = {"with": 0, "with_rule": 0, "without": 0, "without_rule": 0, "in_band": 0, "missed": 0}
     errors = []
-    for seed in range(seeds):
-        mech = random_mechanism(seed).load()
-        model = mech.linearize()
-        for i in mech.data.inputs:
-            for o in mech.data.outputs:
-                try:
-                    z = zeros(model, i, o)
-                except flexnet.ModelError:
-                    continue
-                w2, r, _, _ = retained_modes(model, i, o)
-                if z.classes["indeterminate"] or r.size < 2:
-                    continue
-                key = "with" if z.classes["CNMP"] else "without"
-                counts[key] += 1
-                counts[f"{key}_rule"] += sign_rule(r).allows_quartet
-                for q in quartets(model, z):
-                    if None in q.modes or not q.frequencies_hz[0] <= q.zero_hz.imag <= q.frequencies_hz[1]:
-                        continue
-                    counts["in_band"] += 1
-                    if q.relative_error is None:
-                        counts["missed"] += 1
-                    else:
-                        errors.append(q.relative_error)
+    for model, i, o, z in random_channels(range(seeds)):
+        w2, r, _, _ = retained_modes(model, i, o)
+        if r.size < 2:
+            continue
+        key = "with" if z.classes["CNMP"] else "without"
+        counts[key] += 1
+        counts[f"{key}_rule"] += sign_rule(r).allows_quartet
+        for q in quartets(model, z):
+            if None in q.modes or not q.frequencies_hz[0] <= q.zero_hz.imag <= q.frequencies_hz[1]:
+                continue
+            counts["in_band"] += 1
+            if q.relative_error is None:
+                counts["missed"] += 1
+            else:
+                errors.append(q.relative_error)
     sr = []
     for y1o in np.linspace(0.043, 0.096, 12):
         model = flexnet.load(MECHANISMS / "sr4dof.yaml", dm23=0.05, Y1o=float(y1o)).linearize()

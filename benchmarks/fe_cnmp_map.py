@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib.metadata
 import json
 import os
 import sys
@@ -45,7 +44,7 @@ import flexnet
 from flexnet import analysis
 from flexnet.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
 from flexnet.fe_compare import BAND_FACTOR
-from flexnet.fe_maps import cnmp_bands, fe_cnmp_map, fe_point_zeros
+from flexnet.fe_maps import cache_versions, cnmp_bands, fe_cnmp_map, fe_point_zeros
 from flexnet.studies import cnmp_map
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -194,16 +193,6 @@ def _complex(values) -> list[dict[str, float]]:
     return [{"re": float(z.real), "im": float(z.imag)} for z in values]
 
 
-def _versions() -> dict[str, str]:
-    out = {"flexnet": flexnet.__version__, "numpy": np.__version__}
-    for package in ("openseespy", "scipy"):
-        try:
-            out[package] = importlib.metadata.version(package)
-        except importlib.metadata.PackageNotFoundError:
-            out[package] = "unknown"
-    return out
-
-
 def _beam_mass(mech) -> float:
     """The largest beam mass of one flexure of the file [kg] (the SR4DOF's are all equal)."""
     return max((e.mass_value for e in mech.elements if e.mass_field == "beam_mass"), default=0.0)
@@ -246,7 +235,7 @@ def _record(args, models, result, lumped, edges, disagree, elapsed) -> dict:
             "steps": LOAD_STEPS,
             "band_factor": BAND_FACTOR,
             "edge_tolerance": args.edge_tolerance,
-            "versions": _versions(),
+            "versions": cache_versions(),
         },
         "axes": {first: values.tolist(), second: others.tolist()},
         "points": points,

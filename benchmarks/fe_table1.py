@@ -20,18 +20,16 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib.metadata
 import json
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import flexnet
 from flexnet import paper
 from flexnet.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
 from flexnet.fe_compare import compare_frequencies
+from flexnet.fe_maps import cache_versions
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = ROOT / "flexnet" / "data" / "fe_table1_sr4dof.json"
@@ -49,16 +47,6 @@ def _options(argv=None) -> argparse.Namespace:
     if args.smoke:
         args.elements_per_beam = 8
     return args
-
-
-def _versions() -> dict[str, str]:
-    out = {"flexnet": flexnet.__version__, "numpy": np.__version__}
-    for package in ("openseespy", "scipy"):
-        try:
-            out[package] = importlib.metadata.version(package)
-        except importlib.metadata.PackageNotFoundError:
-            out[package] = "unknown"
-    return out
 
 
 def _case(dm23: float, elements_per_beam: int) -> dict:
@@ -104,7 +92,7 @@ def main(argv=None) -> int:
             "elements_per_beam": args.elements_per_beam,
             "axial_stiffness_ratio": AXIAL_STIFFNESS_RATIO,
             "steps": LOAD_STEPS,
-            "versions": _versions(),
+            "versions": cache_versions(),
         },
         "cases": cases,
         "wall_time_s": elapsed,

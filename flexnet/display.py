@@ -17,11 +17,16 @@ if TYPE_CHECKING:
     from .analysis import ChannelZeros, Modes
     from .linear import LinearModel
     from .sweep import SweepResult
+    from .transmission import TransmissionZeros
 
 __all__ = [
     "ROUNDOFF",
     "without_roundoff",
     "zero_pairs",
+    "zero_table",
+    "zero_notes",
+    "out_of_band_line",
+    "band_line",
     "linear_model_html",
     "modes_html",
     "channel_zeros_html",
@@ -46,7 +51,7 @@ def without_roundoff(values, scale: float | None = None) -> np.ndarray:
     return np.where(np.abs(values) <= ROUNDOFF * reference, 0.0, values) + 0.0
 
 
-def zero_pairs(z: ChannelZeros) -> list[tuple[str, str, str]]:
+def zero_pairs(z: ChannelZeros | TransmissionZeros) -> list[tuple[str, str, str]]:
     """(zeros s/2π [Hz], class, where) for each pair of zeros, by frequency.
 
     A complex u = s² (listed with its conjugate) gives a quartet ±a ± bj: the
@@ -103,6 +108,29 @@ def band_line(band_hz: float | None, frequencies_hz, what: str) -> str | None:
         f"note: {beyond} {what} above {band_hz:.4g} Hz lie beyond the band the model describes "
         f"(half the beams' first bending mode, {2 * band_hz:.4g} Hz, which the lumped model lacks)"
     )
+
+
+def zero_table(z: ChannelZeros | TransmissionZeros) -> list[str]:
+    """The zero table as text lines: zeros s/2π [Hz], class and where each pair
+    lies (:func:`zero_pairs`), aligned."""
+    pairs = zero_pairs(z)
+    if not pairs:
+        return ["  none"]
+    width = max(len("zeros s/2π [Hz]"), *(len(p[0]) for p in pairs))
+    head = f"  {'zeros s/2π [Hz]':<{width}}  {'class':<13}  where"
+    return [head] + [f"  {text:<{width}}  {cls:<13}  {where}" for text, cls, where in pairs]
+
+
+def zero_notes(z: ChannelZeros | TransmissionZeros, band_hz: float | None) -> list[str]:
+    """The lines under a zero table: class counts, cancelled modes, zeros set
+    aside beyond the band, and zeros above the band the model describes."""
+    counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
+    lines = [f"classes (number of zeros): {counts or 'none'}"]
+    lines += [
+        f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})" for c in z.cancellations
+    ]
+    extra = (out_of_band_line(z.out_of_band, z.frequencies_hz), band_line(band_hz, z.zeros_hz, "zeros"))
+    return lines + [line for line in extra if line]
 
 
 # ------------------------------------------------------------------ HTML

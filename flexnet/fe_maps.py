@@ -34,7 +34,15 @@ from .fedata import FEParts
 if TYPE_CHECKING:
     from .mechanism import Mechanism
 
-__all__ = ["FECnmpMap", "fe_point_zeros", "fe_cnmp_map", "cnmp_bands", "cached_cnmp_map", "CACHED_MAP"]
+__all__ = [
+    "FECnmpMap",
+    "fe_point_zeros",
+    "fe_cnmp_map",
+    "cnmp_bands",
+    "cached_cnmp_map",
+    "cache_versions",
+    "CACHED_MAP",
+]
 
 #: The cached FE CNMP map of the SR4DOF (package data), written by benchmarks/fe_cnmp_map.py.
 CACHED_MAP = "fe_cnmp_sr4dof.json"
@@ -205,3 +213,19 @@ def cached_cnmp_map() -> dict:
     it took [s] and how to regenerate it.  Read it instead of recomputing
     (several minutes)."""
     return json.loads(resources.files("flexnet").joinpath("data", CACHED_MAP).read_text(encoding="utf-8"))
+
+
+def cache_versions() -> dict[str, str]:
+    """The versions of flexnet, numpy, scipy and OpenSeesPy, which an FE cache
+    records beside its results ("unknown" for a package not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from . import __version__
+
+    out = {"flexnet": __version__, "numpy": np.__version__}
+    for package in ("openseespy", "scipy"):
+        try:
+            out[package] = version(package)
+        except PackageNotFoundError:
+            out[package] = "unknown"
+    return out

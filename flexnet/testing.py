@@ -53,7 +53,7 @@ True
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -63,6 +63,7 @@ import yaml
 __all__ = [
     "GeneratedMechanism",
     "random_mechanism",
+    "random_channels",
     "mechanisms",
     "dpfm_chain",
     "TOPOLOGIES",
@@ -656,3 +657,23 @@ def dpfm_chain(modules: int, seed: int = 0) -> str:
     value = 0.02 * generated.data["parameters"]["L0"]
     generated.data["operating_point"] = {"prescribed": [{"coordinate": generated.free[-1], "value": value}]}
     return generated.text
+
+
+def random_channels(seeds: Iterable[int]):
+    """(model, input, output, zeros) for every declared channel of the random
+    mechanisms of ``seeds`` whose zeros are defined and none indeterminate
+    (:func:`flexnet.analysis.zeros`; a channel without zeros is skipped)."""
+    from .analysis import zeros
+    from .errors import ModelError
+
+    for seed in seeds:
+        mech = random_mechanism(seed).load()
+        model = mech.linearize()
+        for i in mech.data.inputs:
+            for o in mech.data.outputs:
+                try:
+                    z = zeros(model, i, o)
+                except ModelError:
+                    continue
+                if not z.classes["indeterminate"]:
+                    yield model, i, o, z

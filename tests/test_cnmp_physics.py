@@ -10,7 +10,7 @@ import pytest
 import flexnet
 from flexnet.analysis import zeros
 from flexnet.cnmp_physics import modal_residues, quartets, retained_modes, sign_rule, two_mode_zeros
-from flexnet.testing import random_mechanism
+from flexnet.testing import random_channels, random_mechanism
 
 from .conftest import SR4DOF
 
@@ -31,20 +31,10 @@ def test_residues_sum_to_the_transfer_function():
 
 
 def _channels(seeds):
-    for seed in seeds:
-        mech = random_mechanism(seed).load()
-        model = mech.linearize()
-        for i in mech.data.inputs:
-            for o in mech.data.outputs:
-                try:
-                    z = zeros(model, i, o)
-                except flexnet.ModelError:
-                    continue
-                if z.classes["indeterminate"]:
-                    continue
-                w2, r, _, _ = retained_modes(model, i, o)
-                if r.size >= 2:
-                    yield model, z, sign_rule(r)
+    for model, i, o, z in random_channels(seeds):
+        w2, r, _, _ = retained_modes(model, i, o)
+        if r.size >= 2:
+            yield model, z, sign_rule(r)
 
 
 def test_the_sign_rule_holds_wherever_random_mechanisms_have_quartets():

@@ -74,24 +74,10 @@ def mimo_zeros_record(z, band_hz: float | None = None) -> dict:
 
 
 def mimo_zeros_text(name: str, z, band_hz: float | None = None) -> str:
-    import numpy as np
-
-    from ..display import band_line, out_of_band_line
+    from ..display import zero_notes, zero_table
 
     lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
-    labels = {"MMP": "MMP", "RMP/RNMP": "RMP/RNMP", "quartet": "CMP/CNMP", "indeterminate": "indeterminate"}
-    lines.append("  s/2pi [Hz]                        class")
-    for u, label in zip(z.u, z.labels):
-        root = np.sqrt(complex(u)) / (2 * np.pi)
-        lines.append(f"  ±({root.real:+.4f} {root.imag:+.4f}j)            {labels[label]}")
-    counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
-    lines.append(f"classes (zeros): {counts or 'none'}")
-    for c in z.cancellations:
-        lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
-    if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
-        lines.append(far)
-    if line := band_line(band_hz, z.zeros_hz, "zeros"):
-        lines.append(line)
+    lines += zero_table(z) + zero_notes(z, band_hz)
     lines.append(f"right-half-plane transmission zeros: {z.rhp_zeros}")
     return "\n".join(lines)
 

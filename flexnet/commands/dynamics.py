@@ -144,18 +144,6 @@ def zeros_record(
     }
 
 
-def _zero_rows(z: analysis.ChannelZeros) -> list[str]:
-    """The zero table: zeros s/2π [Hz], class and where each pair lies, aligned."""
-    from ..display import zero_pairs
-
-    pairs = zero_pairs(z)
-    if not pairs:
-        return ["  none"]
-    width = max(len("zeros s/2π [Hz]"), *(len(p[0]) for p in pairs))
-    head = f"  {'zeros s/2π [Hz]':<{width}}  {'class':<13}  where"
-    return [head] + [f"  {text:<{width}}  {cls:<13}  {where}" for text, cls, where in pairs]
-
-
 def _degrees(value: float) -> str:
     """A phase [deg] to 0.1°, without a negative zero."""
     text = f"{value:.1f}"
@@ -188,18 +176,10 @@ def _phase_lines(z: analysis.ChannelZeros, measured: float, damped: dict | None)
 
 
 def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict | None = None) -> str:
-    from ..display import band_line, out_of_band_line
+    from ..display import zero_notes, zero_table
 
     lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped model)"]
-    lines += _zero_rows(z)
-    counts = ", ".join(f"{k} {v}" for k, v in z.classes.items() if v)
-    lines.append(f"classes (number of zeros): {counts or 'none'}")
-    for c in z.cancellations:
-        lines.append(f"cancelled: mode {c['mode']} at {c['frequency_hz']:.4f} Hz ({c['reason']})")
-    if far := out_of_band_line(z.out_of_band, z.frequencies_hz):
-        lines.append(far)
-    if line := band_line(model.band_hz, z.zeros_hz, "zeros"):
-        lines.append(line)
+    lines += zero_table(z) + zero_notes(z, model.band_hz)
     lines.append(_discriminant_line(z))
     lines += _phase_lines(z, measured, damped)
     return "\n".join(lines)
