@@ -195,7 +195,7 @@ def _complex(values) -> list[dict[str, float]]:
 
 def _beam_mass(mech) -> float:
     """The largest beam mass of one flexure of the file [kg] (the SR4DOF's are all equal)."""
-    return max((e.mass_value for e in mech.elements if e.mass_field == "beam_mass"), default=0.0)
+    return max((e.own_mass for e in mech.elements), default=0.0)
 
 
 def _record(args, models, result, lumped, edges, disagree, elapsed) -> dict:

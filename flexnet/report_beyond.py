@@ -81,7 +81,7 @@ def _signed_pct(value: float, digits: int = 3) -> str:
 
 def _beam_mass_kg(mech: Mechanism) -> float:
     """The beam mass of one parallelogram of ``mech`` [kg] (the SR4DOF's are all equal)."""
-    return max((e.mass_value for e in mech.elements if e.mass_field == "beam_mass"), default=0.0)
+    return max((e.own_mass for e in mech.elements), default=0.0)
 
 
 # ------------------------------------------------------------------ band edges

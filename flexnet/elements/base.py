@@ -167,6 +167,8 @@ class Element:
     kind: ClassVar[str] = "element"
     #: The file field that sets :attr:`mass_value` (M is linear in it), or None.
     mass_field: ClassVar[str | None] = None
+    #: The unit of :attr:`mass_field` (``"kg"``, ``"kg/m^3"``), or None.
+    mass_unit: ClassVar[str | None] = None
 
     @property
     def stages(self) -> tuple[str, str]:
@@ -196,6 +198,11 @@ class Element:
     def length_scale(self) -> float | None:
         """A characteristic length [m] (for residual scaling), or None."""
         return None
+
+    @property
+    def own_mass(self) -> float:
+        """The mass of the element's own material [kg] (0: massless)."""
+        return 0.0
 
     @property
     def own_mode_hz(self) -> float | None:

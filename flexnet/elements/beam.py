@@ -218,6 +218,7 @@ class Beam(Element):
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection"})
     kind: ClassVar[str] = "beam"
     mass_field: ClassVar[str] = "density"
+    mass_unit: ClassVar[str] = "kg/m^3"
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
     valid_deflection: ClassVar[float] = VALID_DEFLECTION
 
@@ -255,6 +256,11 @@ class Beam(Element):
     def bending_stiffness(self) -> float:
         """EI [N m²]."""
         return self.modulus * self.height * self.thickness**3 / 12
+
+    @property
+    def own_mass(self) -> float:
+        """ρ·h·t·L [kg]."""
+        return self.density * self.height * self.thickness * self.length
 
     @property
     def own_mode_hz(self) -> float | None:

@@ -133,6 +133,7 @@ class Parallelogram(Element):
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
     kind: ClassVar[str] = "parallelogram"
     mass_field: ClassVar[str] = "beam_mass"
+    mass_unit: ClassVar[str] = "kg"
     #: |t|/L up to which the model is accurate, and beyond which it is refused.
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
     valid_deflection: ClassVar[float] = VALID_DEFLECTION
@@ -174,6 +175,11 @@ class Parallelogram(Element):
     @property
     def length_scale(self) -> float:
         return self.length
+
+    @property
+    def own_mass(self) -> float:
+        """The mass of the beams [kg] (``beam_mass``)."""
+        return self.beam_mass
 
     @property
     def own_mode_hz(self) -> float | None:

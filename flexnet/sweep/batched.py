@@ -121,7 +121,7 @@ def _element_terms(mech: Mechanism, model, swept: set[str]) -> tuple[list[Any], 
         value = getattr(entry, e.mass_field, None) if entry is not None else None
         if value is None or not (e.mass_value or _uses(mech, value) & swept):
             continue
-        chosen.append((k, value, "kg" if e.mass_field == "beam_mass" else "kg/m^3"))
+        chosen.append((k, value, e.mass_unit))
     if not chosen:
         return [], [], np.zeros((0, model.dof, model.dof))
     blocks = assembly.element_mass_blocks(q)
