@@ -99,6 +99,8 @@ def out_of_band_line(out_of_band: np.ndarray, frequencies_hz: np.ndarray) -> str
 def band_line(band_hz: float | None, frequencies_hz, what: str) -> str | None:
     """One line on the ``what`` (modes, zeros; |frequencies_hz| [Hz]) above the
     band the model describes, or None when all lie within it."""
+    from .mechanism import OWN_MODE_MARGIN
+
     if band_hz is None:
         return None
     beyond = int(np.count_nonzero(np.abs(np.asarray(frequencies_hz)) > band_hz))
@@ -106,7 +108,8 @@ def band_line(band_hz: float | None, frequencies_hz, what: str) -> str | None:
         return None
     return (
         f"note: {beyond} {what} above {band_hz:.4g} Hz lie beyond the band the model describes "
-        f"(half the beams' first bending mode, {2 * band_hz:.4g} Hz, which the lumped model lacks)"
+        f"(1/{OWN_MODE_MARGIN:g} of the beams' first bending mode, {OWN_MODE_MARGIN * band_hz:.4g} Hz, "
+        "which the lumped model lacks)"
     )
 
 

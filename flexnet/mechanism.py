@@ -24,7 +24,7 @@ __all__ = ["Mechanism", "load", "loads", "check", "OWN_MODE_MARGIN"]
 #: The band a lumped model describes ends this factor below the lowest mode it
 #: lacks (the rule of :func:`flexnet.fe_compare.band_edge`; for SR4DOF of real
 #: aluminium beams the beams' first clamped-clamped mode, 1525 Hz, is the FE's
-#: first unmatched mode to 0.1 %, docs/validation-fe.md).
+#: first unmatched mode to 0.013 %, docs/validation-fe.md).
 OWN_MODE_MARGIN = 2.0
 
 
