@@ -204,13 +204,30 @@ def both_roots_hz(u: np.ndarray) -> np.ndarray:
     return s[np.lexsort((s.imag, s.real))]
 
 
+def _scaled_pencil_zeros(K: np.ndarray, M: np.ndarray, q: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Zeros u [rad²/s²] of [[K + u M, q], [c, 0]], the pencil scaled by D = diag(K)^-1/2 first.
+
+    The symmetric scaling K → DKD, M → DMD, q → Dq, c → cD leaves the zeros
+    unchanged in exact arithmetic.  The FE pencil needs it: it mixes
+    translations [m] with rotations [rad] and stiff axial DOFs
+    (EA/L = 10⁶ × 12EI/L³) with bending ones, and unscaled, the QZ roundoff
+    of a CNMP quartet's real part reached 2.5·10⁻³ Hz at 1 Hz (measured
+    between OpenBLAS's Haswell and SkylakeX kernels on the SR4DOF with beam
+    mass); scaled, the kernels agree to 10⁻⁷ Hz (docs/validation-fe.md).
+    """
+    diagonal = np.diag(K)
+    d = np.where(diagonal > 0, 1.0 / np.sqrt(np.where(diagonal > 0, diagonal, 1.0)), 1.0)
+    return analysis.pencil_zeros(d[:, None] * K * d, -(d[:, None] * M * d), d * q, np.asarray(c) * d)
+
+
 def fe_zeros(
     lin: FELinear, input: str, output: str, band_edge_hz: float, limit: float = INTERNAL_ZERO_LIMIT
 ) -> FEZeros:
     """Zeros of the FE channel ``input`` → ``output`` of a linearization.
 
     The finite eigenvalues u = s² of [[K + u M, Q], [c, 0]]
-    (:func:`flexnet.analysis.pencil_zeros`), condensed or full as
+    (:func:`flexnet.analysis.pencil_zeros`, on the diagonally scaled pencil
+    of :func:`_scaled_pencil_zeros`), condensed or full as
     ``lin`` is, split at ``band_edge_hz`` and classified with
     :func:`flexnet.analysis.classify_u` (scale: the band edge's ω²).  A zero
     within 10⁻⁸ (relative) of an FE pole -ω² — any mode up to the band edge,
@@ -230,7 +247,7 @@ def fe_zeros(
     """
     if not band_edge_hz > 0:
         raise ModelError(f"the band edge must be positive, got {band_edge_hz:g} Hz", file=lin.parts.file)
-    u = analysis.pencil_zeros(lin.K, -lin.M, lin.input_vector(input), lin.output_row(output))
+    u = _scaled_pencil_zeros(lin.K, lin.M, lin.input_vector(input), lin.output_row(output))
     u = u[np.argsort(np.abs(u))]
     poles = -lowest_modes(lin, up_to_hz=band_edge_hz)[0]
     cancelled = np.array([np.abs(poles - z).min() <= _CANCELLED * abs(z) for z in u], bool).reshape(u.shape)

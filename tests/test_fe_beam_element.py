@@ -161,8 +161,8 @@ SR4DOF_BEAMS_MEASURED = {
 SR4DOF_BEAMS_QUARTETS = {
     (0.0, 0.05): ((1.281195, 155.320469), (1.277666, 155.322424)),
     (0.0, 0.10): ((1.280520, 151.905540), (1.293572, 151.912098)),
-    (2700.0, 0.05): ((0.851256, 144.601732), (0.842692, 144.561738)),
-    (2700.0, 0.10): ((1.856056, 141.834946), (1.862549, 141.802915)),
+    (2700.0, 0.05): ((0.851256, 144.601732), (0.842679, 144.561731)),
+    (2700.0, 0.10): ((1.856056, 141.834946), (1.862540, 141.802929)),
 }
 
 
@@ -218,7 +218,8 @@ def test_sr4dof_beams_frequencies_against_the_fe(sr4dof_beams, key):
 def test_sr4dof_beams_cnmp_quartet_against_the_fe(sr4dof_beams, key):
     # One CNMP quartet in both models, with and without beam density; the FE's
     # is within 0.03 % in Im and 1.1 % in Re of the lumped one (measured), and
-    # both are recorded to 1e-6 Hz (tolerance 1e-5 Hz: roundoff of the pencil).
+    # both are recorded to 1e-6 Hz (tolerance 1e-5 Hz: the FE pencil's roundoff,
+    # 1e-7 Hz between OpenBLAS kernels once scaled, docs/validation-fe.md).
     z = sr4dof_beams[1][key]
     assert z.lumped_classes["CNMP"] == z.fe.cnmp == 2
     for zeros, expected in zip((z.lumped_zeros_hz, z.fe.zeros_hz), SR4DOF_BEAMS_QUARTETS[key]):

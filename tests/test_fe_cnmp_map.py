@@ -141,8 +141,8 @@ def test_the_lumped_counts_are_flexnets(cache, rho, field):
     [(0.05, 0.05), (0.04, 0.02), (0.085, 0.02)],  # inside both; lumped only; FE only
 )
 def test_recomputed_points_match_the_cache(cache, y1o, dm23):
-    # The FE solution is deterministic to roundoff (~1e-10 here); 1e-7 on the
-    # zeros leaves room for another BLAS.
+    # The FE zeros come from the diagonally scaled pencil: OpenBLAS's kernels
+    # agree on them to ~1e-9 relative (docs/validation-fe.md); 1e-7 leaves room.
     from flexnet.fe_maps import fe_point_zeros
 
     point = _point(cache, y1o, dm23)

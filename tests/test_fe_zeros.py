@@ -60,7 +60,7 @@ def asymmetric():
 
 @needs_opensees
 def test_beam_fe_with_mass_has_the_independent_cnmp_quartet(asymmetric):
-    # The reference is rounded to 0.01 Hz: measured ±1.0150 ± 144.9654j Hz;
+    # The reference is rounded to 0.01 Hz: measured ±1.0173 ± 144.9674j Hz;
     # tolerance 0.01 Hz on the real part, 0.05 % (the frequency tolerance of
     # test_fe_beam_mass.py) on the imaginary part.
     z = asymmetric["mass"]
@@ -78,15 +78,15 @@ def test_the_lumped_zeros_with_beam_mass_are_the_independent_lumped_ones(asymmet
     # The lumped model with the file's beam mass: measured ±1.0173 ± 144.8702j
     # Hz against the independent consistent-mass lumped model's ±1.02 ± 144.87j
     # (rounded to 0.01 Hz; tolerance half a unit of that digit).  The FE's
-    # quartet lies 0.07 % higher in Im, 0.2 % lower in Re: the large-deflection
-    # stiffening at Y1o = 5 %, like the frequencies (+0.068 %).
+    # quartet lies 0.067 % higher in Im, the large-deflection stiffening at
+    # Y1o = 5 % like the frequencies (+0.068 %), and has the same Re to 1e-4.
     z = asymmetric["mass"]
     re, im = _quartet(z.lumped_zeros_hz)
     assert re == pytest.approx(LUMPED_MASS_QUARTET[0], abs=0.005)
     assert im == pytest.approx(LUMPED_MASS_QUARTET[1], abs=0.005)
     fe = _quartet(z.fe.zeros_hz)
-    assert fe[1] / im - 1 == pytest.approx(6.57e-4, abs=1e-5)  # measured: 144.9654 / 144.8702 - 1
-    assert fe[0] / re - 1 == pytest.approx(-2.28e-3, abs=1e-4)  # measured: 1.0150 / 1.0173 - 1
+    assert fe[1] / im - 1 == pytest.approx(6.71e-4, abs=1e-5)  # measured: 144.9674 / 144.8702 - 1
+    assert fe[0] / re - 1 == pytest.approx(7e-5, abs=1e-4)  # measured: 1.01733 / 1.01725 - 1
     np.testing.assert_allclose(np.abs(_upper(z.fe.zeros_hz)), np.abs(_upper(z.lumped_zeros_hz)), rtol=1e-3)
 
 
@@ -184,14 +184,14 @@ def test_fe_check_json_reports_both_zero_sets(run_cli):
 @needs_opensees
 def test_fe_check_compares_the_lumped_and_fe_models_both_with_beam_mass(run_cli):
     # --set rho=2700 gives the lumped model and the FE the same beams' mass:
-    # the quartets are the lumped ±1.0173 ± 144.8702j and the FE ±1.0150 ±
-    # 144.9654j Hz (measured above; 1e-4 Hz covers their printed digits), and
+    # the quartets are the lumped ±1.0173 ± 144.8702j and the FE ±1.0173 ±
+    # 144.9674j Hz (measured above; 1e-4 Hz covers their printed digits), and
     # the band edge is twice the lumped f4 with beam mass.
     data, fe, lumped = _fe_check_zeros(run_cli, "dm23=0.05", "rho=2700")
     assert data["lumped_cnmp"] == data["fe_cnmp"] == 2 and not data["fe_condensed"]
     assert data["beam_mass_kg"] == pytest.approx(4 * 2 * RHO * 0.025 * 0.000625 * 0.0475, rel=1e-12)
     np.testing.assert_allclose(_quartet(lumped), (1.0173, 144.8702), atol=1e-4)
-    np.testing.assert_allclose(_quartet(fe), (1.0150, 144.9654), atol=1e-4)
+    np.testing.assert_allclose(_quartet(fe), (1.0173, 144.9674), atol=1e-4)
     assert data["band_edge_hz"] == pytest.approx(2 * max(data["lumped_hz"]))
     assert data["next_fe_hz"] == pytest.approx(1525.6, abs=0.1)  # the beams' first bending mode
 
