@@ -7,7 +7,7 @@ import pytest
 
 @pytest.fixture(scope="session", autouse=True)
 def unit_cache(tmp_path_factory):
-    """The unit-conversion cache of the session (:mod:`flexnet.units`) in a
+    """The unit-conversion cache of the session (:mod:`flexnet.format.units`) in a
     temporary folder: tests neither read nor write the user's
     ``~/.cache/flexnet``.  Processes the tests start inherit it."""
     with pytest.MonkeyPatch.context() as patch:

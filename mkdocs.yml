@@ -4,9 +4,10 @@ docs_dir: docs
 site_dir: site
 strict: true
 theme:
-  name: mkdocs
-  navigation_depth: 3
-# Plain Markdown with extensions that ship with Python-Markdown (no network, no plugins).
+  name: material
+  features:
+    - navigation.sections
+    - toc.follow
 markdown_extensions:
   - toc:
       permalink: true
@@ -16,7 +17,32 @@ markdown_extensions:
   - attr_list
   - def_list
 exclude_docs: |
-  gen_reference.py
+  hooks.py
+  griffe_roles.py
+hooks:
+  - docs/hooks.py
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            docstring_options:
+              warn_unknown_params: false
+            extensions:
+              - docs/griffe_roles.py:RstRoles
+            filters: ["!^_"]
+            members_order: source
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_submodules: false
+            show_if_no_docstring: false
+            heading_level: 2
+            separate_signature: true
+            show_signature_annotations: true
 nav:
   - Home: index.md
   - Getting started: getting-started.md
@@ -32,4 +58,14 @@ nav:
       - Performance: performance.md
   - Reference:
       - Mechanism file: yaml-reference.md
-      - Python API: api.md
+      - Architecture: architecture.md
+      - Python API:
+          - api/index.md
+          - api/format.md
+          - api/model.md
+          - api/analysis.md
+          - api/studies.md
+          - api/checks.md
+          - api/paper.md
+          - api/viz.md
+          - api/cli.md

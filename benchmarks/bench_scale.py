@@ -1,6 +1,6 @@
 """Scale benchmark (issue 7): time versus size for generated chains of DPFMs.
 
-A chain of N DPFMs (:func:`flexnet.testing.dpfm_chain`: random directions
+A chain of N DPFMs (:func:`flexnet.checks.random_mechanisms.dpfm_chain`: random directions
 along ±x/±y, masses and stiffnesses, the last free coordinate prescribed) has
 4N coordinates, 2N constraints and 2N DOF.  Each size is timed end to end —
 YAML text → :func:`flexnet.loads` (parse, validate, build, assemble,
@@ -29,8 +29,8 @@ import numpy as np
 import scipy
 
 import flexnet
-import flexnet.expressions
-from flexnet.testing import dpfm_chain
+import flexnet.format.expressions
+from flexnet.checks.random_mechanisms import dpfm_chain
 
 FULL = (25, 50, 100, 200, 400)
 SMOKE = (5, 10, 20)
@@ -78,7 +78,7 @@ def exponent(sizes, times) -> float:
 def run(sizes, repeat: int) -> int:
     print(f"Scale benchmark: chains of DPFMs ({machine()})")
     flexnet.loads(dpfm_chain(2)).linearize()  # warm-up: imports, caches
-    flexnet.expressions.evaluate("47.5 mm", unit="m")  # and the unit registry
+    flexnet.format.expressions.evaluate("47.5 mm", unit="m")  # and the unit registry
     rows = []
     header = f"{'DPFMs':>6} {'coords':>7} {'constr':>7} {'DOF':>5} " + " ".join(
         f"{name + ' [s]':>19}" for name in (*STAGES, "total")

@@ -1,7 +1,7 @@
 """Start-up benchmark (issue 13): wall time of ``flexnet --help`` and
 ``flexnet info FILE`` against a bare ``python -c "import numpy, yaml"``,
 measured in the same run.  ``info`` runs with the unit cache of
-:mod:`flexnet.units` filled (as from the second run on); ``cold info`` with
+:mod:`flexnet.format.units` filled (as from the second run on); ``cold info`` with
 an empty one, which imports pint to convert the file's units.
 
 Run by hand on the machine being reported::

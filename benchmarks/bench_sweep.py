@@ -29,7 +29,7 @@ import scipy.linalg
 
 import flexnet
 from flexnet.analysis import pencil_zeros
-from flexnet.sweep import sweep
+from flexnet.studies.sweep import sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 SR4DOF = ROOT / "mechanisms" / "sr4dof.yaml"

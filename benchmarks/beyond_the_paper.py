@@ -1,6 +1,6 @@
 """The figures and numbers of docs/beyond-the-paper.md: runs the three
 sections of ``flexnet reproduce`` that go beyond the paper
-(flexnet.report.beyond_the_paper), prints each section's note and how long
+(flexnet.paper.reproduce.beyond_the_paper), prints each section's note and how long
 it took, and writes its figures, small, as docs/beyond-*.png.
 
     python benchmarks/beyond_the_paper.py            # about 15 s; rewrites the figures
@@ -16,11 +16,12 @@ import sys
 import time
 from pathlib import Path
 
-from flexnet.figures import save
-from flexnet.library import resolve
-from flexnet.mechanism import load
-from flexnet.report import FIG6_GRID, beyond_the_paper, plain_text
+from flexnet.format.library import resolve
+from flexnet.model.mechanism import load
+from flexnet.paper.reproduce import FIG6_GRID, beyond_the_paper
 from flexnet.studies import cnmp_map
+from flexnet.viz.figures import save
+from flexnet.viz.report import plain_text
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 #: Resolution of the docs figures [dpi] (the report embeds them at 150).

@@ -4,7 +4,7 @@
     python benchmarks/cnmp_veering_study.py --smoke    # tiny sizes, seconds, figures into a temporary folder
 
 Fixed seeds: every run gives the same paths and the same counts.  It prints
-one table per path family (flexnet.onset_study.FAMILIES) with the counts the
+one table per path family (flexnet.studies.onset.FAMILIES) with the counts the
 page quotes, and writes docs/cnmp-veering-sr4dof.png (loci of SR4DOF modes 3
 and 4 with and without CNMP) and docs/cnmp-veering-distances.png.
 """
@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import flexnet  # noqa: E402
-from flexnet.onset_study import NEAR, run_study, summarize, trial_along  # noqa: E402
+from flexnet.studies.onset import NEAR, run_study, summarize, trial_along  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MECHANISMS = ROOT / "mechanisms"
@@ -71,8 +71,8 @@ def residue_tables(seeds: int) -> str:
     """The residue-sign rule and the two-mode-plus-residual model on every declared
     channel of ``seeds`` random mechanisms, and the model on SR4DOF's CNMP band."""
     from flexnet.analysis import zeros
-    from flexnet.cnmp_physics import quartets, retained_modes, sign_rule
-    from flexnet.testing import random_channels
+    from flexnet.analysis.cnmp_physics import quartets, retained_modes, sign_rule
+    from flexnet.checks.random_mechanisms import random_channels
 
     counts = {"with": 0, "with_rule": 0, "without": 0, "without_rule": 0, "in_band": 0, "missed": 0}
     errors = []
@@ -124,8 +124,8 @@ def control_tables(samples: int) -> str:
     the symmetric and the asymmetric design under 2 % mass tolerances, and the
     right-half-plane transmission zeros of the 2 × 2 XY plant."""
     from flexnet.analysis import zeros
-    from flexnet.limits import channel_limits
-    from flexnet.sweep import sweep
+    from flexnet.analysis.limits import channel_limits
+    from flexnet.studies.sweep import sweep
 
     sr4dof = flexnet.load(MECHANISMS / "sr4dof.yaml", Y1o=0.05)
     lines = [

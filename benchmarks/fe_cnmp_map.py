@@ -1,7 +1,7 @@
 """The FE CNMP map of the SR4DOF (channel P → X1) with beam mass, beside the
 lumped model's maps with and without beam mass at the same points.
 
-Every FE point is a full beam finite-element solution (flexnet.fe_maps): the
+Every FE point is a full beam finite-element solution (flexnet.checks.fe.maps): the
 operating point by displacement control, the tangent stiffness and
 consistent mass of 32 corotational elements per beam, and the channel's
 zeros from the structured pencil; CNMP zeros are counted in the band the
@@ -22,8 +22,8 @@ Run from the checkout::
     python benchmarks/fe_cnmp_map.py                   # rewrites the cache and the figure
     python benchmarks/fe_cnmp_map.py --smoke --out /tmp/map.json --plot none   # seconds
 
-It writes flexnet/data/fe_cnmp_sr4dof.json (package data, read by
-flexnet.fe_maps.cached_cnmp_map: settings, every point with its FE and lumped
+It writes flexnet/paper/cached/fe_cnmp_sr4dof.json (package data, read by
+flexnet.paper.fe_cache.cached_cnmp_map: settings, every point with its FE and lumped
 CNMP counts and FE band zeros, the band edges, the disagreements) and
 docs/fe-cnmp-map.png, and prints the band edges and where the maps disagree.
 """
@@ -42,14 +42,14 @@ import numpy as np
 
 import flexnet
 from flexnet import analysis
-from flexnet.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
-from flexnet.fe_compare import BAND_FACTOR
-from flexnet.fe_maps import cache_versions, cnmp_bands, fe_cnmp_map, fe_point_zeros
+from flexnet.checks.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
+from flexnet.checks.fe.compare import BAND_FACTOR
+from flexnet.checks.fe.maps import cache_versions, cnmp_bands, fe_cnmp_map, fe_point_zeros
 from flexnet.studies import cnmp_map
 
 ROOT = Path(__file__).resolve().parent.parent
 SR4DOF = ROOT / "mechanisms" / "sr4dof.yaml"
-CACHE = ROOT / "flexnet" / "data" / "fe_cnmp_sr4dof.json"
+CACHE = ROOT / "flexnet" / "paper" / "cached" / "fe_cnmp_sr4dof.json"
 FIGURE = ROOT / "docs" / "fe-cnmp-map.png"
 #: Aluminium beams [kg/m³]: with the file's L × H × T, 2 ρ H T L = 4.0 g per parallelogram.
 DENSITY = "rho=2700"
@@ -218,7 +218,7 @@ def _record(args, models, result, lumped, edges, disagree, elapsed) -> dict:
     except ValueError:
         file = args.file
     return {
-        "description": "FE CNMP map (flexnet.fe_maps) of a channel over two parameters, with the lumped maps "
+        "description": "FE CNMP map (flexnet.checks.fe.maps) of a channel over two parameters, with the lumped maps "
         "with and without beam mass; zeros s/2pi in Hz in the band |s|/2pi < band_factor x the lumped model's "
         "highest natural frequency (and below the first FE mode it lacks)",
         "regenerate": f"{REGENERATE} (1.5-7 minutes on 2 cores; wall_time_s is this run's)",

@@ -5,11 +5,11 @@ FE model with distributed (consistent) beam mass beside the lumped model's.
 
 ``flexnet reproduce`` runs without OpenSeesPy, so it reads the FE numbers
 from the package data file this script writes,
-flexnet/data/fe_table1_sr4dof.json: the settings, the software versions,
+flexnet/paper/cached/fe_table1_sr4dof.json: the settings, the software versions,
 when it was computed and how long it took, and per case the FE frequencies
 [Hz], the lumped ones of the same run (so that a stale cache shows), their
 mass-weighted MAC and the first FE mode the lumped model lacks.  Every case
-is one call of flexnet.fe_compare.compare_frequencies (32 elements per beam,
+is one call of flexnet.checks.fe.compare.compare_frequencies (32 elements per beam,
 under a second here).  Run from the checkout::
 
     python benchmarks/fe_table1.py            # rewrites the cache (about 1 s)
@@ -26,13 +26,13 @@ import time
 from pathlib import Path
 
 import flexnet
-from flexnet import paper
-from flexnet.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
-from flexnet.fe_compare import compare_frequencies
-from flexnet.fe_maps import cache_versions
+from flexnet.checks.fe import AXIAL_STIFFNESS_RATIO, ELEMENTS_PER_BEAM, LOAD_STEPS
+from flexnet.checks.fe.compare import compare_frequencies
+from flexnet.checks.fe.maps import cache_versions
+from flexnet.paper import published as paper
 
 ROOT = Path(__file__).resolve().parent.parent
-CACHE = ROOT / "flexnet" / "data" / "fe_table1_sr4dof.json"
+CACHE = ROOT / "flexnet" / "paper" / "cached" / "fe_table1_sr4dof.json"
 #: Aluminium beams [kg/m³]: with the file's L × H × T, 2 ρ H T L = 4.0 g per parallelogram.
 RHO = 2700.0
 REGENERATE = "python benchmarks/fe_table1.py"
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     elapsed = time.perf_counter() - t0
     record = {
         "description": "Table 1 (SR4DOF, Y1o = 5 %) with aluminium beams: natural frequencies [Hz] of the beam "
-        "finite-element model with consistent beam mass (flexnet.fe_compare.compare_frequencies) beside the "
+        "finite-element model with consistent beam mass (flexnet.checks.fe.compare.compare_frequencies) beside the "
         "lumped model with its beam mass, at the paper's Table 1 cases",
         "regenerate": f"{REGENERATE} (wall_time_s is this run's)",
         "computed_utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),

@@ -1,5 +1,5 @@
 """Every table of docs/validation-fe.md: the lumped model against the beam
-finite elements (flexnet.fe, flexnet.fe_compare), printed as Markdown.
+finite elements (flexnet.checks.fe, flexnet.checks.fe.compare), printed as Markdown.
 
 Sections (``--only NAME,...``; all by default, about 3 minutes on 2 shared
 cores, each prints its wall time):
@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # tests/beam_stage.py: the stage on two beams at any orientation
 
 import flexnet  # noqa: E402
-from flexnet.fe_compare import compare_frequencies, compare_zeros, dpfm_axial_shift  # noqa: E402
+from flexnet.checks.fe.compare import compare_frequencies, compare_zeros, dpfm_axial_shift  # noqa: E402
 from tests import beam_stage, guided_beam  # noqa: E402
 
 RHO = 2700.0
@@ -131,9 +131,9 @@ def convergence(smoke: bool) -> None:
 
 
 def parts(smoke: bool) -> None:
-    from flexnet.fe import solve
-    from flexnet.fe_modes import lowest_modes
-    from flexnet.fedata import FEBeam, FEChannel, FEParts, FEPrescription, FEStage
+    from flexnet.checks.fe import solve
+    from flexnet.checks.fe.modes import lowest_modes
+    from flexnet.model.fe_description import FEBeam, FEChannel, FEParts, FEPrescription, FEStage
 
     with _section("A stage that rotates, built from FE parts"):
         L, w, T, H, E = 0.0475, 0.020, 0.000625, 0.025, 69e9
@@ -156,7 +156,7 @@ def parts(smoke: bool) -> None:
 
 
 def beam_mass(smoke: bool) -> None:
-    import flexnet.elements.parallelogram as parallelogram
+    import flexnet.model.elements.parallelogram as parallelogram
     from flexnet.analysis import modes
 
     with _section("SR4DOF with aluminium beams: FE mesh"):

@@ -16,11 +16,12 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-from .errors import ConvergenceError, FlexnetError, ModelError, Problem, SchemaError
+from flexnet import _compat
+from flexnet.errors import ConvergenceError, FlexnetError, ModelError, Problem, SchemaError
 
 if TYPE_CHECKING:
-    from .linear import LinearModel
-    from .mechanism import Mechanism, load, loads
+    from flexnet.model.linear import LinearModel
+    from flexnet.model.mechanism import Mechanism, load, loads
 
 __version__ = "0.1.0"
 
@@ -38,12 +39,19 @@ __all__ = [
 ]
 
 #: Public name → the module that defines it, imported on first access.
-_LAZY = {"load": "mechanism", "loads": "mechanism", "Mechanism": "mechanism", "LinearModel": "linear"}
+_LAZY = {
+    "load": "flexnet.model.mechanism",
+    "loads": "flexnet.model.mechanism",
+    "Mechanism": "flexnet.model.mechanism",
+    "LinearModel": "flexnet.model.linear",
+}
+
+_compat.install()  # the old module paths (flexnet.model.linear, flexnet.studies.sweep, ...) still import, with a warning
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        value = getattr(import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'flexnet' has no attribute {name!r}")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from .errors import FlexnetError
+from flexnet.errors import FlexnetError
 
 __all__ = ["EXTRAS", "MissingExtra", "require"]
 

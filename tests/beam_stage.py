@@ -96,9 +96,9 @@ def lumped(push: float, degrees: float = 0.0, unrotated: Solution | None = None,
 
 
 def finite_elements(push: float, degrees: float = 0.0, unrotated: Solution | None = None, elements: int = 32):
-    """The beam finite elements (flexnet.fe), ``elements`` per beam."""
-    from flexnet.fe import fe_parts, solve
-    from flexnet.fe_modes import lowest_modes
+    """The beam finite elements (flexnet.checks.fe), ``elements`` per beam."""
+    from flexnet.checks.fe import fe_parts, solve
+    from flexnet.checks.fe.modes import lowest_modes
 
     mech = flexnet.loads(text(push, degrees, unrotated), name=str(FILE))
     state, lin = solve(fe_parts(mech), elements)

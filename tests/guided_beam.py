@@ -98,7 +98,7 @@ def _energy_hessian(cls, bank, P):
 def quartic_parallelogram():
     """Give every ideal parallelogram the energy ½ k t² + (9/35) k t⁴/L² while
     the block runs (a measurement of a proposed change; not flexnet's model)."""
-    from flexnet.elements.parallelogram import Parallelogram
+    from flexnet.model.elements.parallelogram import Parallelogram
 
     names = ("energy_batch", "energy_gradient_batch", "energy_hessian_batch")
     saved = {name: Parallelogram.__dict__[name] for name in names}

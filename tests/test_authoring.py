@@ -13,8 +13,8 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 
 import flexnet
-from flexnet.commands.authoring import STARTERS
-from flexnet.schema import json_schema
+from flexnet.cli.authoring import STARTERS
+from flexnet.format.schema import json_schema
 
 from .conftest import MECHANISMS, ROOT, SR4DOF, XY_STAGE
 
@@ -98,7 +98,7 @@ def test_draw_without_positions_lays_out_the_graph_and_says_so(run_cli, tmp_path
 
 
 def test_draw_mechanism_draws_on_given_axes():
-    from flexnet.plots import draw_mechanism
+    from flexnet.viz.drawing import draw_mechanism
 
     fig = Figure()
     ax = fig.add_subplot(1, 1, 1)
@@ -128,7 +128,7 @@ def _passes_through(box, p, q) -> bool:
 
 @pytest.mark.parametrize("mechanism", [SR4DOF, XY_STAGE], ids=["sr4dof", "xy_stage"])
 def test_shipped_layouts_have_straight_beams_that_cross_nothing(mechanism):
-    from flexnet.plots import _Drawing
+    from flexnet.viz.drawing import _Drawing
 
     fig = Figure()
     drawing = _Drawing(flexnet.load(mechanism), fig.add_subplot(1, 1, 1))

@@ -567,7 +567,7 @@ def test_empty_file(tmp_path, run_cli):
 
 
 def test_file_over_10_mb(tmp_path, run_cli):
-    from flexnet.source import MAX_FILE_BYTES
+    from flexnet.format.source import MAX_FILE_BYTES
 
     path = tmp_path / "huge.yaml"
     path.write_bytes(BASE.encode() + b"#" * (MAX_FILE_BYTES + 1 - len(BASE.encode())))
@@ -575,7 +575,7 @@ def test_file_over_10_mb(tmp_path, run_cli):
 
 
 def test_text_over_10_mb_through_the_api():
-    from flexnet.source import MAX_FILE_BYTES
+    from flexnet.format.source import MAX_FILE_BYTES
 
     with pytest.raises(flexnet.SchemaError, match="10 MB"):
         flexnet.loads(BASE + "#" * MAX_FILE_BYTES)

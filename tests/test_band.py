@@ -1,7 +1,7 @@
 """The band a lumped model describes: the beams' own first bending mode, which
 the model lacks, and how the commands mark modes and zeros beyond it.
 
-The FE reference is the beam finite-element model of flexnet.fe (20 elements
+The FE reference is the beam finite-element model of flexnet.checks.fe (20 elements
 per beam, distributed mass); docs/validation-fe.md records the figure.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet.mechanism import OWN_MODE_MARGIN
+from flexnet.model.mechanism import OWN_MODE_MARGIN
 
 from .conftest import MECHANISMS, SR4DOF
 
@@ -76,7 +76,7 @@ def test_own_mode_is_the_fe_first_mode_the_lumped_model_lacks():
     # clamped-clamped bending mode, to 0.1 % (the stages are heavy against
     # the beams, so they hold the beam ends; the axial preload shifts it little).
     pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is in the fe extra")
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     mech = flexnet.load(SR4DOF_BEAMS, rho=ALUMINIUM, Y1o=0.05)
     result = compare_frequencies(mech)

@@ -16,8 +16,8 @@ import pytest
 
 import flexnet
 from flexnet.analysis import modes, zeros
-from flexnet.elements import BEAM_MASS_DEFLECTION, Parallelogram
-from flexnet.sweep import mass_only_parameters, sweep
+from flexnet.model.elements import BEAM_MASS_DEFLECTION, Parallelogram
+from flexnet.studies.sweep import mass_only_parameters, sweep
 
 from .conftest import SR4DOF, XY_STAGE
 

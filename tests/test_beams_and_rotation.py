@@ -1,5 +1,5 @@
-"""Stages that rotate and flexures made of real beams (flexnet.elements.beam,
-flexnet.elements.base): the element equations, the model they build, and
+"""Stages that rotate and flexures made of real beams (flexnet.model.elements.beam,
+flexnet.model.elements.base): the element equations, the model they build, and
 its invariances.
 
 Reference figures of the stage on two beams are an independent corotational
@@ -15,9 +15,9 @@ import yaml
 
 import flexnet
 from flexnet.analysis import modes
-from flexnet.elements import Beam, Parallelogram, relative_motion
 from flexnet.errors import FlexnetError
-from flexnet.library import resolve
+from flexnet.format.library import resolve
+from flexnet.model.elements import Beam, Parallelogram, relative_motion
 
 L, T, H, E, W = 0.0475, 0.625e-3, 25e-3, 69e9, 0.020
 MASS, INERTIA = 0.1, 5e-5

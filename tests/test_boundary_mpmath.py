@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet.sweep import _group, analyze_chunk
+from flexnet.studies.sweep import analyze_chunk
+from flexnet.studies.sweep.batched import _group
 
 from .conftest import SR4DOF
 

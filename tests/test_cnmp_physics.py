@@ -1,5 +1,5 @@
 """Modal residues, the residue-sign rule for CNMP quartets, the generating
-mode pair and the two-mode-plus-residual model (flexnet.cnmp_physics,
+mode pair and the two-mode-plus-residual model (flexnet.analysis.cnmp_physics,
 ``flexnet zeros``).  docs/cnmp-physics.md records the measured figures."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import pytest
 
 import flexnet
 from flexnet.analysis import zeros
-from flexnet.cnmp_physics import modal_residues, quartets, retained_modes, sign_rule, two_mode_zeros
-from flexnet.testing import random_channels, random_mechanism
+from flexnet.analysis.cnmp_physics import modal_residues, quartets, retained_modes, sign_rule, two_mode_zeros
+from flexnet.checks.random_mechanisms import random_channels, random_mechanism
 
 from .conftest import SR4DOF
 

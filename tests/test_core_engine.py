@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import flexnet
-import flexnet.elements
-from flexnet.elimination import velocity_map
+import flexnet.model.elements
+from flexnet.model.elimination import velocity_map
 
 from .conftest import SR4DOF, XY_STAGE
 
@@ -60,7 +60,7 @@ def test_sr4dof_has_four_dof():
 def test_xy_stage_has_ten_dof():
     mech = flexnet.load(XY_STAGE)
     assert len(mech.stages) == 13
-    assert sum(isinstance(e, flexnet.elements.Parallelogram) for e in mech.elements) == 16
+    assert sum(isinstance(e, flexnet.model.elements.Parallelogram) for e in mech.elements) == 16
     assert len(mech.coordinates) == 26
     assert mech.dof == 10
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet import analysis, display
-from flexnet.sweep import sweep
+from flexnet import analysis
+from flexnet.studies.sweep import sweep
+from flexnet.viz import display
 
 from .conftest import SR4DOF
 

@@ -25,9 +25,9 @@ from matplotlib.path import Path as MplPath
 
 import flexnet
 from flexnet.analysis import modes
-from flexnet.drawing import BeamShape, DrawingGeometry, GuidedPair, SpringShape, hermite_curve
-from flexnet.elements import Spring
-from flexnet.plots import LAYOUT_NOTE, _Drawing, draw_mechanism, drawing_notes, has_positions
+from flexnet.model.elements import Spring
+from flexnet.model.shapes import BeamShape, DrawingGeometry, GuidedPair, SpringShape, hermite_curve
+from flexnet.viz.drawing import LAYOUT_NOTE, _Drawing, draw_mechanism, drawing_notes, has_positions
 
 from .conftest import MECHANISMS, ROOT, SR4DOF
 from .test_beams_and_rotation import STAGE_ON_TWO_BEAMS  # two beams from ground at (-L, ±w/2) to (0, ±w/2)
@@ -136,7 +136,7 @@ def test_every_shipped_element_draws_itself(path):
 
 # ------------------------------------------------------------ no type checks
 ELEMENT_CLASSES = {"Element", "Parallelogram", "Beam", "Spring"}
-DRAWING_MODULES = ["flexnet/plots.py", "flexnet/drawing.py", "flexnet/commands/authoring.py"]
+DRAWING_MODULES = ["flexnet/viz/drawing.py", "flexnet/model/shapes.py", "flexnet/cli/authoring.py"]
 
 
 @pytest.mark.parametrize("module", DRAWING_MODULES)

@@ -1,7 +1,7 @@
 """Dynamics analysis (issue 3): modes, zeros and their classes, the
 discriminant of eq. (8), phase drop, state-space export, CLI contracts.
 
-Reference values are the paper's (through :mod:`flexnet.paper`) and the
+Reference values are the paper's (through :mod:`flexnet.paper.published`) and the
 independent implementation recorded in docs/paper-comparison.md (Reference values); each tolerance says why
 it is what it is.
 """
@@ -18,7 +18,6 @@ import scipy.signal
 from scipy.optimize import brentq, linear_sum_assignment
 
 import flexnet
-from flexnet import paper
 from flexnet.analysis import (
     classify_u,
     cubic_discriminant,
@@ -29,7 +28,8 @@ from flexnet.analysis import (
     pencil_zeros,
     zeros,
 )
-from flexnet.studies import table2_phase_drops
+from flexnet.paper import published as paper
+from flexnet.paper.table2 import table2_phase_drops
 
 from .conftest import SR4DOF, XY_STAGE
 
@@ -90,13 +90,13 @@ def test_table1_eigenvectors_match_paper(dm23, tolerance):
 
 @pytest.mark.parametrize("dm23", [0.0, 0.05])
 def test_table1_transcription_is_unit_norm_and_stiffness_orthogonal(dm23):
-    """A check on flexnet.paper's transcription: the printed vectors are unit
+    """A check on flexnet.paper.published's transcription: the printed vectors are unit
     norm to their four decimals and K-orthogonal (K does not depend on the
     secondary masses, so the model's K is the paper's)."""
     shapes = paper.TABLE1[dm23].shape_matrix()
     np.testing.assert_allclose(np.linalg.norm(shapes, axis=0), 1.0, atol=5e-4)
     if dm23 == 0.05:
-        # flexnet.paper notes that mode 1's y2, y3 signs look flipped in the table.
+        # flexnet.paper.published notes that mode 1's y2, y3 signs look flipped in the table.
         shapes[2:, 0] *= -1
     K = sr4dof(paper.TABLE1_Y1O, dm23).K
     G = shapes.T @ K @ shapes
@@ -499,7 +499,7 @@ def test_general_discriminant_sign_matches_eq8_on_the_cubic(Y1o, dm23):
 
 def test_general_discriminant_sign_on_the_xy_stage():
     """Ten modes: one CNMP quartet (Table 2 row 2, this project's labelling) gives a negative discriminant."""
-    from flexnet import paper
+    from flexnet.paper import published as paper
 
     row = paper.TABLE2[1]
     z = zeros(flexnet.load(XY_STAGE, **row.parameters()).linearize(), "Fx", "Xms")

@@ -1,4 +1,4 @@
-"""flexnet's beam element (flexnet.elements.beam) against beam finite elements
+"""flexnet's beam element (flexnet.model.elements.beam) against beam finite elements
 (issue 11), and the SR4DOF built of real beams against its FE.
 
 The stage on two beams is tests/data/beam_stage.yaml (tests/beam_stage.py
@@ -171,7 +171,7 @@ def sr4dof_beams():
     """(rho, Y1o) → frequency comparison, and zero comparisons at dm23 = 5 % (≈ 15 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import compare_frequencies, compare_zeros
+    from flexnet.checks.fe.compare import compare_frequencies, compare_zeros
 
     frequencies = {
         key: compare_frequencies(flexnet.load(SR4DOF_BEAMS, Y1o=key[1], rho=key[0]))

@@ -1,4 +1,4 @@
-"""Distributed beam mass in the beam FE model (flexnet.fe), and the lumped
+"""Distributed beam mass in the beam FE model (flexnet.checks.fe), and the lumped
 model's beam mass against it.
 
 Reference figures come from an independent beam FE with distributed mass
@@ -41,7 +41,7 @@ def _sr4dof(**params) -> flexnet.Mechanism:
 def _opensees_mass(ops) -> np.ndarray:
     """OpenSees's own mass matrix (``-cMass`` and the nodal masses) by the
     GimmeMCK integrator; the analysis step it takes moves nothing (A = M)."""
-    from flexnet.fe import quiet
+    from flexnet.checks.fe import quiet
 
     ops.wipeAnalysis()
     ops.constraints("Plain")
@@ -61,7 +61,7 @@ def mass_matrices():
     """Y1o → (own M, OpenSees's M, K, coordinate rows, parts) of the SR4DOF with beam mass."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe import build_fe_model, fe_parts, linearize, opensees, solve_operating_point
+    from flexnet.checks.fe import build_fe_model, fe_parts, linearize, opensees, solve_operating_point
 
     out = {}
     for y1o in (0.0, 0.05):
@@ -107,7 +107,7 @@ def test_the_deformed_chord_frame_changes_the_mass_matrix_only_slightly(mass_mat
 def test_a_rigid_translation_carries_the_stages_and_the_whole_beam_mass(mass_matrices):
     # Every free X DOF moved by 1 m: kinetic-energy mass = the five stage
     # masses + the four parallelograms' beams (no beam ends on ground).
-    from flexnet.fe import opensees  # noqa: F401  (module fixture ran the model)
+    from flexnet.checks.fe import opensees  # noqa: F401  (module fixture ran the model)
 
     own, _, _, rows, parts = mass_matrices[0.0]
     x_rows = np.zeros(own.shape[0], bool)
@@ -126,7 +126,7 @@ def with_mass_20():
     """FE frequencies with beam mass at the reference's mesh (20 elements), Y1o → result."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     return {y: compare_frequencies(_sr4dof(Y1o=y), elements_per_beam=20) for y in REFERENCE}
 
@@ -162,7 +162,7 @@ def test_the_lowest_beam_internal_mode_is_a_clamped_beam_bending_mode(with_mass_
 def test_beam_mass_frequencies_converge_with_the_mesh():
     # The discretization error falls as 1/n² (the shortening law): f3 at
     # Y1o = 10 % moves 0.0066 % from 32 to 64 elements (measured).
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     mech = _sr4dof(Y1o=0.10)
     f32, f64 = (compare_frequencies(mech, elements_per_beam=n).fe_hz for n in (32, 64))
@@ -171,9 +171,9 @@ def test_beam_mass_frequencies_converge_with_the_mesh():
 
 @needs_opensees
 def test_beams_with_mass_cannot_be_condensed():
+    from flexnet.checks.fe import build_fe_model, fe_parts, opensees
+    from flexnet.checks.fe.modes import fe_frequencies
     from flexnet.errors import ModelError
-    from flexnet.fe import build_fe_model, fe_parts, opensees
-    from flexnet.fe_modes import fe_frequencies
 
     fe = build_fe_model(fe_parts(_sr4dof()), 4)
     try:
@@ -217,7 +217,7 @@ def lumped_against_fe():
     """FE against the lumped model, both with beam mass, at every (Y1o, dm23) (≈ 5 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     return {(y, dm): compare_frequencies(_sr4dof(Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
 
@@ -268,7 +268,7 @@ def test_the_deflection_term_of_the_lumped_beam_mass_is_small(monkeypatch, y1o):
     # beams' large-deflection stiffening the lumped energy lacks).
     # Tolerance: 2 % of each measured change (rounded to 3 digits) plus 1e-12
     # of roundoff.
-    import flexnet.elements.parallelogram as parallelogram
+    import flexnet.model.elements.parallelogram as parallelogram
 
     full = modes(_sr4dof(Y1o=y1o).linearize()).frequencies_hz
     monkeypatch.setattr(parallelogram, "BEAM_MASS_DEFLECTION", 0.0)

@@ -1,7 +1,7 @@
-"""The cached FE CNMP map of the SR4DOF (flexnet/data/fe_cnmp_sr4dof.json).
+"""The cached FE CNMP map of the SR4DOF (flexnet/paper/cached/fe_cnmp_sr4dof.json).
 
 Written by benchmarks/fe_cnmp_map.py (1.5-7 minutes), read by
-flexnet.fe_maps.cached_cnmp_map; these tests check the file's consistency,
+flexnet.paper.fe_cache.cached_cnmp_map; these tests check the file's consistency,
 recompute a few of its points and the cheap lumped maps, and compare its band
 edges with the independent figures recorded in docs/validation-fe.md ("The FE
 CNMP map").  The whole FE map is never recomputed here.
@@ -26,7 +26,7 @@ from .test_fe_crosscheck import needs_opensees
 
 pytestmark = pytest.mark.fe
 
-CACHE = Path(flexnet.__file__).parent / "data" / "fe_cnmp_sr4dof.json"
+CACHE = Path(flexnet.__file__).parent / "paper" / "cached" / "fe_cnmp_sr4dof.json"
 #: Independent figures (docs/validation-fe.md): at dm23 = 2 % the CNMP band
 #: runs Y1o ≈ 4.25-8.5 % with beam mass, 3.5-7.5 % without, both given as the
 #: first and last in-band points of a 0.25 % grid in Y1o.
@@ -38,7 +38,7 @@ INDEPENDENT_GRID = 0.0025
 
 @pytest.fixture(scope="module")
 def cache() -> dict:
-    from flexnet.fe_maps import cached_cnmp_map
+    from flexnet.paper.fe_cache import cached_cnmp_map
 
     data = cached_cnmp_map()
     assert data == json.loads(CACHE.read_text())  # the package data is the checkout's file
@@ -143,7 +143,7 @@ def test_the_lumped_counts_are_flexnets(cache, rho, field):
 def test_recomputed_points_match_the_cache(cache, y1o, dm23):
     # The FE zeros come from the diagonally scaled pencil: OpenBLAS's kernels
     # agree on them to ~1e-9 relative (docs/validation-fe.md); 1e-7 leaves room.
-    from flexnet.fe_maps import fe_point_zeros
+    from flexnet.checks.fe.maps import fe_point_zeros
 
     point = _point(cache, y1o, dm23)
     z = fe_point_zeros(flexnet.load(SR4DOF, rho=RHO), "P", "X1", {"Y1o": y1o, "dm23": dm23})

@@ -1,10 +1,10 @@
 """Beam finite elements against the lumped model (issue 6, "Beam finite
 elements (OpenSeesPy)").
 
-The FE model (flexnet.fe) is massless corotational elastic beams, stages as
+The FE model (flexnet.checks.fe) is massless corotational elastic beams, stages as
 lumped masses with rotation held, pushed to the operating point by
 displacement control; its tangent eigenvalues are compared with flexnet's
-lumped frequencies (flexnet.fe_compare).  Reference numbers marked
+lumped frequencies (flexnet.checks.fe.compare).  Reference numbers marked
 "measured" were produced by this code (32 elements per beam,
 EA/L = 10⁶ · 12EI/L³, 20 steps) and are recorded in docs/validation-fe.md
 (benchmarks/fe_tables.py prints them); they guard against silent changes.
@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet.elements import Element
 from flexnet.errors import FlexnetError
+from flexnet.model.elements import Element
 
 from . import guided_beam
 from .conftest import SR4DOF, XY_STAGE
@@ -28,7 +28,7 @@ from .conftest import SR4DOF, XY_STAGE
 
 def _opensees_problem() -> str | None:
     try:
-        from flexnet.fe import opensees
+        from flexnet.checks.fe import opensees
 
         opensees()
     except FlexnetError as exc:
@@ -81,7 +81,7 @@ def sr4dof_comparisons():
     """FE against lumped for every (Y1o, dm23) of the issue (≈ 5 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     return {(y, dm): compare_frequencies(flexnet.load(SR4DOF, Y1o=y, dm23=dm)) for y in Y1O for dm in DM23}
 
@@ -153,8 +153,8 @@ def test_sr4dof_operating_point_agrees_with_beam_elements(sr4dof_comparisons):
 
 @needs_opensees
 def test_condensed_tangent_matches_opensees_eigen():
-    from flexnet.fe import build_fe_model, fe_parts, opensees, solve_operating_point
-    from flexnet.fe_modes import fe_frequencies
+    from flexnet.checks.fe import build_fe_model, fe_parts, opensees, solve_operating_point
+    from flexnet.checks.fe.modes import fe_frequencies
 
     mech = flexnet.load(SR4DOF, Y1o=0.10)
     fe = build_fe_model(fe_parts(mech))
@@ -187,7 +187,7 @@ def test_condensed_tangent_matches_opensees_eigen():
 def test_xy_stage_confirms_the_load_stiffening_term():
     # Held by the Y actuator, the beams between ms and yb carry up to 63 N
     # (λ ≠ 0): the lumped model needs its geometric stiffness Σλ∇²g to match.
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     mech = flexnet.load(XY_STAGE, Ymso=0.10)
     result = compare_frequencies(mech)
@@ -217,7 +217,7 @@ _PRESCRIPTION = '    - {coordinate: 1.y, value: "Y1o*L"}'
 @needs_opensees
 def test_sr4dof_under_an_axial_load_matches_beam_elements():
     # A constant 5 N on 4.x loads every parallelogram axially (±4.4 N).
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     mech = _sr4dof_variant(
         "  prescribed:", '  loads:\n    - {stage: "4", direction: +x, force: 5.0}\n  prescribed:', Y1o=0.08
@@ -233,7 +233,7 @@ def test_several_prescriptions_are_pushed_together():
     # 1.y and 4.x prescribed, each held on itself: the FE Newton iteration on
     # the holding forces must land on both values and agree with the lumped
     # holding forces to the beams' stiffening (measured 0.16 % and 0.002 %).
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     mech = _sr4dof_variant(_PRESCRIPTION, _PRESCRIPTION + "\n    - {coordinate: 4.x, value: 0.001}", Y1o=0.08)
     result = compare_frequencies(mech)
@@ -255,7 +255,7 @@ SHIFT_MEASURED = (-7.8062e-04, -6.7795e-04, -5.0675e-04, -2.6689e-04, 4.1828e-05
 def dpfm_shifts():
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import dpfm_axial_shift
+    from flexnet.checks.fe.compare import dpfm_axial_shift
 
     return dpfm_axial_shift([*PUSHES, 0.20])
 
@@ -287,7 +287,7 @@ def test_beam_elements_reproduce_the_exact_elastica(dpfm_shifts):
 def test_one_element_per_beam_gives_the_rigid_link_law():
     # A single corotational element keeps its chord: shortening t²/(2L),
     # 5/6 of the 3/5 law.  This is why each beam is subdivided.
-    from flexnet.fe_compare import dpfm_axial_shift
+    from flexnet.checks.fe.compare import dpfm_axial_shift
 
     (point,) = dpfm_axial_shift([0.02], elements_per_beam=1)
     assert point.relative_error == pytest.approx(-1 / 6, abs=1e-3)
@@ -324,7 +324,7 @@ def test_the_elastica_quartic_term_would_bring_the_lumped_model_within_the_goal(
     # from 0.386 % to 0.020 % (massless SR4DOF), 0.045 % (with beam mass,
     # where the beam mass's own -0.03 % remains) and 0.024 % (XY stage), and
     # the holding force from +0.26 % to +0.0005 %: inside issue 10's 0.1 % goal.
-    from flexnet.fe_compare import compare_frequencies
+    from flexnet.checks.fe.compare import compare_frequencies
 
     name, operating_point, rho = key
     parameters = {"Ymso": operating_point} if name == "xy_stage" else {"Y1o": operating_point, "rho": rho}
@@ -341,7 +341,7 @@ def test_the_elastica_quartic_term_would_bring_the_lumped_model_within_the_goal(
 
 @needs_opensees
 def test_unsupported_elements_are_refused():
-    from flexnet.fe import FEUnsupportedError, fe_parts
+    from flexnet.checks.fe import FEUnsupportedError, fe_parts
 
     mech = flexnet.load(SR4DOF)
     mech.data.elements.append(Element("hinge", "1", "2"))
@@ -350,7 +350,7 @@ def test_unsupported_elements_are_refused():
 
 
 def test_missing_opensees_is_a_clear_error(monkeypatch, run_cli):
-    from flexnet.fe import FEUnavailableError, opensees
+    from flexnet.checks.fe import FEUnavailableError, opensees
 
     monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
     with pytest.raises(FEUnavailableError, match="OpenSeesPy") as info:

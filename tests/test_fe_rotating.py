@@ -1,4 +1,4 @@
-"""Stages that rotate and beams at their real geometry (flexnet.fedata, flexnet.fe).
+"""Stages that rotate and beams at their real geometry (flexnet.model.fe_description, flexnet.checks.fe).
 
 The reference case is recorded in docs/validation-fe.md ("A stage that
 rotates"): an independent corotational beam FE, converged to 0.03 %, of a
@@ -15,7 +15,7 @@ import pytest
 
 import flexnet
 from flexnet.errors import ModelError
-from flexnet.fedata import FEBeam, FEChannel, FEParts, FEPrescription, FEStage, FETie
+from flexnet.model.fe_description import FEBeam, FEChannel, FEParts, FEPrescription, FEStage, FETie
 
 from .conftest import SR4DOF
 from .test_fe_crosscheck import OPENSEES_PROBLEM, REGRESSION_TOLERANCE, needs_opensees
@@ -45,8 +45,8 @@ def _stage_on_two_beams(push: float, inertia: float | None = J) -> FEParts:
 
 
 def _solve(parts: FEParts, elements: int):
-    from flexnet.fe import build_fe_model, opensees, solve_operating_point
-    from flexnet.fe_modes import fe_frequencies
+    from flexnet.checks.fe import build_fe_model, opensees, solve_operating_point
+    from flexnet.checks.fe.modes import fe_frequencies
 
     fe = build_fe_model(parts, elements)
     try:
@@ -115,7 +115,7 @@ def test_the_stage_rotates_counterclockwise_under_the_push(rotating):
 
 @needs_opensees
 def test_two_beams_act_as_one_equivalent_beam_on_a_stage_that_cannot_rotate():
-    # The basis of the equivalent beam of flexnet.fe.fe_parts: with the
+    # The basis of the equivalent beam of flexnet.checks.fe.fe_parts: with the
     # rotation held, two beams at ±w/2 deform identically and equal one beam
     # with twice EA and EI.  Only roundoff may differ (measured 9e-12).
     pair = _stage_on_two_beams(0.05, inertia=None)
@@ -152,8 +152,8 @@ def test_rotation_ties_hold_a_rotating_stage_like_a_parallelogram(ratio):
     # model within the regression tolerance (measured 5.2e-7, 5.2e-8, 5.2e-9:
     # the tie's compliance, falling as 1/ratio), and the extra rotation mode
     # lies far above (measured 24, 71 and 225 kHz).
-    from flexnet.fe import build_fe_model, fe_parts, opensees, solve_operating_point
-    from flexnet.fe_modes import fe_frequencies
+    from flexnet.checks.fe import build_fe_model, fe_parts, opensees, solve_operating_point
+    from flexnet.checks.fe.modes import fe_frequencies
 
     plain = flexnet.load(SR4DOF, Y1o=0.1, dm23=0.05)
     rotating = _sr4dof_with_rotating_motion_stage(Y1o=0.1, dm23=0.05)
@@ -177,7 +177,7 @@ def test_rotation_ties_hold_a_rotating_stage_like_a_parallelogram(ratio):
 
 @needs_opensees
 def test_a_single_element_between_two_rotating_stages_with_offsets_is_refused():
-    from flexnet.fe import FEUnsupportedError, build_fe_model
+    from flexnet.checks.fe import FEUnsupportedError, build_fe_model
 
     stages = (FEStage("a", 0.1, J, (0.0, 0.0)), FEStage("b", 0.1, J, (L, 0.0)))
     beam = FEBeam("b1", "a", "b", start=(0.0, 0.01), end=(L, 0.01), EA=E * AREA, EI=E * INERTIA)

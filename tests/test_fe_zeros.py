@@ -49,7 +49,7 @@ def asymmetric():
     """Y1o = 5 %, dm23 = 5 %: zero comparisons with and without beam mass (≈ 2 s)."""
     if OPENSEES_PROBLEM is not None:
         pytest.skip(f"OpenSeesPy cannot be imported: {OPENSEES_PROBLEM}")
-    from flexnet.fe_compare import compare_zeros
+    from flexnet.checks.fe.compare import compare_zeros
 
     mech = flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05)
     return {
@@ -128,8 +128,8 @@ def test_beam_internal_zeros_are_kept_apart(asymmetric):
 def test_condensed_and_full_pencils_give_the_same_zeros_for_massless_beams():
     # The condensed DOFs carry no mass, input or output, so condensing them
     # keeps the zeros exactly; only roundoff differs (measured 1e-8).
-    from flexnet.fe import fe_parts, solve
-    from flexnet.fe_modes import fe_zeros
+    from flexnet.checks.fe import fe_parts, solve
+    from flexnet.checks.fe.modes import fe_zeros
 
     parts = fe_parts(flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05))
     condensed = fe_zeros(solve(parts)[1], "P", "X1", 314.0)
@@ -145,7 +145,7 @@ def test_symmetric_stages_cancel_modes_as_in_the_lumped_model():
     # unobservable); in the FE the same modes meet a zero to ~1e-10 and are
     # listed as cancelled, leaving one real pair next to the lumped one.
     from flexnet.analysis import modes
-    from flexnet.fe_compare import compare_zeros
+    from flexnet.checks.fe.compare import compare_zeros
 
     mech = flexnet.load(SR4DOF, Y1o=0.05)
     z = compare_zeros(mech, "P", "X1")

@@ -1,6 +1,6 @@
 """Invariants on random mechanisms (issue 7).
 
-Random well-posed mechanisms from :mod:`flexnet.testing` (chains, trees and
+Random well-posed mechanisms from :mod:`flexnet.checks.random_mechanisms` (chains, trees and
 loops of parallelograms and DPFMs, bearings, springs, operating points) go
 through the YAML loader and must keep the properties the model promises.
 
@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 from scipy.linalg import eigh
 
 import flexnet
-from flexnet.testing import GeneratedMechanism, mechanisms, random_mechanism
+from flexnet.checks.random_mechanisms import GeneratedMechanism, mechanisms, random_mechanism
 
 # 75 examples per property keep the module at ~20 s on two cores (FLEXNET_PROPERTY_EXAMPLES
 # raises it for a longer search).

@@ -1,4 +1,4 @@
-"""The Freudenberg–Looze bound (flexnet.limits, ``flexnet limits``, the sweep's
+"""The Freudenberg–Looze bound (flexnet.analysis.limits, ``flexnet limits``, the sweep's
 band limit).
 
 The closed forms are checked against a direct numerical evaluation of the
@@ -18,7 +18,7 @@ from scipy import integrate
 
 import flexnet
 from flexnet.analysis import zeros
-from flexnet.limits import (
+from flexnet.analysis.limits import (
     channel_limits,
     max_band_batch,
     max_band_hz,
@@ -26,7 +26,7 @@ from flexnet.limits import (
     sensitivity_peak_min,
     theta,
 )
-from flexnet.sweep import sweep
+from flexnet.studies.sweep import sweep
 
 from .conftest import SR4DOF, XY_STAGE
 

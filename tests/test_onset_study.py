@@ -1,4 +1,4 @@
-"""Building blocks of the CNMP-onset versus veering study (flexnet.onset_study)
+"""Building blocks of the CNMP-onset versus veering study (flexnet.studies.onset)
 and a tiny run; the study itself is benchmarks/cnmp_veering_study.py."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet.onset_study import find_veerings, run_study, summarize, trial_along
+from flexnet.studies.onset import find_veerings, run_study, summarize, trial_along
 
 from .conftest import ROOT, SR4DOF
 

@@ -12,7 +12,7 @@ import pytest
 
 import flexnet
 from flexnet.errors import SchemaError
-from flexnet.library import names, resolve, starter_names
+from flexnet.format.library import names, resolve, starter_names
 
 from .conftest import MECHANISMS, ROOT, SR4DOF
 
@@ -94,8 +94,8 @@ def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
         assert f"flexnet/mechanisms/{name}.yaml" in listed
     for kind in starter_names():
         assert f"flexnet/starters/{kind}.yaml" in listed
-    assert "flexnet/commands/structure.py" in listed and "flexnet/library.py" in listed
+    assert "flexnet/cli/structure.py" in listed and "flexnet/format/library.py" in listed
     # every module of the source tree, subpackages included, and the cached FE map
     for module in (ROOT / "flexnet").rglob("*.py"):
         assert module.relative_to(ROOT).as_posix() in listed, module
-    assert "flexnet/data/fe_cnmp_sr4dof.json" in listed
+    assert "flexnet/paper/cached/fe_cnmp_sr4dof.json" in listed

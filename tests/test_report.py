@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet import analysis, paper
+from flexnet import analysis
+from flexnet.paper import published as paper
 
 from .conftest import MECHANISMS, ROOT, SR4DOF, XY_STAGE
 
@@ -32,7 +33,7 @@ REPRODUCE_SECTIONS = [
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
-    from flexnet.cli import main
+    from flexnet.cli.entry import main
 
     out = tmp_path_factory.mktemp("reproduce")
     start = time.perf_counter()
@@ -161,7 +162,7 @@ def test_reproduce_finishes_and_says_how_long_it_took(reproduced, capsys):
 
 
 def test_notes_are_plain_text_on_the_terminal():
-    from flexnet.report import plain_text
+    from flexnet.viz.report import plain_text
 
     assert (
         plain_text("regenerate with <code>python a.py</code> &lt; 1 %") == "regenerate with python a.py < 1 %"
@@ -181,7 +182,7 @@ def _cnmp_at(mech, **point) -> int:
 
 def _edges_are_where_the_count_changes(mech, edges: dict, end: float) -> None:
     """A refined edge is the middle of a bracket < 1e-4 wide: 1e-4 to either side the CNMP state differs."""
-    from flexnet.report_beyond import EDGE_TOLERANCE
+    from flexnet.paper.beyond import EDGE_TOLERANCE
 
     for dm23, bands in edges.items():
         assert len(bands) == 1
@@ -194,7 +195,8 @@ def _edges_are_where_the_count_changes(mech, edges: dict, end: float) -> None:
 
 
 def test_table1_with_beam_mass_is_the_library_s_and_the_cached_fe(results):
-    from flexnet.report_beyond import FE_TABLE1, RHO, cached_data
+    from flexnet.paper.beyond import RHO
+    from flexnet.paper.fe_cache import FE_TABLE1, cached_data
 
     cache = {c["dm23"]: c for c in cached_data(FE_TABLE1)["cases"]}
     for dm23 in paper.TABLE1:
@@ -214,7 +216,7 @@ def test_table1_with_beam_mass_is_the_library_s_and_the_cached_fe(results):
 
 
 def test_the_fe_figures_say_they_are_cached_and_how_to_regenerate_them(reproduced, results):
-    from flexnet.report import plain_text
+    from flexnet.viz.report import plain_text
 
     data = results["beam_mass"]
     assert (
@@ -236,7 +238,7 @@ def test_the_fe_figures_say_they_are_cached_and_how_to_regenerate_them(reproduce
 
 
 def test_beam_mass_maps_edges_and_veering_are_the_library_s(results):
-    from flexnet.report_beyond import RHO
+    from flexnet.paper.beyond import RHO
     from flexnet.studies import cnmp_map, veering
 
     data = results["beam_mass"]["cnmp_map"]
@@ -253,7 +255,7 @@ def test_beam_mass_maps_edges_and_veering_are_the_library_s(results):
 
 
 def test_the_cached_fe_map_is_summarized_from_the_cache(results):
-    from flexnet.fe_maps import cached_cnmp_map
+    from flexnet.paper.fe_cache import cached_cnmp_map
 
     cache = cached_cnmp_map()
     fe = np.array([p["fe_cnmp"] > 0 for p in cache["points"]])
@@ -270,7 +272,7 @@ def test_the_cached_fe_map_is_summarized_from_the_cache(results):
 
 
 def test_the_beam_mass_section_runs_without_opensees(monkeypatch):
-    from flexnet.report_beyond import beam_mass_section
+    from flexnet.paper.beyond import beam_mass_section
     from flexnet.studies import cnmp_map
 
     for module in ("openseespy", "openseespy.opensees"):
@@ -282,8 +284,9 @@ def test_the_beam_mass_section_runs_without_opensees(monkeypatch):
 
 @pytest.mark.fe
 def test_the_cached_fe_table1_is_what_the_fe_model_gives_today():
-    from flexnet.fe_compare import compare_frequencies
-    from flexnet.report_beyond import FE_TABLE1, RHO, cached_data
+    from flexnet.checks.fe.compare import compare_frequencies
+    from flexnet.paper.beyond import RHO
+    from flexnet.paper.fe_cache import FE_TABLE1, cached_data
 
     from .test_fe_crosscheck import OPENSEES_PROBLEM
 
@@ -306,8 +309,8 @@ def test_the_cached_fe_table1_is_what_the_fe_model_gives_today():
     ],
 )
 def test_a_mode_is_named_by_the_coordinates_that_carry_its_kinetic_energy(shape, words):
-    from flexnet.fe_compare import coordinate_weights
-    from flexnet.report_beyond import describe_mode
+    from flexnet.checks.fe.compare import coordinate_weights
+    from flexnet.paper.beyond import describe_mode
 
     mech = flexnet.load(BEAMS)
     vector = np.array([shape.get(c, 0.0) for c in mech.coordinates])
@@ -315,7 +318,7 @@ def test_a_mode_is_named_by_the_coordinates_that_carry_its_kinetic_energy(shape,
 
 
 def test_new_modes_of_real_beams_are_those_no_ideal_mode_resembles(results):
-    from flexnet.fe_compare import coordinate_weights, lumped_modes
+    from flexnet.checks.fe.compare import coordinate_weights, lumped_modes
 
     data = results["rotating_beams"]["modes"]
     assert data["new_modes"] == [5, 6, 7, 8, 9, 10, 11]
@@ -339,8 +342,8 @@ def test_new_modes_of_real_beams_are_those_no_ideal_mode_resembles(results):
 
 
 def test_the_cnmp_region_of_real_beams_is_the_library_s(reproduced, results):
-    from flexnet.report import plain_text
     from flexnet.studies import cnmp_map
+    from flexnet.viz.report import plain_text
 
     data = results["rotating_beams"]["cnmp_map"]
     grid, index = _sub(data["axes"])
@@ -366,8 +369,8 @@ def test_xy_stage_of_real_beams_and_the_lever_are_the_library_s(results):
 
 
 def test_the_band_limit_map_is_the_sweep_s_and_a_wall_only_where_cnmp(results):
-    from flexnet.report_beyond import EPSILON, PEAK
-    from flexnet.sweep import sweep
+    from flexnet.paper.beyond import EPSILON, PEAK
+    from flexnet.studies.sweep import sweep
 
     data = results["control"]["band_limit_map"]
     band = np.array(data["band_limit_hz"], dtype=float)  # None (not limited) → NaN
@@ -379,7 +382,7 @@ def test_the_band_limit_map_is_the_sweep_s_and_a_wall_only_where_cnmp(results):
 
 
 def test_designs_their_band_and_how_often_they_hit_the_wall(results):
-    from flexnet.report_beyond import MC_SAMPLES, MC_SEED, MC_SIGMA
+    from flexnet.paper.beyond import MC_SAMPLES, MC_SEED, MC_SIGMA
     from flexnet.studies import tolerance
 
     designs = {d["label"]: d for d in results["control"]["designs"]}
@@ -423,7 +426,7 @@ def test_designs_their_band_and_how_often_they_hit_the_wall(results):
 
 
 def test_residues_and_the_quartet_s_mode_pair_are_the_library_s(results):
-    from flexnet.cnmp_physics import modal_residues
+    from flexnet.analysis.cnmp_physics import modal_residues
 
     data = results["control"]["residues"]
     model = flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05).linearize()
@@ -438,7 +441,7 @@ def test_residues_and_the_quartet_s_mode_pair_are_the_library_s(results):
 
 
 def test_the_xy_single_channel_has_a_cnmp_pair_and_the_ideal_2x2_plant_none(results):
-    from flexnet.transmission import channel_matrices
+    from flexnet.analysis.transmission import channel_matrices
 
     plants = results["control"]["xy_plants"]
     ideal_siso, ideal_mimo = plants[0], plants[1]
@@ -472,7 +475,7 @@ def _zero(z: dict) -> str:
 
 
 def _beam_mass_quotes(results: dict) -> list[str]:
-    from flexnet.report_beyond import _bands_text
+    from flexnet.paper.beyond import _bands_text
 
     data = results["beam_mass"]
     quotes = []
@@ -501,7 +504,7 @@ def _beam_mass_quotes(results: dict) -> list[str]:
 
 
 def _rotating_quotes(results: dict) -> list[str]:
-    from flexnet.report_beyond import _bands_text
+    from flexnet.paper.beyond import _bands_text
 
     data = results["rotating_beams"]
     modes = data["modes"]

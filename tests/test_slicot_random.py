@@ -18,7 +18,7 @@ from scipy.optimize import linear_sum_assignment
 
 import flexnet
 from flexnet.analysis import damped_zeros, zeros
-from flexnet.testing import random_mechanism
+from flexnet.checks.random_mechanisms import random_mechanism
 
 from .conftest import SR4DOF, XY_STAGE
 

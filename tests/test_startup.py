@@ -57,7 +57,7 @@ def test_help_and_import_load_nothing_numerical():
 
 def test_info_loads_no_plotting_statistics_or_extras():
     loaded = loaded_modules(_cli("info", str(SR4DOF)))
-    assert "flexnet.mechanism" in loaded  # the probe really ran the command
+    assert "flexnet.model.mechanism" in loaded  # the probe really ran the command
     assert not PRESENTATION_AND_EXTRAS & loaded
 
 
@@ -74,16 +74,16 @@ def test_the_library_never_imports_the_cli():
     ]
     assert not importers
     loaded = loaded_modules(
-        "import flexnet.report, flexnet.studies, flexnet.figures, flexnet.plots, flexnet.sweep"
+        "import flexnet.viz.report, flexnet.studies, flexnet.viz.figures, flexnet.viz.drawing, flexnet.studies.sweep"
     )
-    assert "flexnet.cli" not in loaded and "flexnet.commands" not in loaded
+    assert "flexnet.cli" not in loaded and "flexnet.cli" not in loaded
 
 
 def test_figures_do_not_switch_the_matplotlib_backend(tmp_path):
     code = (
         "import matplotlib\n"
-        "from flexnet.figures import new_figure, save\n"
-        "import flexnet.plots\n"
+        "from flexnet.viz.figures import new_figure, save\n"
+        "import flexnet.viz.drawing\n"
         f"save(new_figure((2, 2)), {str(tmp_path / 'f.png')!r})\n"
         "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
     )

@@ -281,7 +281,7 @@ def test_cli_figures_written(run_cli, tmp_path):
     )  # fmt: skip
     assert code == 0, err
     assert (tmp_path / "map.png").stat().st_size > 0
-    loaded = flexnet.sweep.SweepResult.load(str(tmp_path / "map.nc"))
+    loaded = flexnet.studies.sweep.SweepResult.load(str(tmp_path / "map.nc"))
     assert loaded.shape == (11, 11)
 
 
@@ -295,7 +295,7 @@ def test_cli_figures_written(run_cli, tmp_path):
     ids=["2x2", "1xN", "no-cnmp"],
 )
 def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid, cnmp):
-    from flexnet.figures import cnmp_map_figure, save
+    from flexnet.viz.figures import cnmp_map_figure, save
 
     study = studies.cnmp_map(flexnet.load(SR4DOF), "P", "X1", grid)
     assert bool(study.region.any()) == cnmp
@@ -318,7 +318,7 @@ def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid
 
 
 def test_cnmp_line_figure_labels_its_axis_and_shades_the_cnmp_points(tmp_path):
-    from flexnet.figures import cnmp_line_figure, save
+    from flexnet.viz.figures import cnmp_line_figure, save
 
     study = studies.cnmp_map(flexnet.load(SR4DOF, dm23=0.05), "P", "X1", {"Y1o": [0.0, 0.05, 0.1]})
     assert study.region.tolist() == [

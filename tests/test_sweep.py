@@ -21,16 +21,15 @@ import pytest
 
 import flexnet
 from flexnet.analysis import zeros
-from flexnet.sweep import (
+from flexnet.studies.sweep import (
     MEMORY_BUDGET_BYTES,
     SweepResult,
-    _chunk_size,
-    _group,
     analyze_chunk,
     assemble_masses,
     mass_only_parameters,
     sweep,
 )
+from flexnet.studies.sweep.batched import _chunk_size, _group
 
 from .conftest import MECHANISMS, SR4DOF, XY_STAGE
 
@@ -358,7 +357,7 @@ def test_identically_zero_channel_points_are_flagged_not_given_zeros():
 def test_sweep_agrees_with_pointwise_zeros_on_random_mechanisms():
     """Random mechanisms include channels whose deflated mass pencil is singular
     (c M⁻¹ Q = 0): those go through the per-point fallback; all must agree."""
-    from flexnet.testing import random_mechanism
+    from flexnet.checks.random_mechanisms import random_mechanism
 
     checked = 0
     for seed in range(40):
@@ -435,7 +434,7 @@ def test_sweep_and_zeros_agree_on_the_symmetric_sr4dof():
 
 def test_sweep_and_zeros_agree_on_random_mechanisms_and_parameters():
     """Random mechanisms, every declared channel, at random values of their parameters."""
-    from flexnet.testing import random_mechanism
+    from flexnet.checks.random_mechanisms import random_mechanism
 
     rng = np.random.default_rng(13)
     compared = 0

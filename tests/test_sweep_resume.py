@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import flexnet
-from flexnet.sweep import SweepInterrupted, SweepResult, sweep
+from flexnet.studies.sweep import SweepInterrupted, SweepResult, sweep
 
 from .conftest import SR4DOF, XY_STAGE
 
@@ -160,7 +160,7 @@ def test_periodic_checkpoints_are_written_while_the_sweep_runs(sr4dof, tmp_path)
 
 # ------------------------------------------------------------------- CLI
 def test_cli_interrupted_sweep_exits_130_and_resume_finishes(run_cli, tmp_path, monkeypatch):
-    from flexnet.sweep import driver
+    from flexnet.studies.sweep import driver
 
     args = (
         "sweep",
@@ -246,8 +246,8 @@ def test_the_driver_submits_a_lost_chunk_again(sr4dof):
     from dask.distributed import Client, LocalCluster
     from distributed.scheduler import KilledWorker
 
-    from flexnet.sweep import analyze_chunk, assemble_masses, driver
-    from flexnet.sweep.batched import _group
+    from flexnet.studies.sweep import analyze_chunk, assemble_masses, driver
+    from flexnet.studies.sweep.batched import _group
 
     group = _group(sr4dof, "P", "X1")
     M = assemble_masses(sr4dof, group, {"dm23": np.array([0.0, 0.05])}, 2)

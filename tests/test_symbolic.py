@@ -1,4 +1,4 @@
-"""Closed-form model (flexnet.symbolic) and an independent Lagrange derivation (issue 6).
+"""Closed-form model (flexnet.checks.symbolic) and an independent Lagrange derivation (issue 6).
 
 Three checks of the linearized model:
 
@@ -25,7 +25,7 @@ import flexnet
 sp = pytest.importorskip("sympy")
 mechanics = pytest.importorskip("sympy.physics.mechanics")
 
-from flexnet.symbolic import AXIAL_FORCE_MODES, COUPLING_MODES, symbolic_model  # noqa: E402
+from flexnet.checks.symbolic import AXIAL_FORCE_MODES, COUPLING_MODES, symbolic_model  # noqa: E402
 
 from .conftest import MECHANISMS, SR4DOF  # noqa: E402
 
@@ -433,7 +433,7 @@ def test_cli_symbolic_user_errors_exit_2(run_cli, argv, message):
 
 
 def test_cli_choices_match_the_library():
-    from flexnet.commands import symbolic as command
+    from flexnet.cli import symbolic as command
 
     assert command.COUPLINGS == COUPLING_MODES
     assert command.AXIAL_FORCES == AXIAL_FORCE_MODES

@@ -22,9 +22,9 @@ from scipy.optimize import linear_sum_assignment
 
 import flexnet
 from flexnet.analysis import zeros
-from flexnet.sweep import sweep
-from flexnet.testing import random_mechanism
-from flexnet.transmission import frequency_response_matrix, transmission_zeros
+from flexnet.analysis.transmission import frequency_response_matrix, transmission_zeros
+from flexnet.checks.random_mechanisms import random_mechanism
+from flexnet.studies.sweep import sweep
 
 from .conftest import SR4DOF, XY_STAGE
 

@@ -1,5 +1,5 @@
-"""Dimensions on every number (issue 13): the rules of flexnet.dimensions, the
-unit cache of flexnet.units, and units on --set, --grid and --random.
+"""Dimensions on every number (issue 13): the rules of flexnet.format.dimensions, the
+unit cache of flexnet.format.units, and units on --set, --grid and --random.
 
 The dimensions these tests expect are those of SI (a stiffness is N/m =
 kg/s², a pressure Pa = kg/(m s²), an angle is dimensionless); exponents are
@@ -22,13 +22,13 @@ import pytest
 import yaml
 
 import flexnet
-from flexnet import dimensions, units
+from flexnet.checks.random_mechanisms import random_mechanism
 from flexnet.errors import SchemaError
-from flexnet.expressions import ExpressionError, evaluate, match_quantity, names_in, quantity
-from flexnet.library import names, starter_names, starter_text
-from flexnet.mechanism import check
-from flexnet.testing import random_mechanism
-from flexnet.units import DIMENSIONLESS, Dimension, unit_si
+from flexnet.format import dimensions, units
+from flexnet.format.expressions import ExpressionError, evaluate, match_quantity, names_in, quantity
+from flexnet.format.library import names, starter_names, starter_text
+from flexnet.format.units import DIMENSIONLESS, Dimension, unit_si
+from flexnet.model.mechanism import check
 
 from .conftest import MECHANISMS, SR4DOF
 from .test_startup import loaded_modules
@@ -290,7 +290,7 @@ def test_moving_the_operating_point_checks_units_too():
 
 
 def test_a_structural_sweep_checks_dimensions_once(monkeypatch):
-    from flexnet.sweep import sweep
+    from flexnet.studies.sweep import sweep
 
     runs = []
     real = dimensions._Checker.run

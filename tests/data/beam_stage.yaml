@@ -1,4 +1,4 @@
-# A stage on two real beams (flexnet.elements.beam): the reference case of
+# A stage on two real beams (flexnet.model.elements.beam): the reference case of
 # docs/validation-fe.md ("The beam element against beam finite elements").
 # Stage s (0.1 kg, 5e-5 kg m^2 about its position, the origin) is held from ground
 # by two beams along +x from (-L, +w/2) and (-L, -w/2) to (0, +w/2) and (0, -w/2),

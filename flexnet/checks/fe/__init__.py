@@ -1,0 +1,55 @@
+"""Beam finite elements (OpenSeesPy): an independent check of the lumped model.
+
+:mod:`~flexnet.checks.fe.parts` describes a mechanism as FE parts,
+:mod:`~flexnet.checks.fe.model` builds the OpenSees model,
+:mod:`~flexnet.checks.fe.statics` pushes it to its operating point,
+:mod:`~flexnet.checks.fe.linear` linearizes it there,
+:mod:`~flexnet.checks.fe.modes` takes its frequencies and zeros,
+:mod:`~flexnet.checks.fe.compare` compares them with the lumped model and
+:mod:`~flexnet.checks.fe.maps` makes CNMP maps of them.
+"""
+
+from flexnet.checks.fe.linear import (
+    FELinear,
+    consistent_beam_mass,
+    coordinate_masses,
+    linearize,
+    mass_matrix,
+    solve,
+)
+from flexnet.checks.fe.model import (
+    AXIAL_STIFFNESS_RATIO,
+    ELEMENTS_PER_BEAM,
+    TIE_STIFFNESS_RATIO,
+    FEModel,
+    FEUnavailableError,
+    FEUnsupportedError,
+    build_fe_model,
+    opensees,
+    quiet,
+)
+from flexnet.checks.fe.parts import fe_parts
+from flexnet.checks.fe.statics import LOAD_STEPS, FEState, solve_operating_point, tangent_stiffness
+
+__all__ = [
+    "AXIAL_STIFFNESS_RATIO",
+    "ELEMENTS_PER_BEAM",
+    "FEModel",
+    "FEUnavailableError",
+    "FEUnsupportedError",
+    "TIE_STIFFNESS_RATIO",
+    "build_fe_model",
+    "opensees",
+    "quiet",
+    "FELinear",
+    "consistent_beam_mass",
+    "coordinate_masses",
+    "linearize",
+    "mass_matrix",
+    "solve",
+    "FEState",
+    "LOAD_STEPS",
+    "solve_operating_point",
+    "tangent_stiffness",
+    "fe_parts",
+]

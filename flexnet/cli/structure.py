@@ -1,0 +1,243 @@
+"""Structure commands: ``info``, ``matrices``, ``check``, ``schema``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+
+from flexnet.cli.entry import add_common, command, emit, load_from_args, note, parse_assignments
+from flexnet.errors import SchemaError
+
+
+def _stage_rows(mech):
+    rows = {}
+    for name, s in mech.stages.items():
+        rows[name] = {"mass_kg": s.mass, "fixed": list(s.fixed), "position_m": s.position}
+        if s.inertia is not None:
+            rows[name]["inertia_kg_m2"] = s.inertia
+    return rows
+
+
+def _element_rows(mech):
+    return [{"name": e.name, "type": e.kind, "from": e.a, "to": e.b, **e.summary()} for e in mech.elements]
+
+
+#: How ``info`` prints an element quantity: key → (label, factor, unit).
+_SHOWN = {
+    "length_m": ("L", 1e3, "mm"),
+    "stiffness_n_per_m": ("k", 1.0, "N/m"),
+    "stiffness_n_m_per_rad": ("k", 1.0, "N m/rad"),
+    "transverse_stiffness_n_per_m": ("k", 1.0, "N/m"),
+    "beam_mass_kg": ("beams", 1e3, "g"),
+    "thickness_m": ("T", 1e3, "mm"),
+    "density_kg_per_m3": ("rho", 1.0, "kg/m^3"),
+}
+
+
+def _element_text(row: dict) -> str:
+    where = row.get("direction", row.get("axis"))
+    if "start_m" in row:
+        where = f"from ({row['start_m'][0] * 1e3:.4g}, {row['start_m'][1] * 1e3:.4g}) mm"
+    shown = " ".join(
+        f"{label} {row[key] * factor:.6g} {unit}"
+        for key, (label, factor, unit) in _SHOWN.items()
+        if key in row
+    )
+    return f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']} {where} {shown}"
+
+
+def _info_text(mech) -> str:
+    lines = [f"{mech.name}: {len(mech.stages)} stages, {len(mech.elements)} elements"]
+    lines.append("stages (mass [kg], inertia [kg m^2], fixed):")
+    for name, s in mech.stages.items():
+        fixed = f"  fixed {','.join(s.fixed)}" if s.fixed else ""
+        inertia = f"  J {s.inertia:.4g}" if s.inertia is not None else ""
+        lines.append(f"  {name:<8} {s.mass:.6g}{inertia}{fixed}")
+    lines.append("elements:")
+    lines.extend(_element_text(row) for row in _element_rows(mech))
+    lines.append(f"coordinates ({len(mech.coordinates)}): {' '.join(mech.coordinates)}")
+    lines.append(f"constraints: {mech.n_constraints} (rank {mech.elimination.rank})")
+    lines.append(f"DOF: {mech.dof}")
+    lines.append(f"independent: {' '.join(mech.independent)}")
+    lines.extend(f"note: {n}" for n in mech.notes)
+    return "\n".join(lines)
+
+
+@command("info", "stages, elements, coordinates, constraints, DOF and independent coordinates")
+def _info(parser):
+    add_common(parser)
+
+    def run(args):
+        mech = load_from_args(args)
+        data = {
+            "name": mech.name,
+            "stages": _stage_rows(mech),
+            "elements": _element_rows(mech),
+            "coordinates": mech.coordinates,
+            "constraints": mech.n_constraints,
+            "rank": mech.elimination.rank,
+            "dof": mech.dof,
+            "independent": mech.independent,
+            "notes": mech.notes,
+        }
+        emit(args, data, lambda: _info_text(mech))
+
+    return run
+
+
+def _number(value: float) -> str:
+    return "0" if value == 0 else f"{value:.6g}"
+
+
+def matrix_text(name: str, matrix, labels: Sequence[str], unit: str) -> str:
+    """A labelled matrix in aligned, fixed-width columns, roundoff shown as 0."""
+    from flexnet.viz.display import without_roundoff
+
+    cells = [[_number(v) for v in row] for row in without_roundoff(matrix)]
+    width = 2 + max(len(text) for text in [*labels, *(c for row in cells for c in row)])
+    head = " " * width + "".join(f"{label:>{width}}" for label in labels)
+    rows = [f"{label:<{width}}" + "".join(f"{c:>{width}}" for c in row) for label, row in zip(labels, cells)]
+    return "\n".join([f"{name} [{unit}]", head, *rows])
+
+
+def _vector_text(values) -> str:
+    from flexnet.viz.display import without_roundoff
+
+    return " ".join(_number(v) for v in without_roundoff(values))
+
+
+def _operating_point_lines(op) -> list[str]:
+    from flexnet.viz.display import without_roundoff
+
+    forces = [*op.holding_forces.values(), *op.axial_forces.values()]
+    force_scale = max((abs(f) for f in forces), default=0.0)
+    displacements = without_roundoff(list(op.displacements.values()))
+    deflections = without_roundoff(list(op.deflections.values()))
+    axial = without_roundoff(list(op.axial_forces.values()), force_scale)
+    lines = ["operating point (displacement [mm]):"]
+    lines += [f"  {c:<8} {v * 1e3:+.6f}" for c, v in zip(op.displacements, displacements)]
+    if op.holding_forces:
+        held = without_roundoff(list(op.holding_forces.values()), force_scale)
+        lines.append(
+            "holding forces [N]: " + ", ".join(f"{c} {_number(f)}" for c, f in zip(op.holding_forces, held))
+        )
+    lines.append("flexures (transverse deflection [mm], axial force [N]):")
+    lines += [
+        f"  {n:<8} {t * 1e3:+.6f}  {_number(f):>12}" for n, t, f in zip(op.deflections, deflections, axial)
+    ]
+    return lines
+
+
+def _matrices_text(mech, model) -> str:
+    from flexnet.viz.display import ROUNDOFF
+
+    op = model.operating_point
+    lines = [f"{mech.name}: {model.dof} DOF about the operating point"]
+    lines += _operating_point_lines(op)
+    lines.extend(f"warning: {w}" for w in op.warnings)
+    lines.append(
+        f"(entries below {ROUNDOFF:g} of the largest in their matrix, vector or list are shown as 0)"
+    )
+    turning = any(c.endswith(".theta") for c in model.independent)
+    mass_unit = "kg; kg m between x or y and theta; kg m^2 between thetas" if turning else "kg"
+    stiffness_unit = "N/m; N between x or y and theta; N m/rad between thetas" if turning else "N/m"
+    lines.append(matrix_text("M", model.M, model.independent, mass_unit))
+    lines.append(matrix_text("K", model.K, model.independent, stiffness_unit))
+    rotations = {n for n, ch in mech.data.outputs.items() if ch.direction[2]}
+    moments = {n for n, ch in mech.data.inputs.items() if ch.direction[2]}
+    for name, q in model.inputs.items():
+        per = "N m" if name in moments else "N"
+        lines.append(
+            f"input {name} (generalized force per {per} over {', '.join(model.independent)}): {_vector_text(q)}"
+        )
+    for name, c in model.outputs.items():
+        unit = "rad" if name in rotations else "m"
+        lines.append(f"output {name} ({unit} per unit of {', '.join(model.independent)}): {_vector_text(c)}")
+    return "\n".join(lines)
+
+
+@command("matrices", "operating point and the linearized M, K, inputs and outputs")
+def _matrices(parser):
+    add_common(parser)
+    parser.add_argument(
+        "--no-geometric-stiffness",
+        action="store_true",
+        help="leave out the load-stiffening term (the paper's linearize-at-the-onset model)",
+    )
+
+    def run(args):
+        mech = load_from_args(args)
+        model = mech.linearize(geometric_stiffness=False if args.no_geometric_stiffness else None)
+        op = model.operating_point
+        for w in op.warnings:
+            note(args, f"warning: {w}")
+        data = {
+            "dof": model.dof,
+            "coordinates": model.coordinates,
+            "independent": model.independent,
+            "M": model.M,
+            "K": model.K,
+            "inputs": model.inputs,
+            "outputs": model.outputs,
+            "operating_point": op.displacements,
+            "holding_forces": op.holding_forces,
+            "deflections": op.deflections,
+            "axial_forces": op.axial_forces,
+            "units": {
+                "M": "kg",
+                "K": "N/m",
+                "operating_point": "m",
+                "holding_forces": "N",
+                "axial_forces": "N",
+            },
+        }
+        emit(args, data, lambda: _matrices_text(mech, model))
+
+    return run
+
+
+@command("check", "validate a mechanism file and list every problem")
+def _check(parser):
+    add_common(parser)
+
+    def run(args):
+        from flexnet.model.mechanism import check
+
+        mech, found = check(args.file, **parse_assignments(args.set))
+        if found:
+            exc = SchemaError(found, file=args.file)
+            problems = exc.describe_all()
+            if args.json:
+                emit(args, {"valid": False, "problems": [vars(p) for p in exc.problems]}, str)
+            else:
+                print("\n".join(problems), file=sys.stderr)
+                print(
+                    f"flexnet: {len(problems)} problem{'s' if len(problems) > 1 else ''} in {args.file}",
+                    file=sys.stderr,
+                )
+            return 2
+        warnings = mech.operating_point().warnings  # an unreachable operating point is an error too
+        emit(
+            args,
+            {"valid": True, "dof": mech.dof, "notes": mech.notes, "warnings": warnings},
+            lambda: f"{args.file}: valid; {len(mech.coordinates)} coordinates, {mech.dof} DOF",
+        )
+        for w in warnings:
+            note(args, f"warning: {w}")
+
+    return run
+
+
+@command("schema", "print the JSON Schema of the mechanism file format")
+def _schema(parser):
+    def run(args):
+        from flexnet.format.schema import json_schema
+
+        json.dump(json_schema(), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+
+    return run
+
+
+__all__ = ["matrix_text", "parse_assignments"]

@@ -1,0 +1,600 @@
+"""Study commands: ``sweep``, ``veering``, ``tolerance``, ``design-asymmetry``."""
+
+from __future__ import annotations
+
+import re
+from typing import TYPE_CHECKING, NamedTuple
+
+from flexnet.cli.dynamics import add_channel
+from flexnet.cli.entry import (
+    UsageError,
+    add_common,
+    bare_si_note,
+    command,
+    emit,
+    flag_number,
+    load_from_args,
+    note,
+)
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from flexnet import studies
+    from flexnet.format.units import Dimension
+
+_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
+
+#: What a bare value on a study flag means (for the help texts).
+BARE_IS_SI = (
+    "START and STOP may carry units (L=45mm:50mm:3); bare numbers are SI in the "
+    "parameter's dimension (L=0.045:0.05:3 is in metres, Y1o=0:0.1:21 a fraction)"
+)
+
+
+class Range(NamedTuple):
+    """``NAME=START:STOP:N``: N values [SI] from START to STOP inclusive, the
+    dimension their units give (None: bare, SI) and the flag as given."""
+
+    name: str
+    values: np.ndarray
+    dimension: Dimension | None
+    origin: str
+
+
+class Distribution(NamedTuple):
+    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)``, a and b in SI."""
+
+    name: str
+    kind: str
+    a: float
+    b: float
+    dimension: Dimension | None
+    origin: str
+
+
+def _pair(first: str, second: str, flag: str, text: str) -> tuple[float, float, Dimension | None]:
+    """Two flag values [SI], both with units of one dimension or both bare."""
+    (a, da), (b, db) = flag_number(first, flag, text), flag_number(second, flag, text)
+    if (da is None) != (db is None):
+        raise UsageError(f"{flag}: give both values with units or neither (a bare value is SI), got `{text}`")
+    if da != db:
+        raise UsageError(
+            f"{flag}: `{first}` is {da.describe()} but `{second}` is {db.describe()} in `{text}`"
+        )
+    return a, b, da
+
+
+def parse_range(text: str, flag: str) -> Range:
+    """``NAME=START:STOP:N`` → :class:`Range` (START and STOP bare [SI] or with units)."""
+    import numpy as np
+
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 3:
+        raise UsageError(f"{flag} expects NAME=START:STOP:N, got `{text}`")
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise UsageError(f"{flag} expects a whole number N in NAME=START:STOP:N, got `{text}`") from None
+    start, stop, dimension = _pair(parts[0], parts[1], flag, text)
+    if count < 1:
+        raise UsageError(f"{flag}: N must be at least 1, got `{text}`")
+    return Range(name.strip(), np.linspace(start, stop, count), dimension, f"{flag} {text.strip()}")
+
+
+def parse_distribution(text: str) -> Distribution:
+    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)`` → :class:`Distribution`."""
+    name, sep, spec = text.partition("=")
+    match = _DIST.match(spec) if sep and name.strip() else None
+    if match is None:
+        raise UsageError(f"--random expects NAME=normal(MEAN,SD) or NAME=uniform(LOW,HIGH), got `{text}`")
+    kind = match.group(1)
+    a, b, dimension = _pair(match.group(2), match.group(3), "--random", text)
+    if kind == "normal" and b < 0:
+        raise UsageError(f"--random: the standard deviation must be non-negative, got `{text}`")
+    if kind == "uniform" and b < a:
+        raise UsageError(f"--random: uniform needs LOW <= HIGH, got `{text}`")
+    return Distribution(name.strip(), kind, a, b, dimension, f"--random {text.strip()}")
+
+
+def parse_ranges(items, flag) -> dict[str, Range]:
+    out: dict[str, Range] = {}
+    for item in items or []:
+        given = parse_range(item, flag)
+        if given.name in out:
+            raise UsageError(f"{flag}: `{given.name}` given twice")
+        out[given.name] = given
+    return out
+
+
+def check_given(args, mech, given, flag) -> None:
+    """The parameters of study flags (:class:`Range`, :class:`Distribution`)
+    exist, their units agree with every use the file makes of them, and a
+    note says so when bare values look like numbers in the file's unit."""
+    from flexnet.model.graph import check_given_dimensions
+
+    for g in given:
+        if g.name not in mech.parameters:
+            raise UsageError(
+                f"{flag}: no parameter `{g.name}` (declared: {', '.join(sorted(mech.parameters))})"
+            )
+    dimensions = {g.name: (g.dimension, f"given by `{g.origin}`") for g in given if g.dimension is not None}
+    if dimensions:
+        check_given_dimensions(mech.data, dimensions)
+    for g in given:
+        if g.dimension is None:
+            values = g.values if isinstance(g, Range) else (g.a, g.b)
+            bare_si_note(args, mech, g.name, values, g.origin)
+
+
+def _add_seed(parser, samples_default: int) -> None:
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=samples_default,
+        metavar="N",
+        help=f"random samples (default {samples_default})",
+    )
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+
+
+# ------------------------------------------------------------- sweep
+@command("sweep", "batched parameter sweep of a channel: CNMP zero counts and D over a grid or samples")
+def _sweep(parser):
+    add_common(parser)
+    add_channel(parser)
+    parser.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=START:STOP:N",
+        help=f"grid axis (repeatable; first axis first); {BARE_IS_SI}",
+    )
+    parser.add_argument(
+        "--random",
+        action="append",
+        default=[],
+        metavar="NAME=DIST",
+        help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid); "
+        "both values with units (normal(50mm,0.5mm)) or both bare, SI in the parameter's dimension",
+    )
+    _add_seed(parser, 1000)
+    parser.add_argument(
+        "--out",
+        metavar="RESULT",
+        help="save the result (.nc, .json or .csv); an interrupted sweep leaves a partial result there",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="finish the partial result in --out of an interrupted sweep"
+    )
+    parser.add_argument("--plot", metavar="PNG", help="CNMP map (2-D grid) or D along a 1-D grid")
+    parser.add_argument(
+        "--limit-peak",
+        type=float,
+        metavar="MS",
+        help="also map the largest band [Hz] right-half-plane zeros allow with ||S||inf <= MS",
+    )
+    parser.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.5,
+        metavar="E",
+        help="with --limit-peak: |S| <= E on the band (0.5)",
+    )
+    parser.add_argument(
+        "--limit-plot", metavar="PNG", help="with --limit-peak: map of the band limit (2-D grid)"
+    )
+    parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
+    parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
+
+    def run(args):
+        import numpy as np
+
+        from flexnet import studies
+        from flexnet.cli import control
+        from flexnet.studies.sweep import SweepInterrupted, sweep
+
+        grid = parse_ranges(args.grid, "--grid")
+        randoms = [parse_distribution(item) for item in args.random]
+        if grid and randoms:
+            raise UsageError("use either --grid or --random, not both")
+        if not grid and not randoms:
+            raise UsageError("give at least one --grid or --random")
+        if args.samples < 1:
+            raise UsageError(f"--samples must be at least 1, got {args.samples}")
+        if args.out and not args.out.endswith((".nc", ".json", ".csv")):
+            raise UsageError(f"--out must end in .nc, .json or .csv, got `{args.out}`")
+        if args.plot and (randoms or len(grid) > 2):
+            raise UsageError("--plot needs a grid of one or two parameters")
+        if args.scheduler and args.backend != "dask":
+            raise UsageError("--scheduler needs --backend dask")
+        if args.resume and not args.out:
+            raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
+        inputs, outputs = control.channel_set(args)
+        _require_extras(args)
+        limit = _limit_option(args, grid)
+        mech = load_from_args(args)
+        check_given(args, mech, [*grid.values(), *randoms], "--grid/--random")
+        options = dict(
+            backend=args.backend,
+            scheduler=args.scheduler,
+            progress=None if args.verbose else False,
+            limit=limit,
+            checkpoint=args.out,
+            resume=args.resume,
+        )
+        try:
+            if grid:
+                axes = {name: g.values for name, g in grid.items()}
+                cmap = studies.cnmp_map(mech, inputs, outputs, axes, **options)
+                result = cmap.result
+            else:
+                rng = np.random.default_rng(args.seed)
+                samples = {
+                    r.name: rng.normal(r.a, r.b, args.samples)
+                    if r.kind == "normal"
+                    else rng.uniform(r.a, r.b, args.samples)
+                    for r in randoms
+                }
+                result = sweep(mech, inputs, outputs, samples=samples, **options)
+        except SweepInterrupted as stop:
+            where = (
+                f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
+            )
+            note(args, f"interrupted after {stop.done} of {stop.total} points: {where}")
+            raise
+        for remark in result.notes:
+            note(args, remark)
+        if args.out:
+            result.save(args.out)
+        if args.plot:
+            _sweep_plot(cmap, args.plot)
+        if args.limit_plot:
+            from flexnet.viz.control_figures import band_limit_map_figure
+            from flexnet.viz.figures import save
+
+            save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
+        data = result.to_json()
+        data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
+        data["out"], data["plot"] = args.out, args.plot
+        emit(args, data, lambda: _sweep_text(result, args))
+
+    return run
+
+
+def _limit_option(args, grid) -> tuple[float, float] | None:
+    """(MS, ε) of --limit-peak/--epsilon, checked; None without --limit-peak."""
+    from flexnet.cli import control
+
+    if args.limit_plot and (args.limit_peak is None or len(grid) != 2):
+        raise UsageError("--limit-plot needs --limit-peak and a grid of two parameters")
+    if args.limit_peak is None:
+        return None
+    return control.check_peak(args.limit_peak, "--limit-peak"), control.check_epsilon(args.epsilon)
+
+
+def _require_extras(args) -> None:
+    """Missing optional packages end the command before any work (exit 2)."""
+    from flexnet.extras import require
+
+    if args.out and args.out.endswith(".nc"):
+        require("xarray", "saving a sweep as .nc")
+        require("h5netcdf", "saving a sweep as .nc")
+    if args.backend == "dask":
+        require("dask.distributed", "--backend dask")
+
+
+def _sweep_plot(cmap, path) -> None:
+    from flexnet.viz.figures import cnmp_line_figure, cnmp_map_figure, save
+
+    save(cnmp_map_figure(cmap) if len(cmap.axes) == 2 else cnmp_line_figure(cmap), path)
+
+
+def _sweep_text(result, args) -> str:
+    import numpy as np
+
+    cnmp = int(np.count_nonzero(result.data["cnmp"]))
+    lines = [
+        f"{result.mechanism}: {args.input} -> {args.output}, {result.points} points in {result.elapsed_s:.2f} s",
+        f"points with CNMP zeros: {cnmp} ({100 * cnmp / result.points:.1f} %)",
+    ]
+    for name, values in result.axes.items():
+        if name != "sample":
+            lines.append(f"  {name}: {values[0]:g} .. {values[-1]:g} ({values.size} values)")
+    band = result.data.get("band_limit_hz")
+    if band is not None:
+        limited = np.isfinite(band)
+        smallest = f", smallest band {np.nanmin(band):.4g} Hz" if limited.any() else ""
+        lines.append(
+            f"points whose band right-half-plane zeros limit (||S||inf <= {args.limit_peak:g}): "
+            f"{int(limited.sum())}{smallest}"
+        )
+    if args.out:
+        lines.append(f"wrote {args.out}")
+    if args.plot:
+        lines.append(f"wrote {args.plot}")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------- veering
+def _parse_modes(text: str) -> tuple[int, int]:
+    parts = text.split(",")
+    try:
+        pair = tuple(int(p) for p in parts)
+    except ValueError:
+        pair = ()
+    if len(pair) != 2 or pair[0] == pair[1] or min(pair) < 1:
+        raise UsageError(f"--modes expects two different mode numbers I,J (1-based), got `{text}`")
+    return pair  # type: ignore[return-value]
+
+
+@command(
+    "veering", "eigenvalue loci of a mode pair along a parameter path (MAC tracking): veering or crossing"
+)
+def _veering(parser):
+    add_common(parser)
+    parser.add_argument(
+        "--path", required=True, metavar="NAME=START:STOP:N", help=f"the parameter path; {BARE_IS_SI}"
+    )
+    parser.add_argument("--modes", default="3,4", metavar="I,J", help="1-based mode pair (default 3,4)")
+    parser.add_argument("--plot", metavar="PNG", help="write the loci and shape components")
+
+    def run(args):
+        from flexnet import studies
+
+        path = parse_range(args.path, "--path")
+        name, values = path.name, path.values
+        pair = _parse_modes(args.modes)
+        if values.size < 3:
+            raise UsageError("--path needs N >= 3 values")
+        mech = load_from_args(args)
+        check_given(args, mech, [path], "--path")
+        if max(pair) > mech.dof:
+            raise UsageError(f"--modes: {mech.name} has {mech.dof} modes, got `{args.modes}`")
+        v = studies.veering(mech, name, values, pair)
+        for remark in v.notes:
+            note(args, remark)
+        if args.plot:
+            from flexnet.viz.figures import save, veering_figure
+
+            save(veering_figure(v), args.plot)
+        data = {
+            "parameter": v.parameter,
+            "values": v.values,
+            "modes": list(v.modes),
+            "frequencies_hz": v.frequencies_hz[:, [m - 1 for m in v.modes]],
+            "sorted_frequencies_hz": v.sorted_frequencies_hz[:, [m - 1 for m in v.modes]],
+            "sorted_index": v.sorted_index[:, [m - 1 for m in v.modes]] + 1,
+            "gap_hz": v.gap_hz,
+            "independent": v.independent,
+            "components": v.components.transpose(2, 0, 1),
+            "kind": v.kind,
+            "swapped": v.swapped,
+            "minimum": {
+                "parameter": v.minimum_parameter,
+                "gap_hz": v.minimum_gap_hz,
+                "frequency_hz": v.minimum_frequency_hz,
+                "xatol": v.xatol,
+            },
+            "plot": args.plot,
+            "notes": v.notes,
+            "units": {
+                "frequencies_hz": "Hz, one row per path value, columns follow the tracked modes",
+                "sorted_index": "1-based sorted position of each tracked mode",
+                "components": "unit-norm shapes: [mode][path value][independent coordinate]",
+            },
+        }
+        emit(args, data, lambda: _veering_text(v))
+
+    return run
+
+
+def _veering_text(v) -> str:
+    i, j = v.modes
+    return "\n".join(
+        [
+            f"modes {i} and {j} along {v.parameter} = {v.values[0]:g} .. {v.values[-1]:g} ({v.values.size} values)",
+            f"{v.kind}: closest approach at {v.parameter} = {v.minimum_parameter:.6g} (±{v.xatol:g}), "
+            f"{v.minimum_frequency_hz:.3f} Hz, gap {v.minimum_gap_hz:.4g} Hz",
+            f"tracked modes swap sorted order: {'yes' if v.swapped else 'no'}",
+        ]
+    )
+
+
+# ------------------------------------------------------------- tolerance
+def _add_tolerance(parser, samples_default: int) -> None:
+    add_channel(parser)
+    parser.add_argument(
+        "--operating",
+        required=True,
+        metavar="NAME=START:STOP:N",
+        help=f"operating-point parameter and its range; {BARE_IS_SI}",
+    )
+    parser.add_argument(
+        "--mass-sigma",
+        type=float,
+        required=True,
+        metavar="S",
+        help="relative standard deviation of every stage mass (e.g. 0.02)",
+    )
+    parser.add_argument(
+        "--stiffness-sigma",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="relative standard deviation of every parallelogram stiffness "
+        "(default 0; solves the operating point per sample)",
+    )
+    parser.add_argument(
+        "--distribution",
+        choices=["normal", "uniform"],
+        default="normal",
+        help="deviation distribution (uniform spans ±√3 S: same standard deviation)",
+    )
+    parser.add_argument("--confidence", type=float, default=0.95, help="level of the Wilson interval")
+    _add_seed(parser, samples_default)
+
+
+def _check_tolerance(args) -> Range:
+    operating = parse_range(args.operating, "--operating")
+    if args.mass_sigma < 0 or args.stiffness_sigma < 0:
+        raise UsageError("--mass-sigma and --stiffness-sigma must be non-negative")
+    if not 0 < args.confidence < 1:
+        raise UsageError(f"--confidence must be between 0 and 1, got {args.confidence}")
+    if args.samples < 1:
+        raise UsageError(f"--samples must be at least 1, got {args.samples}")
+    return operating
+
+
+def tolerance_record(t: studies.Tolerance) -> dict:
+    return {
+        "operating_param": t.operating_param,
+        "operating_values": t.operating_values,
+        "probability": t.probability,
+        "lower": t.lower,
+        "upper": t.upper,
+        "counts": t.counts,
+        "samples": t.samples,
+        "confidence": t.confidence,
+        "mass_sigma": t.mass_sigma,
+        "stiffness_sigma": t.stiffness_sigma,
+        "distribution": t.distribution,
+        "seed": t.seed,
+        "elapsed_s": t.elapsed_s,
+        "notes": t.notes,
+    }
+
+
+@command("tolerance", "P(CNMP) versus operating point under random mass/stiffness deviations")
+def _tolerance(parser):
+    add_common(parser)
+    _add_tolerance(parser, 2000)
+    parser.add_argument("--plot", metavar="PNG", help="write P(CNMP) with its confidence band")
+
+    def run(args):
+        from flexnet import studies
+
+        operating = _check_tolerance(args)
+        name, values = operating.name, operating.values
+        mech = load_from_args(args)
+        check_given(args, mech, [operating], "--operating")
+        t = studies.tolerance(
+            mech,
+            args.input,
+            args.output,
+            name,
+            values,
+            args.mass_sigma,
+            args.stiffness_sigma,
+            args.distribution,
+            args.samples,
+            args.seed,
+            args.confidence,
+        )
+        if args.plot:
+            from flexnet.viz.figures import save, tolerance_figure
+
+            label = f"σ_m = {100 * args.mass_sigma:g} %" + (
+                f", σ_k = {100 * args.stiffness_sigma:g} %" if args.stiffness_sigma else ""
+            )
+            save(tolerance_figure([(label, t)]), args.plot)
+        emit(args, {**tolerance_record(t), "plot": args.plot}, lambda: _tolerance_text(t))
+
+    return run
+
+
+def _tolerance_text(t) -> str:
+    lines = [
+        f"P(CNMP) with {100 * t.confidence:.0f} % Wilson interval, {t.samples} samples per point",
+        f"{t.operating_param:>12}  {'P':>8}  {'lower':>8}  {'upper':>8}",
+    ]
+    for x, p, lo, hi in zip(t.operating_values, t.probability, t.lower, t.upper):
+        lines.append(f"{x:>12.6g}  {p:>8.4f}  {lo:>8.4f}  {hi:>8.4f}")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------- design
+@command(
+    "design-asymmetry",
+    "intentional mass offset keeping P(CNMP) below a target over an operating range",
+)
+def _design(parser):
+    add_common(parser)
+    _add_tolerance(parser, 1000)
+    parser.add_argument(
+        "--offset",
+        action="append",
+        default=[],
+        required=True,
+        metavar="NAME=START:STOP:N",
+        help="offset parameter and candidate values (repeatable), e.g. dm23=-0.2:0:41; "
+        "START and STOP may carry units, bare numbers are SI",
+    )
+    parser.add_argument(
+        "--target", type=float, default=0.01, help="largest acceptable P(CNMP) (default 0.01)"
+    )
+
+    def run(args):
+        from flexnet import studies
+
+        operating = _check_tolerance(args)
+        name, values = operating.name, operating.values
+        given = parse_ranges(args.offset, "--offset")
+        offsets = {k: g.values for k, g in given.items()}
+        if not 0 < args.target < 1:
+            raise UsageError(f"--target must be between 0 and 1, got {args.target}")
+        mech = load_from_args(args)
+        check_given(args, mech, [operating, *given.values()], "--operating/--offset")
+        d = studies.design_asymmetry(
+            mech,
+            args.input,
+            args.output,
+            offsets,
+            name,
+            values,
+            args.mass_sigma,
+            args.stiffness_sigma,
+            args.distribution,
+            args.samples,
+            args.seed,
+            args.target,
+            args.confidence,
+        )
+        for remark in d.notes:
+            note(args, remark)
+        data = {
+            "offsets": d.offsets,
+            "worst_upper": d.worst_upper,
+            "feasible": d.feasible,
+            "target": d.target,
+            "chosen": d.chosen,
+            "boundary": d.boundary,
+            "margin": d.margin,
+            "check": tolerance_record(d.check) if d.check else None,
+            "elapsed_s": d.elapsed_s,
+            "notes": d.notes,
+        }
+        emit(args, data, lambda: _design_text(d))
+
+    return run
+
+
+def _design_text(d) -> str:
+    import numpy as np
+
+    if d.chosen is None:
+        return f"no candidate keeps P(CNMP) below {d.target:g}: widen the --offset range"
+    chosen = ", ".join(f"{k} = {v:.6g}" for k, v in d.chosen.items())
+    lines = [f"chosen offset: {chosen}  (P(CNMP) < {d.target:g} over the operating range)"]
+    if d.boundary:
+        lines.append("feasibility boundary: " + ", ".join(f"{k} = {v:.6g}" for k, v in d.boundary.items()))
+    if d.margin is not None:
+        lines.append(f"margin to the boundary: {d.margin:.4g}")
+    worst = int(np.argmax(d.check.upper))
+    lines.append(
+        f"check (fresh seed): worst P(CNMP) = {d.check.probability[worst]:.4f}, "
+        f"{100 * d.check.confidence:.0f} % upper bound {d.check.upper[worst]:.4f} "
+        f"at {d.check.operating_param} = {d.check.operating_values[worst]:g}"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,640 @@
+"""From a validated file to the mechanism graph.
+
+Evaluates parameters and every numeric field (SI units), checks that the
+values are physical and the names refer to declared stages, builds each
+entry under ``elements`` through the element registry
+(:data:`flexnet.model.elements.REGISTRY`: a DPFM becomes two parallelograms, a
+parallelogram of real beams two beams), and builds a
+:class:`networkx.MultiGraph` whose nodes are stages (plus ``ground``) and
+whose edges carry the :mod:`flexnet.model.elements` objects under the attribute
+``element``.
+All problems are collected and raised together as one :class:`SchemaError`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from flexnet.errors import Problem, SchemaError
+from flexnet.format.dimensions import Definition, Use, analyse, with_given
+from flexnet.format.expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in, quantity
+from flexnet.format.schema import GROUND, MechanismSpec
+from flexnet.format.source import line_of
+from flexnet.format.units import Dimension
+from flexnet.model.elements import REGISTRY, Element
+
+__all__ = [
+    "Stage",
+    "Channel",
+    "Prescription",
+    "MechanismData",
+    "build",
+    "check_given_dimensions",
+    "AXES",
+    "coordinate_name",
+]
+
+#: The components of a stage's pose: x, y [m] and θ [rad] (counterclockwise).
+AXES = ("x", "y", "theta")
+_NAMED_DIRECTIONS = {
+    "+x": (1.0, 0.0),
+    "x": (1.0, 0.0),
+    "-x": (-1.0, 0.0),
+    "+y": (0.0, 1.0),
+    "y": (0.0, 1.0),
+    "-y": (0.0, -1.0),
+}
+
+
+def coordinate_name(stage: str, axis: str) -> str:
+    """``STAGE.x`` / ``STAGE.y``."""
+    return f"{stage}.{axis}"
+
+
+@dataclass(frozen=True)
+class Stage:
+    """A rigid stage: mass [kg], moment of inertia about ``position`` [kg m²]
+    (None: its rotation is held), fixed coordinates, position at rest [m]."""
+
+    name: str
+    mass: float
+    fixed: tuple[str, ...] = ()
+    position: tuple[float, float] | None = None
+    label: str | None = None
+    inertia: float | None = None
+
+    @property
+    def rotates(self) -> bool:
+        """True when the stage has a rotation coordinate ``NAME.theta``."""
+        return self.inertia is not None and "theta" not in self.fixed
+
+    def free_axes(self) -> tuple[str, ...]:
+        """The pose components that are coordinates, in :data:`AXES` order."""
+        return tuple(a for a in AXES if a not in self.fixed and (a != "theta" or self.rotates))
+
+
+@dataclass(frozen=True)
+class Channel:
+    """A force (or moment) input or a displacement (or rotation) output: the
+    stage and a unit direction over its pose (x, y, θ)."""
+
+    name: str
+    stage: str
+    direction: np.ndarray
+
+
+@dataclass(frozen=True)
+class Prescription:
+    """A prescribed displacement [m] of ``coordinate``, held by a force along
+    ``holder`` (a unit force pattern: the named input's, or the coordinate's own)."""
+
+    coordinate: str
+    value: float
+    holder: Channel
+
+
+@dataclass
+class MechanismData:
+    """Everything the physics needs, in SI units."""
+
+    name: str
+    parameters: dict[str, float]
+    stages: dict[str, Stage]
+    elements: list[Element]
+    graph: nx.MultiGraph
+    inputs: dict[str, Channel]
+    outputs: dict[str, Channel]
+    prescribed: list[Prescription]
+    loads: list[Channel]  # direction scaled by the force [N]
+    preferred_independent: list[str]
+    geometric_stiffness: bool
+    damping: dict[str, Any]
+    file: str | None = None
+    warnings: list[str] = field(default_factory=list)
+    #: Element name → where it is defined in the file (``elements.3, line 41``).
+    sources: dict[str, str] = field(default_factory=dict)
+    #: Element name → the path of its entry (``elements.3``).
+    origins: dict[str, str] = field(default_factory=dict)
+    #: Parameter name → its dimension (None where no use constrains it; see :mod:`flexnet.format.dimensions`).
+    parameter_dimensions: dict[str, Dimension | None] = field(default_factory=dict)
+    #: What the dimensional analysis read: the parameters' definitions and the fields' uses.
+    dimension_inputs: tuple[tuple[Definition, ...], tuple[Use, ...]] = ((), ())
+
+    def where(self, element: str) -> str:
+        """``name (elements.3, line 41)`` for messages."""
+        place = self.sources.get(element)
+        return f"{element} ({place})" if place else element
+
+
+class _Resolver:
+    """Evaluates fields with their paths, collecting every problem; also the
+    context the element builders of :data:`flexnet.model.elements.REGISTRY` see."""
+
+    max_magnitude = MAX_MAGNITUDE
+
+    def __init__(self, lines: Mapping[str, int], file: str | None, declared: Mapping[str, Any] | None = None):
+        self.lines = lines
+        self.file = file
+        self.names: dict[str, float] = {}
+        self.problems: list[Problem] = []
+        #: Parameters that could not be evaluated; fields using them are not
+        #: reported again (the parameter's own problem says it all).
+        self.failed: set[str] = set()
+        self.declared = declared or {}
+        self.stages: dict[str, Stage] = {}
+        #: What :func:`flexnet.format.dimensions.analyse` checks, gathered as fields are evaluated.
+        self.definitions: list[Definition] = []
+        self.uses: list[Use] = []
+        self.dimensions: dict[str, Dimension | None] = {}
+
+    def problem(self, path: str, message: str) -> None:
+        self.problems.append(Problem(path, message, line_of(self.lines, path)))
+
+    def number(self, value: Any, path: str, unit: str | None = None, positive: bool = False) -> float:
+        """The value [SI] of a field expecting ``unit`` (an SI unit text, ``""``
+        dimensionless, None unchecked); its dimension is checked by
+        :meth:`check_dimensions` once every field is read."""
+        try:
+            result = evaluate(value, self.names)
+            if isinstance(value, str):
+                self._use(value, path, unit)
+        except ExpressionError as exc:
+            if not _names(value) & self.failed:
+                self.problem(path, str(exc))
+            return math.nan
+        if positive and not result > 0:
+            self.problem(path, f"must be positive, got {result:g}")
+        return result
+
+    def _use(self, text: str, path: str, unit: str | None) -> None:
+        given = quantity(text)
+        expected = None if unit is None else Dimension.of(unit)
+        if given is None and names_in(text):
+            self.uses.append(Use(path, line_of(self.lines, path), text, None, expected, unit or ""))
+        elif given is not None and expected is not None:
+            self.uses.append(Use(path, line_of(self.lines, path), text, given[1], expected, unit))
+
+    def parameter(self, name: str, value: Any, declared: Any, overridden: bool = False) -> None:
+        """Evaluate parameter ``name`` (``value``: the file's ``declared`` one,
+        or an override) into :attr:`names`, and record where its dimension
+        comes from: an override with units or an expression has its own, a
+        bare one keeps that of the ``declared`` value it replaces."""
+        path = f"parameters.{name}"
+        try:
+            self.names[name] = evaluate(value, self.names)
+        except ExpressionError as exc:
+            if not _names(value) & self.failed:
+                self.problem(path, str(exc))
+            self.failed.add(name)
+            self.definitions.append(Definition(name, path, line_of(self.lines, path)))
+            return
+        own = overridden and isinstance(value, str)
+        self.definitions.append(self._definition(name, path, value if own else declared, own))
+
+    def _definition(self, name: str, path: str, source: Any, override: bool) -> Definition:
+        """The :class:`~flexnet.format.dimensions.Definition` of a parameter whose
+        dimension comes from ``source``: a bare number, a quantity or an expression."""
+        line = line_of(self.lines, path)
+        if not isinstance(source, str):
+            return Definition(name, path, line)
+        try:
+            given = quantity(source)
+        except ExpressionError:  # an unknown unit in the file, reported unless overridden
+            return Definition(name, path, line)
+        origin = f"{'set to' if override else 'declared as'} `{source.strip()}`"
+        if given is not None:
+            return Definition(name, path, line, dimension=given[1], origin=origin, override=override)
+        return Definition(name, path, line, text=source, origin=origin if override else "", override=override)
+
+    def check_dimensions(self) -> None:
+        """Check every number's dimension (:func:`flexnet.format.dimensions.analyse`);
+        the problems found go first, as they explain any odd value."""
+        analysis = analyse(tuple(self.definitions), tuple(self.uses))
+        self.problems[:0] = analysis.problems
+        self.dimensions = dict(analysis.dimensions)
+
+    def point(self, value: Any, path: str) -> np.ndarray:
+        """A point [m] given as ``[x, y]``."""
+        return np.array([self.number(v, f"{path}.{i}", "m") for i, v in enumerate(value)])
+
+    def direction(self, value: Any, path: str) -> np.ndarray:
+        """A unit vector in the plane (named axis or ``[dx, dy]``)."""
+        if isinstance(value, str):
+            if value == "theta":
+                self.problem(
+                    path, "`theta` is not a direction in the plane here; use +x, -x, +y, -y or [dx, dy]"
+                )
+                return np.array([1.0, 0.0])
+            return np.array(_NAMED_DIRECTIONS[value])
+        vec = np.array([self.number(v, f"{path}.{i}") for i, v in enumerate(value)])
+        norm = float(np.hypot(*vec))
+        if not np.all(np.isfinite(vec)):
+            return np.array([1.0, 0.0])
+        if norm == 0:
+            self.problem(path, "the direction vector is zero")
+            return np.array([1.0, 0.0])
+        return vec / norm
+
+    def pose_direction(self, value: Any, path: str) -> np.ndarray:
+        """A unit direction over a pose (x, y, θ): ``theta`` or a planar direction."""
+        if value == "theta":
+            return np.array([0.0, 0.0, 1.0])
+        return np.array([*self.direction(value, path), 0.0])
+
+    def stage(self, name: str, path: str, allow_ground: bool = True) -> str:
+        if name == GROUND and allow_ground:
+            return name
+        if name not in self.declared:
+            known = ", ".join(sorted(self.declared)) or "none"
+            self.problem(path, f"stage `{name}` is not declared under `stages` (declared: {known})")
+        return name
+
+    def position(self, name: str) -> np.ndarray | None:
+        """Position at rest [m] of a stage, or None (ground, unknown or not given)."""
+        stage = self.stages.get(name)
+        if stage is None or stage.position is None:
+            return None
+        return np.asarray(stage.position, float)
+
+    def rotates(self, name: str) -> bool:
+        stage = self.stages.get(name)
+        return bool(stage and stage.rotates)
+
+    def acts_only_on_fixed(self, pose_direction: np.ndarray, name: str) -> bool:
+        """True when ``pose_direction`` has no component along a coordinate of stage ``name``."""
+        if not np.all(np.isfinite(pose_direction)):
+            return False
+        if name != GROUND and name not in self.stages:
+            return False
+        free = () if name == GROUND else self.stages[name].free_axes()
+        return all(pose_direction[k] == 0 for k, axis in enumerate(AXES) if axis in free)
+
+    def raise_if_any(self) -> None:
+        if self.problems:
+            raise SchemaError(self.problems, file=self.file)
+
+
+def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: _Resolver) -> None:
+    """Evaluate parameters in dependency order (a parameter may use others)."""
+    undeclared = sorted(set(overrides) - set(spec.parameters))
+    for name in undeclared:
+        declared = ", ".join(sorted(spec.parameters)) or "none"
+        res.problems.append(
+            Problem(f"parameters.{name}", f"cannot set `{name}`: no such parameter (declared: {declared})")
+        )
+    raw = {**spec.parameters, **{k: v for k, v in overrides.items() if k in spec.parameters}}
+    pending = dict(raw)
+    while pending:
+        known = set(res.names) | res.failed
+        ready = [n for n, v in pending.items() if _names(v) <= known]
+        if not ready:
+            _report_unresolved(pending, known, res)
+            res.failed.update(pending)
+            return
+        for n in ready:
+            res.parameter(n, pending.pop(n), spec.parameters[n], n in overrides)
+
+
+def _report_unresolved(pending: Mapping[str, Any], known: set[str], res: _Resolver) -> None:
+    """Report parameters using undeclared names, and cycles of definitions;
+    parameters that merely depend on those are not reported again."""
+    uses = nx.DiGraph()
+    for n, v in pending.items():
+        uses.add_node(n)
+        uses.add_edges_from((n, m) for m in _names(v) if m in pending)
+        unknown = sorted(_names(v) - known - set(pending))
+        if unknown:
+            res.problem(f"parameters.{n}", f"unknown name `{unknown[0]}`")
+    for component in nx.strongly_connected_components(uses):
+        cycle = sorted(component)
+        if len(cycle) > 1 or uses.has_edge(cycle[0], cycle[0]):
+            for n in cycle:
+                res.problem(f"parameters.{n}", f"circular definition: {' → '.join([*cycle, cycle[0]])}")
+
+
+def _names(value: Any) -> set[str]:
+    try:
+        return names_in(value)
+    except ExpressionError:
+        return set()
+
+
+def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[str, str], dict[str, str]]:
+    """The elements, through the registry, where each comes from in the file
+    (``elements.3, line 41``) and the path of its entry (``elements.3``)."""
+    elements: list[Element] = []
+    names: dict[str, str] = {}
+    origin: dict[str, str] = {}
+    for i, e in enumerate(spec.elements):
+        path = f"elements.{i}"
+        name = e.name or f"{_DEFAULT_PREFIX.get(e.type, e.type)}{i + 1}"
+        if name in names:
+            res.problem(f"{path}.name", f"duplicate element name `{name}` (also {names[name]})")
+        names[name] = path
+        built = REGISTRY[e.type](e, name, path, res)
+        for element in built:
+            if element.a == element.b:
+                res.problem(path, f"element `{name}` joins stage `{element.a}` to itself")
+                break
+        for element in built:
+            origin[element.name] = path
+        elements += built
+    sources = {}
+    for e in elements:  # a module's elements come from its entry
+        line = line_of(dict(res.lines), origin[e.name])
+        sources[e.name] = f"{origin[e.name]}, line {line}" if line is not None else origin[e.name]
+    return elements, sources, origin
+
+
+_DEFAULT_PREFIX = {"parallelogram": "p", "dpfm": "dpfm", "spring": "k", "beam": "b"}
+
+
+def _channel(name: str, stage: str, direction: Any, path: str, res: _Resolver, what: str) -> Channel:
+    res.stage(stage, f"{path}.stage", allow_ground=False)
+    channel = Channel(name, stage, res.pose_direction(direction, f"{path}.direction"))
+    if stage in res.stages and direction == "theta" and not res.stages[stage].rotates:
+        res.problem(
+            f"{path}.direction",
+            f"{what} `{name}` acts on the rotation of stage `{stage}`, which does not rotate "
+            f"(give it an `inertia`, and do not fix `theta`)",
+        )
+    elif stage in res.stages and res.acts_only_on_fixed(channel.direction, stage):
+        fixed = ", ".join(coordinate_name(stage, a) for a in res.stages[stage].fixed)
+        effect = "read zero" if what == "output" else "do nothing"
+        res.problem(
+            f"{path}.direction",
+            f"{what} `{name}` acts along {fixed}, which a bearing fixes (`stages.{stage}.fixed`); it would {effect}",
+        )
+    return channel
+
+
+def _coordinate_channel(text: str, path: str, res: _Resolver) -> Channel | None:
+    stage, _, axis = text.rpartition(".")
+    if axis not in AXES or not stage:
+        res.problem(path, f"`{text}` is not a coordinate; write STAGE.x, STAGE.y or STAGE.theta")
+        return None
+    if stage not in res.stages:
+        res.problem(path, f"stage `{stage}` is not declared under `stages`")
+        return None
+    if axis == "theta" and res.stages[stage].inertia is None:
+        res.problem(
+            path, f"stage `{stage}` does not rotate (give it an `inertia`), so `{text}` is not a coordinate"
+        )
+        return None
+    if axis in res.stages[stage].fixed:
+        res.problem(path, f"coordinate `{text}` is fixed by a bearing")
+        return None
+    return Channel(text, stage, np.eye(3)[AXES.index(axis)])
+
+
+def _operating_point(spec, inputs, res):
+    prescribed = []
+    for i, p in enumerate(spec.operating_point.prescribed):
+        path = f"operating_point.prescribed.{i}"
+        target = _coordinate_channel(p.coordinate, f"{path}.coordinate", res)
+        unit = "rad" if p.coordinate.endswith(".theta") else "m"
+        value = res.number(p.value, f"{path}.value", unit)
+        if target is None:
+            continue
+        if p.held_by is None:
+            holder = target
+        elif p.held_by in inputs:
+            holder = inputs[p.held_by]
+        else:
+            if p.held_by.rpartition(".")[2] not in AXES:
+                declared = ", ".join(inputs) or "none"
+                res.problem(
+                    f"{path}.held_by",
+                    f"`{p.held_by}` is neither an input (declared: {declared}) nor a coordinate STAGE.x / STAGE.y",
+                )
+                continue
+            holder = _coordinate_channel(p.held_by, f"{path}.held_by", res)
+            if holder is None:
+                continue
+        prescribed.append(Prescription(p.coordinate, value, holder))
+    seen = [p.coordinate for p in prescribed]
+    for c in {c for c in seen if seen.count(c) > 1}:
+        res.problem("operating_point.prescribed", f"coordinate `{c}` is prescribed twice")
+    loads = [_load(i, load, res) for i, load in enumerate(spec.operating_point.loads)]
+    return prescribed, loads
+
+
+def _load(i: int, load, res: _Resolver, check: bool = True) -> Channel:
+    """A static load: direction × force [N] (or moment [N m] about θ)."""
+    path = f"operating_point.loads.{i}"
+    if check:
+        ch = _channel(f"load{i + 1}", load.stage, load.direction, path, res, "load")
+        direction = ch.direction
+    else:
+        direction = res.pose_direction(load.direction, f"{path}.direction")
+    unit = "N*m" if load.direction == "theta" else "N"
+    force = res.number(load.force, f"{path}.force", unit)
+    return Channel(f"load{i + 1}", load.stage, direction * force)
+
+
+def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
+    stages = {}
+    for name, s in spec.stages.items():
+        path = f"stages.{name}"
+        if name == GROUND:
+            res.problem(path, "`ground` is implicit and fixed; do not declare it")
+        if "." in name:
+            res.problem(path, f"stage name `{name}` may not contain a dot")
+        mass = res.number(s.mass, f"{path}.mass", "kg", positive=True)
+        inertia = None
+        if s.inertia is not None:
+            inertia = res.number(s.inertia, f"{path}.inertia", "kg*m^2", positive=True)
+            if s.position is None:
+                res.problem(
+                    f"{path}.position",
+                    f"stage `{name}` has an `inertia`, so it needs a `position`: its reference point and "
+                    "centre of mass [m]",
+                )
+        position = None
+        if s.position is not None:
+            position = tuple(res.number(v, f"{path}.position.{j}", "m") for j, v in enumerate(s.position))
+        stages[name] = Stage(name, mass, tuple(dict.fromkeys(s.fixed)), position, s.label, inertia)
+    return stages
+
+
+def _graph(stages: Mapping[str, Stage], elements: list[Element]) -> nx.MultiGraph:
+    graph = nx.MultiGraph()
+    graph.add_node(GROUND, stage=None)
+    for stage in stages.values():
+        graph.add_node(stage.name, stage=stage)
+    for element in elements:
+        graph.add_edge(element.a, element.b, key=element.name, element=element)
+    return graph
+
+
+def build(
+    spec: MechanismSpec,
+    overrides: Mapping[str, Any] | None = None,
+    lines: Mapping[str, int] | None = None,
+    file: str | None = None,
+    allow_free: bool = False,
+) -> MechanismData:
+    """Evaluate a validated :class:`MechanismSpec` into :class:`MechanismData`.
+
+    Parameters
+    ----------
+    spec
+        The validated file.
+    overrides
+        Parameter values replacing the defaults (numbers [SI] or expressions).
+    lines
+        Field path → line map, for messages.
+    file
+        File name, for messages.
+    allow_free
+        Accept groups of stages with no path to ground (free-floating
+        assemblies, whose rigid-body modes are at 0 Hz); by default they are
+        an error.
+
+    Raises
+    ------
+    SchemaError
+        Listing every problem found.
+    """
+    res = _Resolver(lines or {}, file, spec.stages)
+    _resolve_parameters(spec, overrides or {}, res)
+    stages = res.stages = _stages(spec, res)
+    elements, sources, origins = _elements(spec, res)
+    elements = _independent_rotation_ties(elements, stages)
+    inputs = {
+        n: _channel(n, c.stage, c.direction, f"inputs.{n}", res, "input") for n, c in spec.inputs.items()
+    }
+    outputs = {
+        n: _channel(n, c.stage, c.direction, f"outputs.{n}", res, "output") for n, c in spec.outputs.items()
+    }
+    prescribed, loads = _operating_point(spec, inputs, res)
+    for i, c in enumerate(spec.independent):
+        _coordinate_channel(c, f"independent.{i}", res)
+    damping = {
+        "model": spec.damping.model,
+        "ratio": res.number(spec.damping.ratio, "damping.ratio", ""),
+        "alpha": res.number(spec.damping.alpha, "damping.alpha", "1/s"),
+        "beta": res.number(spec.damping.beta, "damping.beta", "s"),
+    }
+    res.check_dimensions()
+    res.raise_if_any()
+    graph = _graph(stages, elements)
+    for name in stages:
+        if graph.degree(name) == 0:
+            res.problem(f"stages.{name}", f"stage `{name}` is not connected to anything by an element")
+    if not allow_free:
+        _check_grounded(graph, stages, res)
+    res.raise_if_any()
+    return MechanismData(
+        name=spec.name or (file and file.rsplit("/", 1)[-1].removesuffix(".yaml")) or "mechanism",
+        parameters=dict(res.names),
+        stages=stages,
+        elements=elements,
+        graph=graph,
+        inputs=inputs,
+        outputs=outputs,
+        prescribed=prescribed,
+        loads=loads,
+        preferred_independent=list(spec.independent),
+        geometric_stiffness=spec.geometric_stiffness,
+        damping=damping,
+        file=file,
+        sources=sources,
+        origins=origins,
+        parameter_dimensions=res.dimensions,
+        dimension_inputs=(tuple(res.definitions), tuple(res.uses)),
+    )
+
+
+def check_given_dimensions(data: MechanismData, given: Mapping[str, tuple[Dimension, str]]) -> None:
+    """Check that parameters may take the dimensions ``given`` (name →
+    dimension and where it comes from, such as "given by `--grid L=45mm:50mm:3`")
+    against every use the file makes of them.
+
+    Raises
+    ------
+    SchemaError
+        Naming each field that would contradict them, the parameters and
+        both dimensions.
+    """
+    definitions, uses = data.dimension_inputs
+    analysis = analyse(with_given(definitions, given), uses)
+    if analysis.problems:
+        raise SchemaError(list(analysis.problems), file=data.file)
+
+
+def _independent_rotation_ties(elements: list[Element], stages: Mapping[str, Stage]) -> list[Element]:
+    """Keep the rotational ties (θ_b - θ_a = 0 of ideal parallelograms) that form
+    a forest over the rotating stages, with every stage that does not rotate
+    (and ground) as one node: a tie closing a loop is implied by the others, and
+    keeping it would make the constraints redundant."""
+    parent: dict[str, str] = {}
+
+    def root(name: str) -> str:
+        name = name if name in stages and stages[name].rotates else GROUND
+        while parent.get(name, name) != name:
+            name = parent[name]
+        return name
+
+    kept = []
+    for e in elements:
+        if e.ties_rotation:
+            a, b = root(e.a), root(e.b)
+            if a == b:
+                e = e.untied()
+            else:
+                parent[a] = b
+        kept.append(e)
+    return kept
+
+
+def _check_grounded(graph: nx.MultiGraph, stages: Mapping[str, Stage], res: _Resolver) -> None:
+    """Every group of stages needs a path to ground: an element to ground or a bearing."""
+    others = graph.subgraph([n for n in graph if n != GROUND])
+    for group in nx.connected_components(others):
+        if graph.has_node(GROUND) and any(graph.has_edge(n, GROUND) for n in group):
+            continue
+        if any(stages[n].fixed for n in group):
+            continue
+        names = ", ".join(f"`{n}`" for n in sorted(group))
+        first = sorted(group)[0]
+        res.problem(
+            f"stages.{first}",
+            f"stage{'s' if len(group) > 1 else ''} {names} {'have' if len(group) > 1 else 'has'} no path to "
+            "ground (no element to ground and no bearing): the mechanism would float freely with 0 Hz "
+            "rigid-body modes",
+        )
+
+
+def operating_values(
+    spec: MechanismSpec, overrides: Mapping[str, Any], file: str | None = None
+) -> tuple[np.ndarray, list[Channel]]:
+    """Prescribed displacements [m] and static loads (direction × force [N])
+    for parameter ``overrides``.
+
+    Evaluates only the parameters and the ``operating_point`` fields, in
+    the order :func:`build` puts them in ``MechanismData.prescribed`` and
+    ``.loads``, so a study can move the operating point without rebuilding
+    the mechanism.
+    """
+    res = _Resolver({}, file, spec.stages)
+    _resolve_parameters(spec, overrides, res)
+    op = spec.operating_point
+    targets = [
+        res.number(
+            p.value,
+            f"operating_point.prescribed.{i}.value",
+            "rad" if p.coordinate.endswith(".theta") else "m",
+        )
+        for i, p in enumerate(op.prescribed)
+    ]
+    loads = [_load(i, load, res, check=False) for i, load in enumerate(op.loads)]
+    res.check_dimensions()  # cached: the same analysis at every point of a sweep
+    res.raise_if_any()
+    return np.array(targets), loads

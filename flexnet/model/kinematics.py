@@ -1,0 +1,295 @@
+"""Assembly of element physics into the mechanism's coordinates.
+
+The coordinates q are the pose components of every stage that are not held
+by a bearing, in declaration order: ``STAGE.x``, ``STAGE.y`` [m] and, for a
+stage with an inertia, ``STAGE.theta`` [rad].  Every element sees its pose
+vector P = (x_a, y_a, θ_a, x_b, y_b, θ_b) (:mod:`flexnet.model.elements.base`):
+one incidence operator S (6E × n) gathers all of them, P = (S q) reshaped
+(E, 6), and scatters the elements' forces, constraint Jacobians, Hessians,
+stiffnesses and masses back (Sᵀ f, Sᵀ H S).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from flexnet.model.elements import ENDS, POSE, Element
+from flexnet.model.graph import AXES, Channel, MechanismData, coordinate_name
+
+__all__ = ["Assembly", "SPARSE_FROM"]
+
+#: Coordinates above which the incidence operator is stored sparse.
+SPARSE_FROM = 120
+
+
+def _group_key(element: Element) -> tuple:
+    """Elements batched together: same class and, by default, same constraint count."""
+    return getattr(element, "group_key", None) or (type(element), element.constraint_count)
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Elements batched together: their data, positions in the element list and
+    constraint rows (E × constraints per element)."""
+
+    cls: type
+    bank: object
+    positions: np.ndarray
+    rows: np.ndarray
+
+    @property
+    def n_constraints(self) -> int:
+        return self.rows.shape[1]
+
+
+class Assembly:
+    """Coordinates of a mechanism and the element-to-coordinate maps.
+
+    Parameters
+    ----------
+    data
+        The evaluated mechanism.
+    """
+
+    def __init__(self, data: MechanismData):
+        self.data = data
+        self.coordinates: list[str] = [
+            coordinate_name(s.name, axis) for s in data.stages.values() for axis in s.free_axes()
+        ]
+        self.index = {c: i for i, c in enumerate(self.coordinates)}
+        self.elements: list[Element] = list(data.elements)
+        self.constrained = [e for e in self.elements if e.constraint_count]
+        rows, start = {}, 0
+        for e in self.constrained:
+            rows[e.name] = slice(start, start + e.constraint_count)
+            start += e.constraint_count
+        self.constraint_rows = rows
+        self.n_constraints = start
+        self._incidence = self._incidence_operator()
+        self._groups = self._element_groups()
+        self._positions = {e.name: p for p, e in enumerate(self.elements)}
+
+    @property
+    def n(self) -> int:
+        """Number of coordinates."""
+        return len(self.coordinates)
+
+    def _stage_indices(self, stage: str) -> list[int]:
+        """Coordinate index of each pose component of ``stage`` (-1: held or ground)."""
+        return [self.index.get(coordinate_name(stage, axis), -1) for axis in AXES]
+
+    def constraint_names(self) -> list[str]:
+        """One name per scalar constraint (the element's name)."""
+        return [e.name for e in self.constrained for _ in range(e.constraint_count)]
+
+    # --- all elements at once -------------------------------------------
+    def _incidence_operator(self):
+        """S (6E × n): P = (S q) reshaped (E, 6) is every element's pose vector.
+
+        Dense for small mechanisms, scipy.sparse CSR for large ones (where
+        the n × n products below pay for its overhead)."""
+        rows, cols = [], []
+        for p, e in enumerate(self.elements):
+            for end, stage in enumerate((e.a, e.b)):
+                for k, i in enumerate(self._stage_indices(stage)):
+                    if i >= 0:
+                        rows.append(ENDS * p + POSE * end + k)
+                        cols.append(i)
+        shape = (ENDS * len(self.elements), self.n)
+        if self.n <= SPARSE_FROM:
+            S = np.zeros(shape)
+            S[np.array(rows, int), np.array(cols, int)] = 1.0
+            return S
+        return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=shape)
+
+    def _element_groups(self) -> list[_Group]:
+        """Elements grouped for batching, with their positions and constraint rows."""
+        by_key: dict[tuple, list[int]] = {}
+        for p, e in enumerate(self.elements):
+            by_key.setdefault(_group_key(e), []).append(p)
+        groups = []
+        for positions in by_key.values():
+            elements = [self.elements[p] for p in positions]
+            count = elements[0].constraint_count
+            spans = [self.constraint_rows.get(e.name, slice(0, 0)) for e in elements]
+            rows = np.array([list(range(sp.start, sp.stop)) for sp in spans], int).reshape(
+                len(elements), count
+            )
+            cls = type(elements[0])
+            groups.append(_Group(cls, cls.bank(elements), np.array(positions, int), rows))
+        return groups
+
+    def poses(self, q: np.ndarray) -> np.ndarray:
+        """Every element's pose vector P, shape (E, 6) [m, rad]."""
+        return np.asarray(self._incidence @ q).reshape(-1, ENDS)
+
+    def pose_of(self, q: np.ndarray, element: Element) -> np.ndarray:
+        """The pose vector (6,) of one element."""
+        return self.poses(q)[self._positions[element.name]]
+
+    def _project(self, blocks: np.ndarray, keep_sparse: bool = False):
+        """Sᵀ H S for H block-diagonal with 6 × 6 ``blocks`` (E × 6 × 6, element order);
+        a scipy.sparse matrix with ``keep_sparse`` when S is sparse."""
+        E = len(self.elements)
+        S = self._incidence
+        if isinstance(S, np.ndarray):
+            H = np.zeros((ENDS * E, ENDS * E))
+            idx = ENDS * np.arange(E)[:, None] + np.arange(ENDS)
+            H[idx[:, :, None], idx[:, None, :]] = blocks
+            return S.T @ H @ S
+        i = np.repeat(ENDS * np.arange(E), ENDS * ENDS) + np.tile(np.repeat(np.arange(ENDS), ENDS), E)
+        j = np.repeat(ENDS * np.arange(E), ENDS * ENDS) + np.tile(np.tile(np.arange(ENDS), ENDS), E)
+        H = sparse.csr_matrix((blocks.reshape(-1), (i, j)), shape=(ENDS * E, ENDS * E))
+        product = S.T @ H @ S
+        return product if keep_sparse else product.toarray()
+
+    def _each_group(self, method: str, P: np.ndarray, shape: tuple, constrained: bool = False):
+        """Call ``method`` of every group on its poses, into an array (E, *shape)."""
+        out = np.zeros((len(self.elements), *shape))
+        for grp in self._groups:
+            if constrained and not grp.n_constraints:
+                continue
+            out[grp.positions] = getattr(grp.cls, method)(grp.bank, P[grp.positions])
+        return out
+
+    def constraints(self, q: np.ndarray) -> np.ndarray:
+        """g(q), one entry per scalar constraint [m or rad]."""
+        P = self.poses(q)
+        g = np.zeros(self.n_constraints)
+        for grp in self._groups:
+            if grp.n_constraints:
+                g[grp.rows] = grp.cls.constraint_batch(grp.bank, P[grp.positions])
+        return g
+
+    def constraint_jacobian(self, q: np.ndarray, keep_sparse: bool = False):
+        """G = ∂g/∂q, shape (constraints, coordinates); a scipy.sparse matrix
+        with ``keep_sparse`` when the incidence operator is sparse."""
+        P = self.poses(q)
+        if keep_sparse and sparse.issparse(self._incidence):
+            rows, cols, values = [], [], []
+            for grp in self._groups:
+                if grp.n_constraints:
+                    jac = grp.cls.constraint_jacobian_batch(grp.bank, P[grp.positions])
+                    rows.append(np.broadcast_to(grp.rows[:, :, None], jac.shape).ravel())
+                    columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                    cols.append(np.broadcast_to(columns[:, None, :], jac.shape).ravel())
+                    values.append(jac.ravel())
+            shape = (self.n_constraints, ENDS * len(self.elements))
+            if not rows:
+                return sparse.csr_matrix((self.n_constraints, self.n))
+            G_P = sparse.csr_matrix(
+                (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=shape
+            )
+            return G_P @ self._incidence
+        G_P = np.zeros((self.n_constraints, ENDS * len(self.elements)))  # ∂g/∂P
+        for grp in self._groups:
+            if grp.n_constraints:
+                columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                G_P[grp.rows[:, :, None], columns[:, None, :]] = grp.cls.constraint_jacobian_batch(
+                    grp.bank, P[grp.positions]
+                )
+        return np.asarray(G_P @ self._incidence)
+
+    def constraint_hessian_sum(self, q: np.ndarray, multipliers: np.ndarray, keep_sparse: bool = False):
+        """Σᵢ λᵢ ∇²gᵢ(q): the geometric (load) stiffness [N/m, N, N m]; a
+        scipy.sparse matrix with ``keep_sparse`` when the incidence operator is sparse."""
+        P = self.poses(q)
+        blocks = np.zeros((len(self.elements), ENDS, ENDS))
+        for grp in self._groups:
+            if grp.n_constraints:
+                hess = grp.cls.constraint_hessians_batch(grp.bank, P[grp.positions])
+                blocks[grp.positions] = np.einsum("ec,ecij->eij", multipliers[grp.rows], hess)
+        return self._project(blocks, keep_sparse)
+
+    def energy(self, q: np.ndarray) -> float:
+        """Elastic energy V(q) [J]."""
+        return float(self._each_group("energy_batch", self.poses(q), ()).sum())
+
+    def energy_gradient(self, q: np.ndarray) -> np.ndarray:
+        """∇V(q) [N, N m]."""
+        grad = self._each_group("energy_gradient_batch", self.poses(q), (ENDS,))
+        return np.asarray(self._incidence.T @ grad.reshape(-1))
+
+    def elastic_stiffness(self, q: np.ndarray, keep_sparse: bool = False):
+        """∇²V(q); a scipy.sparse matrix with ``keep_sparse`` when the incidence operator is sparse."""
+        blocks = self._each_group("energy_hessian_batch", self.poses(q), (ENDS, ENDS))
+        return self._project(blocks, keep_sparse)
+
+    def deflections(self, q: np.ndarray) -> dict[str, float]:
+        """Transverse deflection [m] of every element that supports ``deflection``."""
+        P = self.poses(q)
+        out = {}
+        for grp in self._groups:
+            elements = [self.elements[p] for p in grp.positions]
+            if "deflection" in grp.cls.supports:
+                for e, t in zip(elements, grp.cls.deflection_batch(grp.bank, P[grp.positions])):
+                    out[e.name] = float(t)
+        return out
+
+    def element_axial_forces(self, q: np.ndarray) -> dict[str, float]:
+        """Axial force [N] of every element that computes its own (beams), tension positive."""
+        P = self.poses(q)
+        out = {}
+        for grp in self._groups:
+            method = getattr(grp.cls, "axial_force_batch", None)
+            if method is not None:
+                for p, f in zip(grp.positions, method(grp.bank, P[grp.positions])):
+                    out[self.elements[p].name] = float(f)
+        return out
+
+    # --- inertia ----------------------------------------------------------
+    def masses(self) -> np.ndarray:
+        """The stages' inertia on each coordinate: mass [kg] on x and y,
+        moment of inertia [kg m²] on θ (the diagonal of the stages' mass matrix)."""
+        out = np.empty(self.n)
+        for i, c in enumerate(self.coordinates):
+            stage, _, axis = c.rpartition(".")
+            s = self.data.stages[stage]
+            out[i] = s.inertia if axis == "theta" else s.mass
+        return out
+
+    def element_mass_blocks(self, q: np.ndarray) -> np.ndarray:
+        """Each element's mass matrix on its pose velocities, per unit of its
+        :attr:`~flexnet.model.elements.Element.mass_value`, shape (E, 6, 6)."""
+        return self._each_group("mass_batch", self.poses(q), (ENDS, ENDS))
+
+    def element_mass_term(self, q: np.ndarray, blocks: np.ndarray, index: int) -> np.ndarray:
+        """One element's mass matrix over the coordinates, Sₑᵀ Mₑ Sₑ, per unit of
+        its mass value (``blocks`` from :meth:`element_mass_blocks`)."""
+        rows = self._incidence[ENDS * index : ENDS * (index + 1)]
+        S = rows.toarray() if sparse.issparse(rows) else rows
+        return S.T @ blocks[index] @ S
+
+    def has_element_mass(self) -> bool:
+        """True when some element carries its own inertia (beams with mass)."""
+        return any(e.mass_value for e in self.elements)
+
+    def element_mass_matrix(self, q: np.ndarray, values: np.ndarray | None = None, keep_sparse: bool = False):
+        """Σₑ μₑ Sᵀ Mₑ S over the coordinates, with μₑ the elements' mass values
+        (``values`` replaces them, one per element)."""
+        mu = np.array([e.mass_value for e in self.elements], float) if values is None else np.asarray(values)
+        return self._project(mu[:, None, None] * self.element_mass_blocks(q), keep_sparse)
+
+    def mass_matrix(self, q: np.ndarray, keep_sparse: bool = False):
+        """Full mass matrix over the coordinates: stages plus elements."""
+        diagonal = self.masses()
+        if keep_sparse and sparse.issparse(self._incidence):
+            M = sparse.diags(diagonal)
+            return M + self.element_mass_matrix(q, keep_sparse=True) if self.has_element_mass() else M
+        M = np.diag(diagonal)
+        if self.has_element_mass():
+            M = M + self.element_mass_matrix(q)
+        return M
+
+    def force_vector(self, channel: Channel) -> np.ndarray:
+        """Generalized force [N or N m per unit input] of a force (moment) along
+        ``channel.direction`` over the stage's pose; also the output row of a
+        displacement (rotation) along it."""
+        f = np.zeros(self.n)
+        for k, i in enumerate(self._stage_indices(channel.stage)):
+            if i >= 0:
+                f[i] += channel.direction[k]
+        return f

@@ -1,0 +1,260 @@
+"""The :class:`Mechanism`: a loaded file, ready to solve and linearize."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+from scipy import sparse
+
+from flexnet.errors import Problem, SchemaError
+from flexnet.format.library import resolve
+from flexnet.format.schema import MechanismSpec, validate, validate_ignoring_unknown_keys
+from flexnet.format.source import parse_yaml, read_yaml
+from flexnet.model.elimination import Elimination, select_independent, velocity_map
+from flexnet.model.graph import MechanismData, build, operating_values
+from flexnet.model.kinematics import SPARSE_FROM, Assembly
+from flexnet.model.linear import LinearModel
+from flexnet.model.statics import OperatingPoint, solve_operating_point
+
+__all__ = ["Mechanism", "load", "loads", "check", "OWN_MODE_MARGIN"]
+
+#: The band a lumped model describes ends this factor below the lowest mode it
+#: lacks (the rule of :func:`flexnet.checks.fe.compare.band_edge`; for SR4DOF of real
+#: aluminium beams the beams' first clamped-clamped mode, 1525 Hz, is the FE's
+#: first unmatched mode to 0.013 %, docs/validation-fe.md).
+OWN_MODE_MARGIN = 2.0
+
+
+class Mechanism:
+    """A planar flexure mechanism: stages joined by flexures.
+
+    Build one with :func:`load`.  Structure (coordinates, DOF, independent
+    coordinates, graph) is available at once; the operating point and the
+    linear model are computed on request and cached.
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> mech = flexnet.load("mechanisms/sr4dof.yaml")
+    >>> mech.dof, mech.independent
+    (4, ['1.x', '1.y', '2.y', '3.y'])
+    """
+
+    def __init__(
+        self,
+        data: MechanismData,
+        spec: MechanismSpec | None = None,
+        overrides: dict[str, Any] | None = None,
+        allow_free: bool = False,
+    ):
+        self.data = data
+        self.spec = spec
+        self.overrides = dict(overrides or {})
+        self.allow_free = allow_free
+        self.assembly = Assembly(data)
+        self.elimination: Elimination = select_independent(self.assembly)
+
+    # --- structure -------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.data.name
+
+    @property
+    def graph(self) -> nx.MultiGraph:
+        """Stages (and ``ground``) as nodes, elements as edges (attribute ``element``)."""
+        return self.data.graph
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return self.data.parameters
+
+    @property
+    def stages(self):
+        return self.data.stages
+
+    @property
+    def elements(self):
+        return self.data.elements
+
+    @property
+    def coordinates(self) -> list[str]:
+        return self.elimination.coordinates
+
+    @property
+    def independent(self) -> list[str]:
+        return self.elimination.independent
+
+    @property
+    def n_constraints(self) -> int:
+        return self.assembly.n_constraints
+
+    @property
+    def dof(self) -> int:
+        return self.elimination.dof
+
+    @property
+    def notes(self) -> list[str]:
+        return self.elimination.notes + self.data.warnings
+
+    # --- physics ---------------------------------------------------------
+    @cached_property
+    def _operating_point(self) -> OperatingPoint:
+        return solve_operating_point(self.assembly)
+
+    def operating_point(self) -> OperatingPoint:
+        """The static equilibrium (see :mod:`flexnet.model.statics`)."""
+        return self._operating_point
+
+    def operating_point_at(self, initial: OperatingPoint | None = None, **parameters: Any) -> OperatingPoint:
+        """The equilibrium for other values of parameters that only the
+        ``operating_point`` section uses (prescribed displacements, loads),
+        without rebuilding the mechanism; ``initial`` warm-starts Newton.
+
+        The caller guarantees that ``parameters`` change nothing else
+        (:func:`flexnet.studies.sweep.operating_only_parameters` tells which do).
+        """
+        targets, loads = operating_values(self.spec, {**self.overrides, **parameters}, self.data.file)
+        return solve_operating_point(self.assembly, targets, loads, initial)
+
+    def linearize(
+        self, geometric_stiffness: bool | None = None, operating_point: OperatingPoint | None = None
+    ) -> LinearModel:
+        """The linear model about the operating point (see :mod:`flexnet.model.linear`).
+
+        Parameters
+        ----------
+        geometric_stiffness
+            Include Σλ∇²g; default from the file (``geometric_stiffness``, true).
+        operating_point
+            Linearize about this equilibrium instead of the file's (see
+            :meth:`operating_point_at`).
+        """
+        op = operating_point or self.operating_point()
+        use_lambda = self.data.geometric_stiffness if geometric_stiffness is None else geometric_stiffness
+        C = velocity_map(self.assembly, self.elimination, op.q)
+        large = self.assembly.n > SPARSE_FROM
+        stiffness = self.assembly.elastic_stiffness(op.q, keep_sparse=large)
+        if use_lambda:
+            stiffness = stiffness + self.assembly.constraint_hessian_sum(
+                op.q, op.multipliers, keep_sparse=large
+            )
+        masses = self.assembly.masses()
+        if large:  # C couples only through deflected flexures: its products are sparse
+            sparse_C = sparse.csr_matrix(C)
+            M = (sparse_C.T @ self.assembly.mass_matrix(op.q, keep_sparse=True) @ sparse_C).toarray()
+            K = (sparse_C.T @ stiffness @ sparse_C).toarray()
+        else:
+            M = C.T @ (masses[:, None] * C)
+            if self.assembly.has_element_mass():  # the beams' own inertia
+                M = M + C.T @ self.assembly.element_mass_matrix(op.q) @ C
+            K = C.T @ stiffness @ C
+        M = 0.5 * (M + M.T) if self.assembly.has_element_mass() else M
+        K = 0.5 * (K + K.T)
+        inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
+        outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}
+        return LinearModel(
+            M=M,
+            K=K,
+            C=C,
+            coordinates=list(self.coordinates),
+            independent=list(self.independent),
+            inputs=inputs,
+            outputs=outputs,
+            damping=dict(self.data.damping),
+            operating_point=op,
+            name=self.name,
+            band_hz=self.band_hz,
+        )
+
+    @property
+    def band_hz(self) -> float | None:
+        """Upper edge of the band the lumped model describes [Hz]: the lowest
+        :attr:`~flexnet.model.elements.Element.own_mode_hz` over the elements divided
+        by :data:`OWN_MODE_MARGIN`, or None when every element is massless."""
+        own = [f for e in self.elements if (f := e.own_mode_hz)]
+        return min(own) / OWN_MODE_MARGIN if own else None
+
+    def with_parameters(self, **overrides: Any) -> Mechanism:
+        """A new mechanism from the same file with parameters changed."""
+        if self.spec is None:
+            raise ValueError("this mechanism was not built from a file")
+        return _from_spec(self.spec, {**self.overrides, **overrides}, {}, self.data.file, self.allow_free)
+
+    def __repr__(self) -> str:
+        return (
+            f"<Mechanism {self.name!r}: {len(self.stages)} stages, {len(self.elements)} elements, "
+            f"{len(self.coordinates)} coordinates, {self.dof} DOF>"
+        )
+
+
+def _from_spec(spec: MechanismSpec, overrides, lines, file, allow_free: bool = False) -> Mechanism:
+    return Mechanism(build(spec, overrides, lines, file, allow_free), spec, overrides, allow_free)
+
+
+def load(path: str | Path, allow_free: bool = False, **parameters: Any) -> Mechanism:
+    """Load a mechanism file.
+
+    Parameters
+    ----------
+    path
+        YAML mechanism file.
+    allow_free
+        Accept stages with no path to ground (free-floating assemblies with
+        0 Hz rigid-body modes); by default they are an error.
+    **parameters
+        Values replacing the file's parameter defaults (SI numbers or expressions).
+
+    Raises
+    ------
+    flexnet.SchemaError
+        For an invalid file (every problem listed, with field paths and lines).
+    flexnet.ModelError
+        For a valid file describing a mechanism that cannot be analysed.
+    """
+    data, lines = read_yaml(resolve(path))
+    spec = validate(data, lines, str(path))
+    return _from_spec(spec, parameters, lines, str(path), allow_free)
+
+
+def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[Problem]]:
+    """Every problem of a mechanism file at once (``flexnet check``).
+
+    Schema problems come first; when they are only unknown keys, the rest of
+    the file is still evaluated so that its value problems (masses, names,
+    expressions) are listed too.  Returns the mechanism when there is none.
+
+    Raises
+    ------
+    flexnet.ModelError
+        For a valid file describing a mechanism that cannot be analysed.
+    """
+    name = str(path)
+    try:
+        data, lines = read_yaml(resolve(path))
+    except SchemaError as exc:
+        return None, list(exc.problems)
+    try:
+        spec = validate(data, lines, name)
+    except SchemaError as exc:
+        problems = list(exc.problems)
+        rest = validate_ignoring_unknown_keys(data, problems, lines, name)
+        if rest is not None:
+            try:
+                build(rest, parameters, lines, name)
+            except SchemaError as more:
+                problems += more.problems
+        return None, problems
+    try:
+        return _from_spec(spec, parameters, lines, name), []
+    except SchemaError as exc:
+        return None, list(exc.problems)
+
+
+def loads(text: str, name: str | None = None, allow_free: bool = False, **parameters: Any) -> Mechanism:
+    """Load a mechanism from YAML text (see :func:`load`)."""
+    data, lines = parse_yaml(text, file=name)
+    spec = validate(data, lines, name)
+    return _from_spec(spec, parameters, lines, name, allow_free)

@@ -1,0 +1,1 @@
+"""Presentation: drawings of mechanisms, figures, text and HTML display, reports."""

@@ -1,0 +1,370 @@
+"""Figures of the dynamics (presentation only): Bode plots, pole–zero maps,
+CNMP maps, veering loci and tolerance studies.
+
+Every function takes results computed by :mod:`flexnet.analysis` (or a
+model and a channel) and returns a matplotlib Figure; nothing here computes
+physics beyond evaluating the analysis functions it is given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from flexnet.analysis.response import FrequencyResponse
+
+__all__ = [
+    "new_figure",
+    "bode_figure",
+    "pole_zero_figure",
+    "cnmp_map_figure",
+    "cnmp_line_figure",
+    "cnmp_comparison_figure",
+    "veering_figure",
+    "tolerance_figure",
+    "parameter_label",
+    "save",
+]
+
+
+def new_figure(figsize: tuple[float, float]) -> Figure:
+    """A figure on its own non-interactive (Agg) canvas: no pyplot state, and
+    the global matplotlib backend is left as the user set it."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig: Figure, path, dpi: int = 150) -> None:
+    """Write ``fig`` to ``path`` (a file name or a binary file; PNG unless the name says otherwise)."""
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+
+
+def bode_figure(
+    responses: Sequence[tuple[str, FrequencyResponse]],
+    title: str = "",
+    f_range: tuple[float, float] | None = None,
+    axes=None,
+):
+    """Magnitude [m/N, dB re 1 m/N] and unwrapped phase [deg] of labelled responses.
+
+    Parameters
+    ----------
+    responses
+        ``(label, FrequencyResponse)`` pairs drawn on the same axes.
+    f_range
+        Frequency window [Hz] to show.
+    axes
+        Existing (magnitude, phase) axes to draw into.
+    """
+    if axes is None:
+        fig = new_figure((7, 6))
+        ax_mag, ax_phase = fig.subplots(2, 1, sharex=True)
+    else:
+        ax_mag, ax_phase = axes
+        fig = ax_mag.figure
+    for label, fr in responses:
+        keep = slice(None)
+        if f_range is not None:
+            keep = (fr.f_hz >= f_range[0]) & (fr.f_hz <= f_range[1])
+        phase = fr.phase_deg
+        ax_mag.semilogx(fr.f_hz[keep], 20 * np.log10(fr.magnitude[keep]), label=label, lw=1.2)
+        ax_phase.semilogx(fr.f_hz[keep], phase[keep], label=label, lw=1.2)
+    ax_mag.set_ylabel("magnitude [dB re 1 m/N]")
+    ax_phase.set_ylabel("phase [deg]")
+    ax_phase.set_xlabel("frequency [Hz]")
+    for ax in (ax_mag, ax_phase):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_mag.legend(fontsize="small", ncol=2)
+    if title:
+        ax_mag.set_title(title)
+    if f_range is not None:
+        ax_phase.set_xlim(*f_range)
+    return fig
+
+
+def pole_zero_figure(poles_hz: np.ndarray, zeros_hz: np.ndarray, labels: Sequence[str] = (), title: str = ""):
+    """Pole–zero map in s/2π [Hz]: poles ×, zeros ○, right-half-plane zeros filled red."""
+    fig = new_figure((6, 5))
+    ax = fig.subplots()
+    ax.plot(poles_hz.real, poles_hz.imag, "x", color="k", ms=8, label="poles")
+    zeros_hz = np.asarray(zeros_hz)
+    lhp = zeros_hz.real <= 0
+    ax.plot(
+        zeros_hz.real[lhp],
+        zeros_hz.imag[lhp],
+        "o",
+        mfc="none",
+        color="tab:blue",
+        ms=8,
+        label="zeros (LHP / axis)",
+    )
+    if np.any(~lhp):
+        ax.plot(zeros_hz.real[~lhp], zeros_hz.imag[~lhp], "o", color="tab:red", ms=8, label="zeros (RHP)")
+    ax.axvline(0, color="0.5", lw=0.8)
+    ax.set_xlabel("real part σ/2π [Hz]")
+    ax.set_ylabel("imaginary part ω/2π [Hz]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+# ------------------------------------------------------------- studies
+#: Axis label and display scale of the parameters of the shipped mechanisms
+#: whose meaning is known: operating points as a fraction of the beam length L
+#: and mass asymmetries, both shown in %.
+PARAMETER_LABELS = {
+    "Y1o": ("operating point Y1o [% of L]", 100.0),
+    "Ymso": ("operating point Ymso [% of L]", 100.0),
+    "Yo": ("operating point Yo [% of L]", 100.0),
+    "dm23": ("mass asymmetry Δm23 = m2/m3 − 1 [%]", 100.0),
+}
+
+
+def parameter_label(name: str) -> tuple[str, float]:
+    """(axis label with its unit, display scale) of a parameter.
+
+    Known fractions are shown in %; ``dm…`` parameters are relative mass
+    deviations [%]; any other parameter is shown as stored, in SI units.
+
+    >>> parameter_label("dm23")
+    ('mass asymmetry Δm23 = m2/m3 − 1 [%]', 100.0)
+    >>> parameter_label("k")
+    ('k [SI units]', 1.0)
+    """
+    if name in PARAMETER_LABELS:
+        return PARAMETER_LABELS[name]
+    if name.startswith("dm"):
+        return (f"mass deviation {name} [%]", 100.0)
+    return (f"{name} [SI units]", 1.0)
+
+
+def _map_title(study, title: str) -> str:
+    return title or f"{study.result.mechanism}: CNMP region of {study.result.input} → {study.result.output}"
+
+
+def _edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges around grid values (midpoints; a single value gets a cell of ±5 % of it, or ±1)."""
+    if values.size == 1:
+        half = 0.05 * abs(float(values[0])) or 1.0
+        return np.array([values[0] - half, values[0] + half])
+    mid = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
+
+
+def _cells(ax, x, y, C, **style):
+    """Grid values drawn as cells, for grids too coarse to contour (2 × 2, 1 × N)."""
+    return ax.pcolormesh(_edges(x), _edges(y), C, shading="flat", **style)
+
+
+def _colour_discriminant(fig, ax, x, y, D, smooth: bool) -> None:
+    """log₁₀ D where D > 0 (nothing to colour when D ≤ 0 everywhere), and the D = 0 contour."""
+    positive = np.where(D > 0, D, np.nan)
+    if not np.any(D > 0):
+        return
+    floor = float(np.nanpercentile(positive, 1))
+    top = max(float(np.nanmax(positive)), 10 * floor)
+    shown = np.log10(np.clip(positive, floor, None))
+    if smooth:
+        levels = np.linspace(np.log10(floor), np.log10(top), 15)
+        cs = ax.contourf(x, y, shown, levels=levels, cmap="viridis", extend="min")
+    else:
+        cs = _cells(ax, x, y, shown, cmap="viridis", vmin=np.log10(floor), vmax=np.log10(top))
+    fig.colorbar(cs, ax=ax, label="log₁₀ D (scaled D of eq. 8, D > 0)")
+    if smooth and np.any(D < 0):
+        ax.contour(x, y, D, levels=[0.0], colors="white", linewidths=1.0)
+
+
+def cnmp_map_figure(study, title: str = ""):
+    """Fig. 6-style map: D (eq. 8) over two parameters, the CNMP region black.
+
+    ``study`` is a :class:`flexnet.studies.CnmpMap` over two axes (first axis
+    on x).  D > 0 is coloured by log₁₀ D (scaled D); points with CNMP zeros
+    (D < 0 for 4 DOF) are black; the D = 0 contour is drawn.  Without D (not
+    4 DOF) the number of CNMP zeros is shown.  Grids with fewer than three
+    values on an axis (2 × 2, 1 × N) are drawn as cells instead of contours;
+    a map without CNMP points says so in its legend.
+    """
+    from matplotlib.patches import Patch
+
+    names = list(study.axes)
+    if len(names) != 2:
+        raise ValueError("a CNMP map figure needs a two-parameter grid")
+    (xl, xs), (yl, ys) = parameter_label(names[0]), parameter_label(names[1])
+    x, y = study.axes[names[0]] * xs, study.axes[names[1]] * ys
+    smooth = min(x.size, y.size) >= 3
+    fig = new_figure((7, 5.2))
+    ax = fig.subplots()
+    region = study.region.T
+    if study.discriminant is not None:
+        _colour_discriminant(fig, ax, x, y, study.discriminant.T, smooth)
+    else:
+        cs = _cells(ax, x, y, study.cnmp.T, cmap="Greys")
+        fig.colorbar(cs, ax=ax, label="number of CNMP zeros")
+    if region.any():
+        black = np.where(region, 1.0, np.nan)
+        _cells(ax, x, y, black, cmap="Greys", vmin=0, vmax=1)
+        label = "CNMP zeros (D < 0)" if study.discriminant is not None else "CNMP zeros"
+    else:
+        label = "no CNMP zeros on this grid"
+    ax.legend(handles=[Patch(color="black", label=label)], loc="upper left", fontsize="small")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    ax.set_title(_map_title(study, title))
+    return fig
+
+
+#: Cell colours of :func:`cnmp_comparison_figure`: neither map, only the
+#: first, only the second, both.
+COMPARISON_COLOURS = ("white", "tab:blue", "tab:orange", "black")
+
+
+def cnmp_comparison_figure(axes: dict, panels, title: str = ""):
+    """Two CNMP regions over the same two-parameter grid, cell by cell.
+
+    Parameters
+    ----------
+    axes
+        Parameter → values (two entries, grid order; the first on x).
+    panels
+        One panel per ``(title, first_label, first_region, second_label,
+        second_region)``; the regions are booleans of the grid's shape (True:
+        CNMP zeros).  Cells are black where both maps have CNMP zeros, blue
+        or orange where only the first or only the second has them, white
+        where neither does; the legend counts the cells of each kind.
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    (xn, xv), (yn, yv) = list(axes.items())
+    (xl, xs), (yl, ys) = parameter_label(xn), parameter_label(yn)
+    x, y = np.asarray(xv, float) * xs, np.asarray(yv, float) * ys
+    fig = new_figure((6.2 * len(panels), 5.2))
+    for ax, (name, first_label, first, second_label, second) in zip(
+        np.atleast_1d(fig.subplots(1, len(panels), squeeze=False)[0]), panels
+    ):
+        first, second = np.asarray(first, bool), np.asarray(second, bool)
+        kind = first.astype(int) + 2 * second.astype(int)
+        _cells(ax, x, y, kind.T, cmap=ListedColormap(COMPARISON_COLOURS), vmin=-0.5, vmax=3.5)
+        labels = ("neither", f"only {first_label}", f"only {second_label}", "both")
+        handles = [
+            Patch(facecolor=c, edgecolor="0.5", label=f"{label} ({np.count_nonzero(kind == k)})")
+            for k, (c, label) in enumerate(zip(COMPARISON_COLOURS, labels))
+            if k > 0
+        ]
+        ax.legend(handles=handles, loc="upper left", fontsize="small", title="CNMP zeros (cells)")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(name, fontsize="medium")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def cnmp_line_figure(study, title: str = ""):
+    """D (eq. 8) — or the number of CNMP zeros without D — along a one-parameter
+    grid, with the points that have CNMP zeros shaded."""
+    ((name, values),) = study.axes.items()
+    label, scale = parameter_label(name)
+    fig = new_figure((7, 4))
+    ax = fig.subplots()
+    x = values * scale
+    if study.discriminant is not None:
+        ax.plot(x, study.discriminant, "-o", ms=2, label="scaled D (eq. 8)")
+        ax.set_yscale("symlog", linthresh=1e-6)
+        ax.set_ylabel("D [-, symmetric log]")
+    else:
+        ax.step(x, study.cnmp, where="mid", label="CNMP zeros")
+        ax.set_ylabel("number of CNMP zeros")
+    shade = "CNMP zeros" if study.region.any() else "no CNMP zeros on this grid"
+    ax.fill_between(
+        x, 0, 1, where=study.region, color="black", alpha=0.3, transform=ax.get_xaxis_transform(), label=shade
+    )
+    ax.set_xlabel(label)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title(_map_title(study, title))
+    return fig
+
+
+def veering_figure(study, title: str = ""):
+    """Fig. 7-style plot: loci [Hz] of a MAC-tracked mode pair and their shape components.
+
+    ``study`` is a :class:`flexnet.studies.Veering`.  Top: the two tracked
+    loci and the refined closest approach.  Below: the unit-norm shape
+    components of each tracked mode (signs continuous along the path).
+    """
+    label, scale = parameter_label(study.parameter)
+    p = study.values * scale
+    fig = new_figure((7, 9))
+    axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.3, 1, 1]})
+    colors = ["tab:blue", "tab:red"]
+    for k, mode in enumerate(study.modes):
+        axes[0].plot(
+            p,
+            study.frequencies_hz[:, mode - 1],
+            "-o",
+            ms=3,
+            color=colors[k],
+            label=f"mode {mode} (tracked by MAC)",
+        )
+    axes[0].plot(
+        study.minimum_parameter * scale,
+        study.minimum_frequency_hz,
+        "k*",
+        ms=10,
+        label=f"{study.kind} at {study.parameter} = {study.minimum_parameter * scale:.3f}"
+        f"{' %' if scale == 100 else ''}, {study.minimum_frequency_hz:.2f} Hz, "
+        f"gap {study.minimum_gap_hz:.3g} Hz",
+    )
+    axes[0].set_ylabel("natural frequency [Hz]")
+    axes[0].legend(fontsize="small")
+    styles = ["-", "--", "-.", ":"]
+    for k, mode in enumerate(study.modes):
+        ax = axes[k + 1]
+        for c, name in enumerate(study.independent):
+            ax.plot(p, study.components[:, c, k], styles[c % 4], lw=1.5, label=name)
+        ax.axhline(0, color="0.6", lw=0.6)
+        ax.set_ylabel(f"mode {mode} shape [-, unit norm]")
+        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0), title="coordinate")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.axvline(study.minimum_parameter * scale, color="0.4", lw=0.8, ls=":")
+    axes[-1].set_xlabel(label)
+    axes[0].set_title(title or f"eigenvalue loci of modes {study.modes[0]} and {study.modes[1]}")
+    return fig
+
+
+def tolerance_figure(studies, title: str = ""):
+    """P(CNMP) with its confidence band versus operating point.
+
+    ``studies`` is a sequence of ``(label, Tolerance)`` pairs drawn together.
+    """
+    fig = new_figure((7, 4.5))
+    ax = fig.subplots()
+    for label, t in studies:
+        xl, xs = parameter_label(t.operating_param)
+        x = t.operating_values * xs
+        (line,) = ax.plot(x, 100 * t.probability, "-o", ms=3, label=label)
+        ax.fill_between(
+            x,
+            100 * t.lower,
+            100 * t.upper,
+            color=line.get_color(),
+            alpha=0.25,
+            label=f"{100 * t.confidence:.0f} % Wilson interval",
+        )
+        ax.set_xlabel(xl)
+    ax.set_ylabel("P(CNMP zeros) [%]")
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title(title or "probability of CNMP zeros under manufacturing tolerances")
+    return fig
