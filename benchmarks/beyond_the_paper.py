@@ -21,7 +21,7 @@ from flexnet.model.mechanism import load
 from flexnet.paper.reproduce import FIG6_GRID, beyond_the_paper
 from flexnet.studies import cnmp_map
 from flexnet.viz.figures import save
-from flexnet.viz.report import plain_text
+from flexnet.viz.report import plain_text, section_figures
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 #: Resolution of the docs figures [dpi] (the report embeds them at 150).
@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     fig6 = cnmp_map(load(resolve("sr4dof")), "P", "X1", FIG6_GRID)
     for section in beyond_the_paper(fig6, step):
         print(f"\n## {section.title}\n\n{plain_text(section.note)}\n")
-        for name, fig in section.figures.items():
+        for name, fig in (section_figures(section) if not args.smoke else {}).items():
             if not args.smoke:
                 path = Path(args.out) / f"beyond-{name}.png"
                 save(fig, path, dpi=DPI)

@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import flexnet  # noqa: E402
+from flexnet.checks.random_mechanisms import random_path  # noqa: E402
 from flexnet.studies.onset import NEAR, run_study, summarize, trial_along  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -223,7 +224,8 @@ def main() -> None:
     summaries = {}
     for family, trials in sizes.items():
         t0 = time.perf_counter()
-        found = run_study(trials, SEED, points, family, str(MECHANISMS))
+        paths = random_path if family == "random" else family
+        found = run_study(trials, SEED, points, paths, str(MECHANISMS))
         summaries[family] = summarize(found)
         print(table(family, summaries[family], time.perf_counter() - t0), end="\n\n")
     print(residue_tables(20 if args.smoke else 400), end="\n\n")

@@ -8,7 +8,9 @@ import re
 
 import griffe
 
-_ROLE = re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|obj|exc|const|ref|term):`(~?)([^`<]+?)(?:\s*<[^>]+>)?`")
+_ROLE = re.compile(
+    r":(?:py:)?(?:func|class|mod|meth|attr|data|obj|exc|const|ref|term):`(~?)([^`<]+?)(?:\s*<[^>]+>)?`"
+)
 _LITERAL = re.compile(r"``([^`]+)``")
 _LITERAL_BLOCK = re.compile(r"(\S)::\n")
 

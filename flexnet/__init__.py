@@ -13,6 +13,7 @@ analyse modes, zeros and complex non-minimum-phase (CNMP) behaviour.
 
 from __future__ import annotations
 
+import sys
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
@@ -46,7 +47,20 @@ _LAZY = {
     "LinearModel": "flexnet.model.linear",
 }
 
-_compat.install()  # the old module paths (flexnet.model.linear, flexnet.studies.sweep, ...) still import, with a warning
+_compat.install()  # the old module paths (flexnet.linear, flexnet.sweep, ...) still import, with a warning
+
+
+def _notebook_display() -> None:
+    """Inside IPython (Jupyter), show results as HTML tables (:mod:`flexnet.viz.notebook`)."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    if shell is not None:
+        from flexnet.viz import notebook
+
+        notebook.register(shell)
+
+
+_notebook_display()
 
 
 def __getattr__(name: str) -> Any:

@@ -1,5 +1,5 @@
 import sys
 
-from flexnet.cli.entry import main
+from flexnet.cli.app import main
 
 sys.exit(main())

@@ -3,11 +3,16 @@
 Every problem a user can cause (a bad file, an impossible model, a bad flag)
 is raised as a :class:`FlexnetError`; the command line turns it into one
 message and exit status 2.  Anything else escaping the library is a bug.
+
+An optional dependency (a package extra) is imported through :func:`require`,
+which turns its absence into such an error naming the extra to install.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
+from types import ModuleType
 
 __all__ = [
     "FlexnetError",
@@ -15,6 +20,9 @@ __all__ = [
     "SchemaError",
     "ModelError",
     "ConvergenceError",
+    "MissingExtra",
+    "require",
+    "EXTRAS",
 ]
 
 
@@ -88,3 +96,47 @@ class ModelError(FlexnetError):
 
 class ConvergenceError(ModelError):
     """The nonlinear operating point could not be found."""
+
+
+#: Module → the extra of ``pyproject.toml`` that installs it.
+EXTRAS = {
+    "xarray": "netcdf",
+    "h5netcdf": "netcdf",
+    "dask": "dask",
+    "distributed": "dask",
+    "control": "control",
+    "slycot": "control",
+    "sympy": "symbolic",
+    "openseespy": "fe",
+}
+
+
+class MissingExtra(FlexnetError):
+    """An optional dependency is not installed (exit status 2 on the CLI)."""
+
+
+def require(module: str, purpose: str) -> ModuleType:
+    """Import ``module`` or raise :class:`MissingExtra`.
+
+    Parameters
+    ----------
+    module
+        Dotted module name, e.g. ``"dask.distributed"``.
+    purpose
+        What needs it, for the message: ``"saving a sweep as .nc"``.
+
+    Examples
+    --------
+    >>> require("json", "reading JSON").__name__
+    'json'
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        top = module.partition(".")[0]
+        extra = EXTRAS.get(top)
+        if extra is None:
+            raise MissingExtra(f"{purpose} needs {top}, which is not installed: pip install {top}") from None
+        raise MissingExtra(
+            f"{purpose} needs the `{extra}` extra ({top} is not installed): pip install 'flexnet[{extra}]'"
+        ) from None

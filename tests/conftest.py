@@ -16,7 +16,7 @@ XY_STAGE = MECHANISMS / "xy_stage.yaml"
 @pytest.fixture
 def run_cli(capsys):
     """Run the CLI in-process; returns (exit status, stdout, stderr)."""
-    from flexnet.cli.entry import main
+    from flexnet.cli.app import main
 
     def run(*argv: str):
         try:

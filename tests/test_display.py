@@ -21,13 +21,30 @@ def model():
     return flexnet.load(SR4DOF, Y1o=0.05, dm23=0.05).linearize()
 
 
+@pytest.fixture(scope="module")
+def shell():
+    """An IPython shell whose HTML formatter knows flexnet's tables, as in Jupyter."""
+    interactiveshell = pytest.importorskip("IPython.core.interactiveshell")
+    shell = interactiveshell.InteractiveShell.instance()
+    from flexnet.viz import notebook
+
+    notebook.register(shell)
+    return shell
+
+
+def _html(shell, obj) -> str:
+    """What Jupyter shows for ``obj``: its text/html rendering."""
+    data, _ = shell.display_formatter.format(obj)
+    return data["text/html"]
+
+
 def _cells(page: str) -> list[str]:
     return re.findall(r"<td>(.*?)</td>", page)
 
 
-def test_modes_render_every_frequency_and_shape_component(model):
+def test_modes_render_every_frequency_and_shape_component(model, shell):
     m = analysis.modes(model)
-    page = m._repr_html_()
+    page = _html(shell, m)
     cells = _cells(page)
     for k, f in enumerate(m.frequencies_hz):
         assert f"{f:.4f}" in cells
@@ -39,9 +56,9 @@ def test_modes_render_every_frequency_and_shape_component(model):
     assert "<th>1.x</th>" in page and "frequency [Hz]" in page
 
 
-def test_channel_zeros_render_the_cmp_and_cnmp_pairs_and_d(model):
+def test_channel_zeros_render_the_cmp_and_cnmp_pairs_and_d(model, shell):
     z = analysis.zeros(model, "P", "X1")
-    page = z._repr_html_()
+    page = _html(shell, z)
     # one CNMP quartet at ≈ ±1.3 ± 155.6j Hz (docs/paper-comparison.md, Fig. 5)
     rows = re.findall(r"<tr><td>(.*?)</td><td>(.*?)</td>", page)
     classes = {cls: zero for zero, cls in rows}
@@ -69,7 +86,26 @@ def test_sweep_result_html_carries_the_counts_and_axes():
     assert _cells(page) == ["Y1o", "0", "0.1", "3"]
 
 
-def test_linear_model_and_sweep_result_display_in_jupyter(model):
-    assert model._repr_html_() == display.linear_model_html(model)
+def test_linear_model_and_sweep_result_display_in_jupyter(model, shell):
+    assert _html(shell, model) == display.linear_model_html(model)
     result = sweep(flexnet.load(SR4DOF), "P", "X1", grid={"Y1o": np.array([0.05])}, progress=False)
-    assert result._repr_html_() == display.sweep_result_html(result)
+    assert _html(shell, result) == display.sweep_result_html(result)
+
+
+def test_import_flexnet_inside_ipython_registers_the_tables(tmp_path):
+    # a fresh interpreter running IPython, as a notebook kernel does: the first
+    # `import flexnet` teaches the shell's formatter flexnet's tables
+    import subprocess
+    import sys
+
+    pytest.importorskip("IPython")
+    code = (
+        "from IPython.core.interactiveshell import InteractiveShell\n"
+        "shell = InteractiveShell.instance()\n"
+        "import flexnet\n"
+        f"model = flexnet.load({str(SR4DOF)!r}).linearize()\n"
+        "data, _ = shell.display_formatter.format(model)\n"
+        "print('text/html' in data and 'K [N/m]' in data['text/html'])\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert done.stdout.strip().endswith("True"), done.stderr

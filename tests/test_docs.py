@@ -57,7 +57,7 @@ def tutorial_commands(text: str) -> list[str]:
 
 def available_subcommands() -> set[str]:
     """The subcommands `flexnet --help` lists."""
-    from flexnet.cli.entry import build_parser
+    from flexnet.cli.app import build_parser
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
@@ -96,7 +96,7 @@ def test_tutorial_extraction_finds_the_commands():
 
 
 def test_tutorial_commands_run(tmp_path, monkeypatch, capsys):
-    from flexnet.cli.entry import main
+    from flexnet.cli.app import main
 
     shutil.copytree(MECHANISMS, tmp_path / "mechanisms")
     monkeypatch.chdir(tmp_path)
@@ -134,7 +134,9 @@ def test_yaml_reference_covers_every_key_of_the_schema():
 
 
 def test_api_reference_lists_the_public_functions(site):
-    page = "".join((site / "api" / family / "index.html").read_text() for family in ("model", "analysis", "viz"))
+    page = "".join(
+        (site / "api" / family / "index.html").read_text() for family in ("model", "analysis", "viz")
+    )
     page += (site / "api" / "index.html").read_text() + (site / "api" / "format" / "index.html").read_text()
     for name in ("load", "Mechanism", "LinearModel", "modes", "zeros", "draw_mechanism", "json_schema"):
         assert 'id="flexnet.' in page and re.search(rf'id="flexnet\.[\w.]*\.{name}"', page), name

@@ -33,7 +33,7 @@ REPRODUCE_SECTIONS = [
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
-    from flexnet.cli.entry import main
+    from flexnet.cli.app import main
 
     out = tmp_path_factory.mktemp("reproduce")
     start = time.perf_counter()

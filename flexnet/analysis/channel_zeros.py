@@ -24,7 +24,6 @@ from flexnet.analysis.pencil import (
 )
 from flexnet.errors import ModelError
 from flexnet.model.linear import LinearModel
-from flexnet.viz import display
 
 __all__ = [
     "ChannelZeros",
@@ -144,9 +143,6 @@ class ChannelZeros:
         if self.classes["indeterminate"]:
             return 0
         return -1 if (self.classes["CNMP"] // 2) % 2 else 1
-
-    def _repr_html_(self) -> str:
-        return display.channel_zeros_html(self)
 
 
 def _clusters(w2: np.ndarray) -> list[list[int]]:

@@ -11,7 +11,6 @@ from scipy import linalg
 
 from flexnet.errors import ModelError
 from flexnet.model.linear import LinearModel
-from flexnet.viz import display
 
 __all__ = ["Modes", "modes", "residues"]
 
@@ -42,9 +41,6 @@ class Modes:
     shapes_physical: np.ndarray
     coordinates: list[str]
     independent: list[str]
-
-    def _repr_html_(self) -> str:
-        return display.modes_html(self)
 
 
 def _sign_fixed(phi: np.ndarray) -> np.ndarray:

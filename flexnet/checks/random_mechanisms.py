@@ -55,15 +55,19 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import yaml
+
+if TYPE_CHECKING:
+    from flexnet.model.mechanism import Mechanism
 
 __all__ = [
     "GeneratedMechanism",
     "random_mechanism",
     "random_channels",
+    "random_path",
     "mechanisms",
     "dpfm_chain",
     "TOPOLOGIES",
@@ -677,3 +681,23 @@ def random_channels(seeds: Iterable[int]):
                     continue
                 if not z.classes["indeterminate"]:
                     yield model, i, o, z
+
+
+def random_path(seed: int) -> tuple[Mechanism, tuple[str, str], dict]:
+    """The path of seed ``seed`` for the CNMP-onset study (:func:`flexnet.studies.onset.run_study`):
+    a random mechanism with path parameters ``top`` (the prescribed
+    displacements are (0.2 + 0.8·top) times the generated ones) and ``tm``
+    (relative change of one stage's mass), a random channel, and the path's
+    end values ``{"top": A, "tm": B}`` (t = 1)."""
+    rng = np.random.default_rng(seed)
+    generated = random_mechanism(rng)
+    mech = generated.load()
+    data = copy.deepcopy(generated.data)
+    data["parameters"].update({"top": 1.0, "tm": 0.0})
+    for spec, prescribed in zip(data.get("operating_point", {}).get("prescribed", []), mech.data.prescribed):
+        spec["value"] = f"(0.2+0.8*top)*{prescribed.value!r}"
+    stage = str(rng.choice(list(data["stages"])))
+    data["stages"][stage]["mass"] = f"{mech.stages[stage].mass!r}*(1+tm)"
+    channel = (str(rng.choice(list(data["inputs"]))), str(rng.choice(list(data["outputs"]))))
+    ends = {"top": float(rng.uniform(1.0, 2.5)), "tm": float(rng.uniform(-0.5, 1.0))}
+    return type(generated)(data, generated.topology, generated.expected_dof).load(), channel, ends

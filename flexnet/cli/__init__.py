@@ -1,6 +1,6 @@
 """The ``flexnet`` command line: the entry point and one module per command family (presentation only)."""
 
-from flexnet.cli.entry import main
+from flexnet.cli.app import main
 
 __all__ = ["main"]
 

@@ -7,7 +7,8 @@ import os
 import sys
 from pathlib import Path
 
-from flexnet.cli.entry import add_common, command, emit, load_from_args, note, parse_assignments
+from flexnet.cli.common import command, emit, note
+from flexnet.cli.options import add_common, load_from_args, parse_assignments
 from flexnet.errors import FlexnetError
 from flexnet.format import library
 

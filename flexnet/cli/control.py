@@ -5,39 +5,12 @@ allow)."""
 
 from __future__ import annotations
 
-from flexnet.cli.entry import UsageError, add_common, command, emit, load_from_args, note
+from flexnet.cli.common import UsageError, command, emit, note
+from flexnet.cli.options import add_common, channel_set, load_from_args
 
 #: The default of ``--epsilon`` (flexnet.analysis.limits.DEFAULT_EPSILON, kept here so
 #: that configuring the command line loads no numerics).
 DEFAULT_EPSILON = 0.5
-
-
-def channel_names(text: str, flag: str) -> list[str]:
-    """``"Fx,Fy"`` → ``["Fx", "Fy"]`` (names stripped, none empty or repeated)."""
-    names = [part.strip() for part in text.split(",")]
-    if not all(names):
-        raise UsageError(f"{flag} expects NAME or NAME,NAME,..., got `{text}`")
-    if len(set(names)) != len(names):
-        raise UsageError(f"{flag} lists a name twice: `{text}`")
-    return names
-
-
-def channel_set(args) -> tuple[str | list[str], str | list[str]]:
-    """The channel of ``--input``/``--output``: two names, or two equal-length lists."""
-    inputs, outputs = channel_names(args.input, "--input"), channel_names(args.output, "--output")
-    if len(inputs) == len(outputs) == 1:
-        return inputs[0], outputs[0]
-    if len(inputs) != len(outputs):
-        raise UsageError(
-            f"--input and --output must name as many channels (a square set), got {len(inputs)} inputs "
-            f"({args.input}) and {len(outputs)} outputs ({args.output})"
-        )
-    return inputs, outputs
-
-
-def is_set(args) -> bool:
-    """Whether ``--input``/``--output`` name a MIMO set."""
-    return not isinstance(channel_set(args)[0], str)
 
 
 def _complex_list(values) -> list[dict[str, float]]:
@@ -185,7 +158,7 @@ def _limits(parser):
     from flexnet import analysis
 
     add_common(parser)
-    from flexnet.cli.dynamics import add_channel
+    from flexnet.cli.options import add_channel
 
     add_channel(parser)
     target = parser.add_mutually_exclusive_group(required=True)

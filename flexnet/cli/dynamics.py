@@ -5,7 +5,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from flexnet.cli import control
-from flexnet.cli.entry import add_common, command, emit, load_from_args, note
+from flexnet.cli.common import command, emit, note
+from flexnet.cli.options import add_channel, add_common, is_set, load_from_args
 
 if TYPE_CHECKING:
     from flexnet import analysis
@@ -62,18 +63,6 @@ def _modes(parser):
         emit(args, data, lambda: _modes_text(model, m))
 
     return run
-
-
-def add_channel(parser) -> None:
-    parser.add_argument(
-        "--input",
-        required=True,
-        metavar="IN",
-        help="input (force) name, or IN1,IN2,... for a square MIMO set",
-    )
-    parser.add_argument(
-        "--output", required=True, metavar="OUT", help="output (displacement) name, or OUT1,OUT2,..."
-    )
 
 
 def damped_rhp_zeros(model, z: analysis.ChannelZeros) -> dict:
@@ -197,7 +186,7 @@ def _zeros(parser):
     def run(args):
         from flexnet import analysis
 
-        if control.is_set(args):
+        if is_set(args):
             return control.run_mimo_zeros(args)
         model = load_from_args(args).linearize()
         _warn_operating_point(args, model)
@@ -229,7 +218,7 @@ def _bode(parser):
         from flexnet import analysis
         from flexnet.viz.figures import bode_figure, pole_zero_figure, save
 
-        if control.is_set(args):
+        if is_set(args):
             return control.run_mimo_bode(args)
         mech = load_from_args(args)
         model = mech.linearize()

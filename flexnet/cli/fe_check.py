@@ -8,7 +8,8 @@ import atexit
 import math
 import os
 
-from flexnet.cli.entry import UsageError, add_common, command, emit, load_from_args, parse_assignments
+from flexnet.cli.common import UsageError, command, emit
+from flexnet.cli.options import add_common, load_from_args, parse_assignments
 
 
 def _positive_int(text: str) -> int:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from flexnet.cli.entry import UsageError, add_common, command, emit, load_from_args, note, parse_assignments
-from flexnet.cli.studies import check_given
+from flexnet.cli.common import UsageError, command, emit, note
+from flexnet.cli.options import add_common, check_given, load_from_args, parse_assignments
 
 
 def _progress(args):
@@ -34,11 +34,13 @@ def _reproduce(parser):
     _add_force(parser)
 
     def run(args):
-        from flexnet.paper.reproduce import reproduce
-        from flexnet.viz.report import plain_text
+        from flexnet.paper.reproduce import KIND, reproduce
+        from flexnet.viz.report import check_folder, plain_text, write
 
-        report = reproduce(Path(args.out), _progress(args), force=args.force)
         out = Path(args.out)
+        check_folder(out, KIND, args.force)  # before the work, not after
+        report = reproduce(_progress(args))
+        write(report, out, args.force)
         summary = {s.key: plain_text(s.note) for s in report.sections}
         emit(
             args,
@@ -53,7 +55,7 @@ def _reproduce(parser):
 
 
 def _grid(items):
-    from flexnet.cli.studies import parse_ranges
+    from flexnet.cli.options import parse_ranges
 
     grid = parse_ranges(items, "--grid")
     for name, given in grid.items():
@@ -81,7 +83,8 @@ def _report(parser):
     _add_force(parser)
 
     def run(args):
-        from flexnet.viz.report import check_folder, mechanism_report
+        from flexnet.studies.mechanism_report import mechanism_report
+        from flexnet.viz.report import check_folder, write
 
         grid = _grid(args.grid)
         if len(grid) > 2:
@@ -99,7 +102,7 @@ def _report(parser):
             {name: given.values for name, given in grid.items()},
             _progress(args),
         )
-        report.write(out, args.force)
+        write(report, out, args.force)
         if not args.quiet:
             print(f"wrote {out / 'report.html'} and {out / 'results.json'}")
 

@@ -6,7 +6,8 @@ import json
 import sys
 from collections.abc import Sequence
 
-from flexnet.cli.entry import add_common, command, emit, load_from_args, note, parse_assignments
+from flexnet.cli.common import command, emit, note
+from flexnet.cli.options import add_common, load_from_args, parse_assignments
 from flexnet.errors import SchemaError
 
 

@@ -2,130 +2,24 @@
 
 from __future__ import annotations
 
-import re
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
-from flexnet.cli.dynamics import add_channel
-from flexnet.cli.entry import (
-    UsageError,
+from flexnet.cli.common import UsageError, command, emit, note
+from flexnet.cli.options import (
+    BARE_IS_SI,
+    Range,
+    add_channel,
     add_common,
-    bare_si_note,
-    command,
-    emit,
-    flag_number,
+    channel_set,
+    check_given,
     load_from_args,
-    note,
+    parse_distribution,
+    parse_range,
+    parse_ranges,
 )
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from flexnet import studies
-    from flexnet.format.units import Dimension
-
-_DIST = re.compile(r"^\s*(normal|uniform)\s*\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
-
-#: What a bare value on a study flag means (for the help texts).
-BARE_IS_SI = (
-    "START and STOP may carry units (L=45mm:50mm:3); bare numbers are SI in the "
-    "parameter's dimension (L=0.045:0.05:3 is in metres, Y1o=0:0.1:21 a fraction)"
-)
-
-
-class Range(NamedTuple):
-    """``NAME=START:STOP:N``: N values [SI] from START to STOP inclusive, the
-    dimension their units give (None: bare, SI) and the flag as given."""
-
-    name: str
-    values: np.ndarray
-    dimension: Dimension | None
-    origin: str
-
-
-class Distribution(NamedTuple):
-    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)``, a and b in SI."""
-
-    name: str
-    kind: str
-    a: float
-    b: float
-    dimension: Dimension | None
-    origin: str
-
-
-def _pair(first: str, second: str, flag: str, text: str) -> tuple[float, float, Dimension | None]:
-    """Two flag values [SI], both with units of one dimension or both bare."""
-    (a, da), (b, db) = flag_number(first, flag, text), flag_number(second, flag, text)
-    if (da is None) != (db is None):
-        raise UsageError(f"{flag}: give both values with units or neither (a bare value is SI), got `{text}`")
-    if da != db:
-        raise UsageError(
-            f"{flag}: `{first}` is {da.describe()} but `{second}` is {db.describe()} in `{text}`"
-        )
-    return a, b, da
-
-
-def parse_range(text: str, flag: str) -> Range:
-    """``NAME=START:STOP:N`` → :class:`Range` (START and STOP bare [SI] or with units)."""
-    import numpy as np
-
-    name, sep, spec = text.partition("=")
-    parts = spec.split(":")
-    if not sep or not name.strip() or len(parts) != 3:
-        raise UsageError(f"{flag} expects NAME=START:STOP:N, got `{text}`")
-    try:
-        count = int(parts[2])
-    except ValueError:
-        raise UsageError(f"{flag} expects a whole number N in NAME=START:STOP:N, got `{text}`") from None
-    start, stop, dimension = _pair(parts[0], parts[1], flag, text)
-    if count < 1:
-        raise UsageError(f"{flag}: N must be at least 1, got `{text}`")
-    return Range(name.strip(), np.linspace(start, stop, count), dimension, f"{flag} {text.strip()}")
-
-
-def parse_distribution(text: str) -> Distribution:
-    """``NAME=normal(MEAN,SD)`` or ``NAME=uniform(LOW,HIGH)`` → :class:`Distribution`."""
-    name, sep, spec = text.partition("=")
-    match = _DIST.match(spec) if sep and name.strip() else None
-    if match is None:
-        raise UsageError(f"--random expects NAME=normal(MEAN,SD) or NAME=uniform(LOW,HIGH), got `{text}`")
-    kind = match.group(1)
-    a, b, dimension = _pair(match.group(2), match.group(3), "--random", text)
-    if kind == "normal" and b < 0:
-        raise UsageError(f"--random: the standard deviation must be non-negative, got `{text}`")
-    if kind == "uniform" and b < a:
-        raise UsageError(f"--random: uniform needs LOW <= HIGH, got `{text}`")
-    return Distribution(name.strip(), kind, a, b, dimension, f"--random {text.strip()}")
-
-
-def parse_ranges(items, flag) -> dict[str, Range]:
-    out: dict[str, Range] = {}
-    for item in items or []:
-        given = parse_range(item, flag)
-        if given.name in out:
-            raise UsageError(f"{flag}: `{given.name}` given twice")
-        out[given.name] = given
-    return out
-
-
-def check_given(args, mech, given, flag) -> None:
-    """The parameters of study flags (:class:`Range`, :class:`Distribution`)
-    exist, their units agree with every use the file makes of them, and a
-    note says so when bare values look like numbers in the file's unit."""
-    from flexnet.model.graph import check_given_dimensions
-
-    for g in given:
-        if g.name not in mech.parameters:
-            raise UsageError(
-                f"{flag}: no parameter `{g.name}` (declared: {', '.join(sorted(mech.parameters))})"
-            )
-    dimensions = {g.name: (g.dimension, f"given by `{g.origin}`") for g in given if g.dimension is not None}
-    if dimensions:
-        check_given_dimensions(mech.data, dimensions)
-    for g in given:
-        if g.dimension is None:
-            values = g.values if isinstance(g, Range) else (g.a, g.b)
-            bare_si_note(args, mech, g.name, values, g.origin)
 
 
 def _add_seed(parser, samples_default: int) -> None:
@@ -192,7 +86,6 @@ def _sweep(parser):
         import numpy as np
 
         from flexnet import studies
-        from flexnet.cli import control
         from flexnet.studies.sweep import SweepInterrupted, sweep
 
         grid = parse_ranges(args.grid, "--grid")
@@ -211,7 +104,7 @@ def _sweep(parser):
             raise UsageError("--scheduler needs --backend dask")
         if args.resume and not args.out:
             raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
-        inputs, outputs = control.channel_set(args)
+        inputs, outputs = channel_set(args)
         _require_extras(args)
         limit = _limit_option(args, grid)
         mech = load_from_args(args)
@@ -276,7 +169,7 @@ def _limit_option(args, grid) -> tuple[float, float] | None:
 
 def _require_extras(args) -> None:
     """Missing optional packages end the command before any work (exit 2)."""
-    from flexnet.extras import require
+    from flexnet.errors import require
 
     if args.out and args.out.endswith(".nc"):
         require("xarray", "saving a sweep as .nc")

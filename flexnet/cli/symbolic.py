@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from flexnet.cli.entry import add_common, command, emit, load_from_args, note
+from flexnet.cli.common import command, emit, note
+from flexnet.cli.options import add_common, load_from_args
 
 #: Same choices as flexnet.checks.symbolic.COUPLING_MODES / AXIAL_FORCE_MODES (kept
 #: here so that building the parser does not import sympy).
@@ -11,7 +12,7 @@ AXIAL_FORCES = ("auto", "symbols", "none")
 
 
 def _symbolic_module():
-    from flexnet.extras import require
+    from flexnet.errors import require
 
     require("sympy", "the symbolic model")
     from flexnet.checks import symbolic

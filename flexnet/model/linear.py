@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexnet.errors import ModelError
-from flexnet.viz import display
 
 __all__ = ["LinearModel"]
 
@@ -148,6 +147,3 @@ class LinearModel:
         suffix = ".dot" if physical else ".dot/ws"
         states = [f"{c}" for c in self.independent] + [f"{c}{suffix}" for c in self.independent]
         return control.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=states, name=self.name)
-
-    def _repr_html_(self) -> str:
-        return display.linear_model_html(self)

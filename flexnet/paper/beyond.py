@@ -23,7 +23,7 @@ from flexnet import analysis
 from flexnet.model.mechanism import Mechanism, load
 from flexnet.paper import published as paper
 from flexnet.paper.fe_cache import FE_TABLE1, cached_cnmp_map, cached_data
-from flexnet.viz.report import Section, figure_html, table_html
+from flexnet.studies.findings import Figure, Section, Table
 
 __all__ = [
     "RHO",
@@ -150,7 +150,7 @@ def _edges_table(edges: dict[str, dict], labels: dict[str, str], end: float) -> 
     """CNMP bands in Y1o: rows dm23, one column per model (``labels``: model key → column title)."""
     keys = list(next(iter(edges.values())))
     rows = [[f"{100 * float(k):g} %", *(_bands_text(edges[n][k], end) for n in labels)] for k in keys]
-    return table_html(["dm23", *(f"{title}: CNMP band [% of L]" for title in labels.values())], rows)
+    return Table(["dm23", *(f"{title}: CNMP band [% of L]" for title in labels.values())], rows)
 
 
 # ------------------------------------------------------------------ veering
@@ -176,9 +176,7 @@ def _veering_html(cases: dict[str, dict]) -> str:
         [c["label"], c["kind"], f"{100 * c['Y1o']:.2f}", f"{c['frequency_hz']:.2f}", f"{c['gap_hz']:.3g}"]
         for c in cases.values()
     ]
-    return table_html(
-        ["model (dm23 = 0)", "kind", "closest Y1o [% of L]", "frequency [Hz]", "gap [Hz]"], rows
-    )
+    return Table(["model (dm23 = 0)", "kind", "closest Y1o [% of L]", "frequency [Hz]", "gap [Hz]"], rows)
 
 
 def _veering_text(cases: dict[str, dict]) -> str:
@@ -225,7 +223,7 @@ def _table1_with_beam_mass(path: Path) -> tuple[list[str], dict, str]:
     for dm23 in paper.TABLE1:
         rows, data[f"dm23={dm23}"] = _table1_rows(path, dm23, cases[dm23])
         header = [f"Y1o = {paper.TABLE1_Y1O:.0%}, Δm23 = {dm23:.0%}", *(f"f{k} [Hz]" for k in range(1, 5))]
-        body.append(table_html(header, rows))
+        body.append(Table(header, rows))
     worst = max(float(np.max(np.abs(d["fe_minus_lumped"]))) for d in data.values())
     drop = min(float(np.min(d["beam_mass_shift"])) for d in data.values())
     stale = [k for k, d in data.items() if not d["cache_current"]]
@@ -257,9 +255,8 @@ def _cache_summary(cache: dict, command: str) -> dict:
     }
 
 
-def _beam_mass_maps(path: Path, grid: dict, massless) -> tuple[list[str], dict, str, dict]:
+def _beam_mass_maps(path: Path, grid: dict, massless) -> tuple[list, dict, str]:
     from flexnet.studies.maps import cnmp_map
-    from flexnet.viz.figures import cnmp_comparison_figure
 
     mech = load(path, rho=RHO)
     heavy = cnmp_map(mech, "P", "X1", grid)
@@ -269,12 +266,14 @@ def _beam_mass_maps(path: Path, grid: dict, massless) -> tuple[list[str], dict, 
         "beam_mass": band_edges(mech, "P", "X1", heavy),
     }
     shifts = _edge_shifts(edges["massless"], edges["beam_mass"], end)
-    fig = cnmp_comparison_figure(
-        heavy.axes,
-        [("SR4DOF P → X1", "massless beams", massless.region, "beam mass", heavy.region)],
+    fig = Figure(
+        "cnmp_comparison",
+        (heavy.axes, [("SR4DOF P → X1", "massless beams", massless.region, "beam mass", heavy.region)]),
+        alt="CNMP map with and without beam mass",
+        name="beam-mass-map",
     )
     labels = {"massless": "massless beams", "beam_mass": "beam mass"}
-    body = [figure_html(fig, "CNMP map with and without beam mass"), _edges_table(edges, labels, end)]
+    body = [fig, _edges_table(edges, labels, end)]
     data = {
         "axes": heavy.axes,
         "cnmp_massless": massless.cnmp,
@@ -288,30 +287,26 @@ def _beam_mass_maps(path: Path, grid: dict, massless) -> tuple[list[str], dict, 
         f"{data['points_differing']} points; none has CNMP zeros for dm23 ≤ 0. "
         f"Beam mass moves {_shift_text(shifts)}."
     )
-    return body, data, text, {"beam-mass-map": fig}
+    return body, data, text
 
 
-def _fe_map_figure(axes: dict, regions: dict):
+def _fe_map_figure(axes: dict, regions: dict) -> Figure:
     """The cached FE CNMP region against the lumped ones, with and without beam mass."""
-    from flexnet.viz.figures import cnmp_comparison_figure
-
     fe = regions["fe_cnmp"]
-    return cnmp_comparison_figure(
-        axes,
-        [
-            ("FE against lumped, both with beam mass", "FE", fe, "lumped", regions["lumped_cnmp"]),
-            (
-                "FE with beam mass against massless lumped",
-                "FE",
-                fe,
-                "lumped, massless",
-                regions["lumped_massless_cnmp"],
-            ),
-        ],
-    )
+    panels = [
+        ("FE against lumped, both with beam mass", "FE", fe, "lumped", regions["lumped_cnmp"]),
+        (
+            "FE with beam mass against massless lumped",
+            "FE",
+            fe,
+            "lumped, massless",
+            regions["lumped_massless_cnmp"],
+        ),
+    ]
+    return Figure("cnmp_comparison", (axes, panels), alt="cached FE CNMP map", name="fe-map")
 
 
-def _fe_map(edges_live: dict) -> tuple[list[str], dict, str, dict]:
+def _fe_map(edges_live: dict) -> tuple[list, dict, str]:
     """The cached FE CNMP map beside the lumped maps it holds; ``edges_live``: today's lumped
     band edges with beam mass."""
 
@@ -346,11 +341,8 @@ def _fe_map(edges_live: dict) -> tuple[list[str], dict, str, dict]:
             cached_edges["lumped_with_beam_mass"], edges_live
         ),
     }
-    body = [
-        figure_html(fig, "cached FE CNMP map"),
-        _edges_table(cached_edges, labels, float(axes["Y1o"][-1])),
-    ]
-    return body, data, _fe_map_text(summary, data), {"fe-map": fig}
+    body = [fig, _edges_table(cached_edges, labels, float(axes["Y1o"][-1]))]
+    return body, data, _fe_map_text(summary, data)
 
 
 def _largest_edge_difference(cached: dict, live: dict) -> float | None:
@@ -420,7 +412,7 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
     table_body, table, table_text = _table1_with_beam_mass(path)
     body += [*table_body, f"<p>{table_text}</p>"]
     step("beam mass: CNMP map and band edges")
-    map_body, maps, map_text, figures = _beam_mass_maps(path, grid, massless)
+    map_body, maps, map_text = _beam_mass_maps(path, grid, massless)
     body += ["<h3>The CNMP map with beam mass</h3>", *map_body, f"<p>{map_text}</p>"]
     step("beam mass: veering")
     cases = _veering_cases(
@@ -436,7 +428,7 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
         f"<p>The veering point: {_veering_text(cases)}.</p>",
     ]
     step("beam mass: cached FE map")
-    fe_body, fe_map, fe_text, fe_figures = _fe_map(maps["band_edges"]["beam_mass"])
+    fe_body, fe_map, fe_text = _fe_map(maps["band_edges"]["beam_mass"])
     body += ["<h3>The FE CNMP map (cached)</h3>", *fe_body, f"<p>{fe_text}</p>"]
     data = {
         "rho_kg_m3": RHO,
@@ -449,7 +441,6 @@ def beam_mass_section(path: Path, grid: dict, massless, step: Step) -> Section:
     section = Section(
         "beam_mass", "Beyond the paper: the beams' own mass", body, _beam_mass_summary(data), data
     )
-    section.figures = {**figures, **fe_figures}
     return section
 
 
@@ -575,7 +566,7 @@ def _mode_table(ideal_path: Path, beams_path: Path, levels: Sequence[float]) -> 
         + "; ".join(f"{k} {names[k - 1]}" for k in new)
         + "; the others are the ideal model's, paired by shape."
     )
-    return [table_html(header, rows, left=3), f"<p>{text}</p>"], data
+    return [Table(header, rows, left=3), f"<p>{text}</p>"], data
 
 
 def _region_text(ideal, beams, label: str) -> tuple[str, dict]:
@@ -602,11 +593,8 @@ def _region_text(ideal, beams, label: str) -> tuple[str, dict]:
     return text, stats
 
 
-def _beams_map(
-    ideal_path: Path, beams_path: Path, grid: dict, ideal_map
-) -> tuple[list[str], dict, str, dict]:
+def _beams_map(ideal_path: Path, beams_path: Path, grid: dict, ideal_map) -> tuple[list, dict, str]:
     from flexnet.studies.maps import cnmp_map
-    from flexnet.viz.figures import cnmp_comparison_figure
 
     beams_mech = load(beams_path)
     beams = cnmp_map(beams_mech, "P", "X1", grid)
@@ -619,16 +607,19 @@ def _beams_map(
     shifts = _edge_shifts(edges["ideal"], edges["beams"], end)
     survives, stats = _region_text(ideal_map, beams, "the SR4DOF of real beams")
     text = f"{survives}; real beams move {_shift_text(shifts)}."
-    fig = cnmp_comparison_figure(
-        beams.axes, [("SR4DOF P → X1", "ideal", ideal_map.region, "real beams", beams.region)]
+    fig = Figure(
+        "cnmp_comparison",
+        (beams.axes, [("SR4DOF P → X1", "ideal", ideal_map.region, "real beams", beams.region)]),
+        alt="CNMP map of the SR4DOF of real beams",
+        name="beams-map",
     )
     body = [
-        figure_html(fig, "CNMP map of the SR4DOF of real beams"),
+        fig,
         _edges_table(edges, labels, end),
         f"<p>{text}</p>",
     ]
     data = {"axes": beams.axes, "cnmp": beams.cnmp, "band_edges": edges, "edge_shifts": shifts, **stats}
-    return body, data, text, {"beams-map": fig}
+    return body, data, text
 
 
 def _xy_beams(ideal_path: Path, beams_path: Path) -> tuple[list[str], list[dict]]:
@@ -671,7 +662,7 @@ def _xy_beams(ideal_path: Path, beams_path: Path) -> tuple[list[str], list[dict]
         f"has {d['cnmp']} CNMP zeros (ideal XY stage: {d['ideal_cnmp']})"
         for d in data
     )
-    return [table_html(header, rows), f"<p>{text[0].upper()}{text[1:]}.</p>"], data
+    return [Table(header, rows), f"<p>{text[0].upper()}{text[1:]}.</p>"], data
 
 
 def _cnmp_upper(zeros_hz: np.ndarray) -> np.ndarray:
@@ -706,7 +697,7 @@ def _lever(path: Path) -> tuple[list[str], dict]:
         f"Arms {arms:g} : 1 (r_out / r_in); out.y / in.y = {ratios} (the output moves against the input; the "
         "pivot and the links give way a little, more at a large stroke)."
     )
-    return [table_html(header, rows), f"<p>{text}</p>"], {"arm_ratio": arms, "strokes": strokes}
+    return [Table(header, rows), f"<p>{text}</p>"], {"arm_ratio": arms, "strokes": strokes}
 
 
 def _rotating_summary(data: dict) -> str:
@@ -756,7 +747,7 @@ def rotating_beams_section(
     levels = (0.0, 0.05, 0.10)
     modes_body, modes = _mode_table(ideal_path, beams_path, levels)
     step("real beams: CNMP map")
-    map_body, maps, map_text, figures = _beams_map(ideal_path, beams_path, grid, ideal_map)
+    map_body, maps, map_text = _beams_map(ideal_path, beams_path, grid, ideal_map)
     step("real beams: veering, XY stage, lever")
     cases = _veering_cases(
         {
@@ -794,20 +785,20 @@ def rotating_beams_section(
         _rotating_summary(data),
         data,
     )
-    section.figures = figures
     return section
 
 
 # ------------------------------------------------------------------ 3. control
-def _band_limit_map(path: Path, grid: dict) -> tuple[list[str], dict, str, dict]:
+def _band_limit_map(path: Path, grid: dict) -> tuple[list, dict, str]:
     from flexnet.studies.sweep import sweep
-    from flexnet.viz.control_figures import band_limit_map_figure
 
     result = sweep(load(path), "P", "X1", grid=grid, limit=(PEAK, EPSILON), progress=False)
     band = result.data["band_limit_hz"]
     limited = np.isfinite(band)
     dm23 = result.axes["dm23"]
-    fig = band_limit_map_figure(result.axes, band, PEAK, EPSILON)
+    fig = Figure(
+        "band_limit_map", (result.axes, band, PEAK, EPSILON), alt="bandwidth limit map", name="band-limit-map"
+    )
     data = {
         "axes": result.axes,
         "band_limit_hz": np.round(band, 3),
@@ -829,8 +820,8 @@ def _band_limit_map(path: Path, grid: dict) -> tuple[list[str], dict, str, dict]
             else "."
         )
     )
-    body = [figure_html(fig, "bandwidth limit map"), f"<p>{text}</p>"]
-    return body, data, text, {"band-limit-map": fig}
+    body = [fig, f"<p>{text}</p>"]
+    return body, data, text
 
 
 def _recommended_asymmetry(path: Path):
@@ -910,7 +901,7 @@ def _designs(path: Path) -> tuple[list[str], dict, str]:
         "notes": design.notes,
     }
     text = _designs_text(data, search)
-    return [table_html(header, rows, left=2), f"<p>{text}</p>"], {"designs": data, "search": search}, text
+    return [Table(header, rows, left=2), f"<p>{text}</p>"], {"designs": data, "search": search}, text
 
 
 def _designs_text(designs: list[dict], search: dict) -> str:
@@ -979,7 +970,7 @@ def _residues(path: Path) -> tuple[list[str], dict, str]:
         "max_quartets": rule.max_quartets,
         "quartets": pairs,
     }
-    return [table_html(header, rows), f"<p>{text}</p>"], data, text
+    return [Table(header, rows), f"<p>{text}</p>"], data, text
 
 
 def _rhp_beyond_band_hz(out_of_band: np.ndarray) -> np.ndarray:
@@ -1060,7 +1051,7 @@ def _xy_plants(xy_path: Path, xy_beams_path: Path) -> tuple[list[str], list[dict
         f"RHP zeros beyond {analysis.BAND_FACTOR:g} × the highest mode",
         f"largest band [Hz] (‖S‖∞ ≤ {PEAK:g})",
     ]
-    return [table_html(header, rows, left=2)], data, _xy_plants_text(data)
+    return [Table(header, rows, left=2)], data, _xy_plants_text(data)
 
 
 def _xy_plants_text(data: list[dict]) -> str:
@@ -1139,7 +1130,7 @@ def control_section(path: Path, xy_path: Path, xy_beams_path: Path, grid: dict, 
     symmetric and asymmetric designs under mass tolerances, the modal residues
     behind the quartet and the XY stage's single channel against its 2 × 2 plant."""
     step("control: band-limit map")
-    map_body, band_map, map_text, figures = _band_limit_map(path, grid)
+    map_body, band_map, map_text = _band_limit_map(path, grid)
     step("control: designs and tolerances")
     design_body, designs, design_text = _designs(path)
     step("control: residues, XY plants")
@@ -1163,5 +1154,4 @@ def control_section(path: Path, xy_path: Path, xy_beams_path: Path, grid: dict, 
     ]
     data = {"band_limit_map": band_map, **designs, "residues": residues, "xy_plants": plants}
     section = Section("control", "What CNMP zeros cost a controller", body, _control_summary(data), data)
-    section.figures = figures
     return section

@@ -14,9 +14,13 @@ import numpy as np
 from flexnet import analysis
 from flexnet.format.library import resolve
 from flexnet.model.mechanism import load
-from flexnet.viz.report import Report, Section, _degrees, check_folder, dof_section, figure_html, table_html
+from flexnet.studies.findings import Figure, Findings, Section, Table
+from flexnet.studies.mechanism_report import dof_section, phase_text
 
-__all__ = ["beyond_the_paper", "FIG6_GRID"]
+__all__ = ["reproduce", "beyond_the_paper", "FIG6_GRID", "KIND"]
+
+#: The kind of report ``reproduce`` makes (a folder holds one kind).
+KIND = "the paper reproduction"
 
 
 #: The grid of the paper's Fig. 6: Y1o ∈ [0, 10 %] × Δm23 ∈ [−5 %, 5 %], 201 × 201 points.
@@ -36,13 +40,9 @@ def bode_cases_section(
     title: str = "Fig. 5 — transfer functions",
 ) -> Section:
     """Transfer functions for a family of operating points, one panel per value of ``fixed``."""
-    from flexnet.viz.figures import bode_figure, new_figure
-
     ((param, values),) = cases.items()
-    fig = new_figure((6 * len(panels), 6))
-    axes = fig.subplots(2, len(panels), sharex=True, squeeze=False)
-    rows, data = [], []
-    for col, level in enumerate(panels):
+    rows, data, drawn = [], [], []
+    for level in panels:
         curves = []
         for v in values:
             model = load(path, **{param: v, fixed: level}).linearize()
@@ -56,7 +56,7 @@ def bode_cases_section(
                     f"{v:.0%}",
                     z.classes["CNMP"],
                     z.phase_drop_deg,
-                    _degrees(measured),
+                    phase_text(measured),
                 ]
             )
             data.append(
@@ -68,14 +68,17 @@ def bode_cases_section(
                     "phase_drop_measured_deg": measured,
                 }
             )
-        bode_figure(curves, title=f"{fixed} = {level:.0%}", f_range=window, axes=(axes[0, col], axes[1, col]))
+        drawn.append((f"{fixed} = {level:.0%}", curves))
         if progress:
             progress(f"{key}: {fixed} = {level:.0%}")
     body = [
-        figure_html(fig, title, f"{input} → {output}, modal damping ζ from the file"),
-        table_html(
-            [fixed, param, "CNMP zeros", "phase drop from zeros [deg]", "measured [deg]"], rows, left=2
+        Figure(
+            "bode_panels",
+            (drawn, window),
+            alt=title,
+            caption=f"{input} → {output}, modal damping ζ from the file",
         ),
+        Table([fixed, param, "CNMP zeros", "phase drop from zeros [deg]", "measured [deg]"], rows, left=2),
     ]
     return Section(key, title, body, "", {"cases": data})
 
@@ -106,7 +109,7 @@ def table1_section(path: Path) -> Section:
             rows.append(
                 [f"{name}: flexnet / paper", *[f"{ours[i, k]:+.4f} / {theirs[i, k]:+.4f}" for k in range(4)]]
             )
-        body.append(f"<h3>Δm23 = {dm23:.0%}</h3>" + table_html(header, rows))
+        body += [f"<h3>Δm23 = {dm23:.0%}</h3>", Table(header, rows)]
         data[f"dm23={dm23}"] = {
             "frequencies_hz": m.frequencies_hz,
             "paper_frequencies_hz": case.frequencies_hz,
@@ -131,21 +134,15 @@ def table1_section(path: Path) -> Section:
 
 def mode_shapes_section(path: Path, modes_shown=(2, 3, 4)) -> Section:
     """Fig. 4: mode shapes drawn on the mechanism."""
-    from flexnet.viz.drawing import draw_mechanism
-    from flexnet.viz.figures import new_figure
-
     mech = load(path)
     model = mech.linearize()
-    fig = new_figure((5.5 * len(modes_shown), 5))
-    axes = fig.subplots(1, len(modes_shown))
-    for ax, mode in zip(np.atleast_1d(axes), modes_shown):
-        draw_mechanism(mech, mode=mode, model=model, ax=ax)
     f = analysis.modes(model).frequencies_hz
     body = [
-        figure_html(
-            fig,
-            "mode shapes",
-            f"Modes {', '.join(map(str, modes_shown))} of the SR4DOF at the file's "
+        Figure(
+            "mode_shapes",
+            (mech, model, tuple(modes_shown)),
+            alt="mode shapes",
+            caption=f"Modes {', '.join(map(str, modes_shown))} of the SR4DOF at the file's "
             "operating point (arrows: relative stage motion)",
         )
     ]
@@ -170,10 +167,9 @@ def cnmp_map_section(
     """Fig. 6: D (eq. 8) and the CNMP region over a parameter grid (``study``: the
     :func:`flexnet.studies.cnmp_map` of ``path`` on ``grid`` if already computed)."""
     from flexnet.studies.maps import cnmp_map
-    from flexnet.viz.figures import cnmp_map_figure
 
     study = study or cnmp_map(load(path), input, output, grid)
-    body = [figure_html(cnmp_map_figure(study), title)]
+    body = [Figure("cnmp_map", (study,), alt=title)]
     names = list(study.axes)
     data = {
         "axes": study.axes,
@@ -214,14 +210,15 @@ def veering_section(
 ) -> Section:
     """Fig. 7: eigenvalue loci of modes 3 and 4 along a path, for several asymmetries."""
     from flexnet.studies.mode_tracking import veering
-    from flexnet.viz.figures import veering_figure
 
     ((fixed, fixed_values),) = levels.items()
     body, data, rows = [], [], []
     for level in fixed_values:
         study = veering(load(path, **{fixed: level}), parameter, values, (3, 4))
         body.append(
-            figure_html(veering_figure(study, title=f"{fixed} = {level:.0%}"), f"veering at {fixed}={level}")
+            Figure(
+                "veering", (study,), {"title": f"{fixed} = {level:.0%}"}, alt=f"veering at {fixed}={level}"
+            )
         )
         rows.append(
             [
@@ -241,7 +238,7 @@ def veering_section(
                 "gap_hz": study.minimum_gap_hz,
             }
         )
-    body.insert(0, table_html(["case", "kind", f"closest {parameter}", "frequency [Hz]", "gap [Hz]"], rows))
+    body.insert(0, Table(["case", "kind", f"closest {parameter}", "frequency [Hz]", "gap [Hz]"], rows))
     from flexnet.paper import published as paper
 
     symmetric = next((d for d in data if d[fixed] == 0), data[0])
@@ -272,7 +269,7 @@ def table2_section(path: Path) -> Section:
                 *[f"{100 * r.row.deviations[s]:+.2f}" for s in SECONDARY_STAGES],
                 r.row.phase_drop_deg,
                 r.predicted_deg,
-                _degrees(r.measured_deg),
+                phase_text(r.measured_deg),
             ]
         )
         data.append(
@@ -300,25 +297,22 @@ def table2_section(path: Path) -> Section:
         "off the damped frequency response differ by at most "
         f"{max(abs(r.predicted_deg - r.measured_deg) for r in results):.2f}°."
     )
-    return Section(
-        "table2", "Table 2 — XY stage phase drops", [table_html(header, rows)], note, {"rows": data}
-    )
+    return Section("table2", "Table 2 — XY stage phase drops", [Table(header, rows)], note, {"rows": data})
 
 
-def reproduce(out: Path, progress: Callable[[str], None] | None = None, force: bool = False) -> Report:
-    """Regenerate the paper's results from ``mechanisms/sr4dof.yaml`` and ``xy_stage.yaml``
-    into ``out`` (which must not hold another report unless ``force``)."""
+def reproduce(progress: Callable[[str], None] | None = None) -> Findings:
+    """The paper's results, recomputed from the shipped ``sr4dof.yaml`` and
+    ``xy_stage.yaml`` (:func:`flexnet.viz.report.write` makes the report of them)."""
     from flexnet.paper import published as paper
 
-    check_folder(out, "the paper reproduction", force)  # before the work, not after
     step = progress or (lambda message: None)
     sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")  # the shipped files, wherever flexnet is installed
-    report = Report(
+    report = Findings(
         "flexnet — reproduction of Cui, Okwudire & Awtar (2017)",
         "Every number and figure below was computed by flexnet from <code>mechanisms/sr4dof.yaml</code> and "
         "<code>mechanisms/xy_stage.yaml</code> alone (plate modulus, load stiffening on, modal damping ζ = 1e-3). "
         "Each section says what agrees with the paper and what does not, and why.",
-        kind="the paper reproduction",
+        kind=KIND,
     )
     step("degrees of freedom")
     report.sections.append(
@@ -364,7 +358,6 @@ def reproduce(out: Path, progress: Callable[[str], None] | None = None, force: b
     step("Table 2")
     report.sections.append(table2_section(xy))
     report.sections += beyond_the_paper(fig6, step)
-    report.write(out, force)
     return report
 
 

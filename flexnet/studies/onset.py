@@ -1,7 +1,8 @@
 """Does CNMP onset coincide with curve veering?  A reproducible study over
 random mechanisms and random operating paths (docs/cnmp-physics.md).
 
-A **path** moves a random mechanism from :mod:`flexnet.checks.random_mechanisms` along one
+A **path** moves a mechanism (a random one from
+:func:`flexnet.checks.random_mechanisms.random_path`, or a shipped one) along one
 parameter t ∈ [0, 1]: its prescribed displacements grow from 0.2 A to A
 times the generated ones (A ~ U(1, 2.5); starting off zero, where the X and
 Y motions decouple and modes cancel) and one stage's mass changes by a
@@ -27,14 +28,13 @@ distances and the counter-examples both ways.
 
 from __future__ import annotations
 
-import copy
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from flexnet.analysis.channel_zeros import zeros
 from flexnet.analysis.cnmp_physics import quartets
-from flexnet.checks.random_mechanisms import random_mechanism
 from flexnet.errors import FlexnetError
 from flexnet.model.mechanism import Mechanism
 from flexnet.studies.mode_tracking import mac
@@ -45,10 +45,8 @@ __all__ = [
     "Transition",
     "PathTrial",
     "StudySummary",
-    "path_mechanism",
     "find_veerings",
     "refine_transition",
-    "run_path",
     "trial_along",
     "run_study",
     "shipped_path",
@@ -101,25 +99,6 @@ class PathTrial:
     veerings: list[Veer]
     transitions: list[Transition]
     notes: list[str] = field(default_factory=list)
-
-
-def path_mechanism(seed: int) -> tuple[Mechanism, tuple[str, str], dict]:
-    """A random mechanism with path parameters ``top`` (the prescribed
-    displacements are (0.2 + 0.8·top) times the generated ones) and ``tm``
-    (relative change of one stage's mass), a random channel, and the path's
-    end values ``{"top": A, "tm": B}`` (t = 1)."""
-    rng = np.random.default_rng(seed)
-    generated = random_mechanism(rng)
-    mech = generated.load()
-    data = copy.deepcopy(generated.data)
-    data["parameters"].update({"top": 1.0, "tm": 0.0})
-    for spec, prescribed in zip(data.get("operating_point", {}).get("prescribed", []), mech.data.prescribed):
-        spec["value"] = f"(0.2+0.8*top)*{prescribed.value!r}"
-    stage = str(rng.choice(list(data["stages"])))
-    data["stages"][stage]["mass"] = f"{mech.stages[stage].mass!r}*(1+tm)"
-    channel = (str(rng.choice(list(data["inputs"]))), str(rng.choice(list(data["outputs"]))))
-    ends = {"top": float(rng.uniform(1.0, 2.5)), "tm": float(rng.uniform(-0.5, 1.0))}
-    return type(generated)(data, generated.topology, generated.expected_dof).load(), channel, ends
 
 
 def _brackets(gap: np.ndarray, k: int) -> tuple[int, int]:
@@ -219,17 +198,11 @@ def trial_along(mech: Mechanism, channel, ends: dict, points: int = 61, seed: in
     return PathTrial(seed, tuple(channel), t, freq, cnmp, find_veerings(t, freq, shapes), transitions)
 
 
-def run_path(seed: int, points: int = 61) -> PathTrial | None:
-    """The trial of ``seed`` (None when its channel has no zeros or the path leaves the model)."""
-    mech, channel, ends = path_mechanism(seed)
-    return trial_along(mech, channel, ends, points, seed)
-
-
-#: Path families: random mechanisms, and the shipped SR4DOF and XY stage with
-#: random masses (the file name under the mechanisms directory, the channel,
-#: the operating-point parameter and its range).
+#: Path families of shipped mechanisms: the SR4DOF and the XY stage with random
+#: masses (the file name under the mechanisms directory, the channel, the
+#: operating-point parameter and its range).  Random mechanisms are a family
+#: too: pass :func:`flexnet.checks.random_mechanisms.random_path` to :func:`run_study`.
 FAMILIES = {
-    "random": None,
     "sr4dof": ("sr4dof.yaml", ("P", "X1"), "Y1o", (0.005, 0.12)),
     "xy_stage": ("xy_stage.yaml", ("Fx", "Xms"), "Ymso", (0.005, 0.1)),
 }
@@ -252,18 +225,25 @@ def shipped_path(family: str, seed: int, directory) -> tuple[Mechanism, tuple[st
 
 
 def run_study(
-    trials: int, seed: int = 2017, points: int = 61, family: str = "random", directory: str = "mechanisms"
+    trials: int,
+    seed: int = 2017,
+    points: int = 61,
+    family: str | Callable[[int], tuple[Mechanism, tuple[str, str], dict]] = "sr4dof",
+    directory: str = "mechanisms",
 ) -> list[PathTrial]:
-    """``trials`` paths with seeds ``seed``, ``seed`` + 1, … of a family of
-    :data:`FAMILIES` (unusable draws skipped, not replaced); ``directory``
-    holds the shipped mechanism files."""
+    """``trials`` paths with seeds ``seed``, ``seed`` + 1, … (unusable draws
+    skipped, not replaced).
+
+    ``family`` is the name of a shipped family of :data:`FAMILIES` (whose files
+    ``directory`` holds), or a function of the seed giving a path's mechanism,
+    channel and end values, such as
+    :func:`flexnet.checks.random_mechanisms.random_path`.
+    """
+    paths = family if callable(family) else (lambda s: shipped_path(family, s, directory))
     out = []
     for k in range(trials):
         try:
-            if family == "random":
-                trial = run_path(seed + k, points)
-            else:
-                trial = trial_along(*shipped_path(family, seed + k, directory), points, seed + k)
+            trial = trial_along(*paths(seed + k), points, seed + k)
         except FlexnetError:
             trial = None
         if trial is not None:

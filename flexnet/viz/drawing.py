@@ -68,6 +68,7 @@ __all__ = [
     "has_positions",
     "layout_positions",
     "save_figure",
+    "mode_shapes_figure",
     "LAYOUT_NOTE",
 ]
 
@@ -1482,6 +1483,17 @@ def draw_mechanism(
     drawing.finish(heading, labels_outside=state is not None)
     drawing.legend(state, rotation)
     return ax
+
+
+def mode_shapes_figure(mech, model, modes=(2, 3, 4)):
+    """Mode shapes ``modes`` (1-based) of ``mech`` side by side, drawn at ``model``'s operating point."""
+    from flexnet.viz.figures import new_figure
+
+    fig = new_figure((5.5 * len(modes), 5))
+    axes = fig.subplots(1, len(modes))
+    for ax, mode in zip(np.atleast_1d(axes), modes):
+        draw_mechanism(mech, mode=mode, model=model, ax=ax)
+    return fig
 
 
 def _fit_figure(ax: Axes, drawing: _Drawing) -> None:

@@ -22,6 +22,7 @@ __all__ = [
     "new_figure",
     "bode_figure",
     "pole_zero_figure",
+    "bode_panels_figure",
     "cnmp_map_figure",
     "cnmp_line_figure",
     "cnmp_comparison_figure",
@@ -85,6 +86,16 @@ def bode_figure(
         ax_mag.set_title(title)
     if f_range is not None:
         ax_phase.set_xlim(*f_range)
+    return fig
+
+
+def bode_panels_figure(panels, f_range=(100.0, 200.0)):
+    """Bode plots side by side, one panel per (title, curves) of ``panels``
+    (curves as for :func:`bode_figure`), magnitude above phase, over ``f_range`` [Hz]."""
+    fig = new_figure((6 * len(panels), 6))
+    axes = fig.subplots(2, len(panels), sharex=True, squeeze=False)
+    for col, (title, curves) in enumerate(panels):
+        bode_figure(curves, title=title, f_range=f_range, axes=(axes[0, col], axes[1, col]))
     return fig
 
 

@@ -1,8 +1,11 @@
-"""Reports: a page of titled sections (HTML, figures embedded as PNG) and their
-JSON results, and ``flexnet report`` for any mechanism.
+"""Reports: :class:`~flexnet.studies.findings.Findings` rendered as a page of
+titled sections (``report.html``, figures embedded as PNG) and their JSON
+results (``results.json``).
 
-Presentation only: every number comes from :mod:`flexnet.analysis` and
-:mod:`flexnet.studies`.
+Presentation only: the findings are computed elsewhere (:mod:`flexnet.paper`
+for ``flexnet reproduce``, :mod:`flexnet.studies.mechanism_report` for
+``flexnet report``); here tables become HTML and each figure request is drawn
+by the function :data:`FIGURES` names.
 """
 
 from __future__ import annotations
@@ -13,18 +16,28 @@ import io
 import json
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from flexnet import analysis
 from flexnet.errors import FlexnetError
-from flexnet.model.mechanism import Mechanism
+from flexnet.studies.findings import Block, Figure, Findings, Section, Table
+from flexnet.viz import control_figures, drawing, figures
 from flexnet.viz.jsonable import to_jsonable
 
-__all__ = ["Section", "Report", "check_folder", "plain_text"]
+__all__ = ["FIGURES", "write", "page", "draw", "section_figures", "check_folder", "plain_text", "Report"]
+
+#: The figure functions a :class:`~flexnet.studies.findings.Figure` may name.
+FIGURES: dict[str, Callable[..., Any]] = {
+    "bode": figures.bode_figure,
+    "bode_panels": figures.bode_panels_figure,
+    "pole_zero": figures.pole_zero_figure,
+    "cnmp_map": figures.cnmp_map_figure,
+    "cnmp_line": figures.cnmp_line_figure,
+    "cnmp_comparison": figures.cnmp_comparison_figure,
+    "veering": figures.veering_figure,
+    "band_limit_map": control_figures.band_limit_map_figure,
+    "mode_shapes": drawing.mode_shapes_figure,
+}
 
 #: ``<meta name=...>`` of report.html naming which report a folder holds.
 _MARKER = "flexnet-report"
@@ -35,9 +48,9 @@ class ReportFolderError(FlexnetError):
     """The output folder holds another report (exit 2 unless --force)."""
 
 
-def _kind_in(page: Path) -> str | None:
+def _kind_in(path: Path) -> str | None:
     try:
-        head = page.read_text(encoding="utf-8", errors="replace")[:2000]
+        head = path.read_text(encoding="utf-8", errors="replace")[:2000]
     except OSError:
         return None
     match = _MARKER_PATTERN.search(head)
@@ -55,73 +68,15 @@ def check_folder(out: Path, kind: str, force: bool = False) -> None:
     ReportFolderError
         When ``out/report.html`` exists, is not a ``kind`` report and ``force`` is false.
     """
-    page = out / "report.html"
-    if force or not page.exists():
+    existing = out / "report.html"
+    if force or not existing.exists():
         return
-    found = _kind_in(page)
+    found = _kind_in(existing)
     if found != kind:
         held = found or "a report.html flexnet did not write"
         raise ReportFolderError(
             f"{out} holds {held}; choose another --out or add --force to replace it", file=str(out)
         )
-
-
-@dataclass
-class Section:
-    """One result: a title, HTML body, a note on agreement, and JSON data.
-
-    ``figures`` keeps the matplotlib figures embedded in the body, by name,
-    for scripts that also save them as files (benchmarks/beyond_the_paper.py).
-    """
-
-    key: str
-    title: str
-    body: list[str] = field(default_factory=list)
-    note: str = ""
-    data: dict[str, Any] = field(default_factory=dict)
-    figures: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass
-class Report:
-    """An ordered list of sections rendered to ``report.html`` and ``results.json``."""
-
-    title: str
-    intro: str
-    sections: list[Section] = field(default_factory=list)
-    kind: str = "report"
-
-    def write(self, out: Path, force: bool = False) -> tuple[Path, Path]:
-        """Write ``report.html`` and ``results.json`` into ``out`` (see :func:`check_folder`)."""
-        check_folder(out, self.kind, force)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise FlexnetError(f"cannot create the folder {out} ({exc.strerror})") from None
-        page = out / "report.html"
-        page.write_text(self.html(), encoding="utf-8")
-        results = out / "results.json"
-        results.write_text(
-            json.dumps(to_jsonable({s.key: s.data for s in self.sections}), indent=1), encoding="utf-8"
-        )
-        return page, results
-
-    def html(self) -> str:
-        toc = "".join(f'<li><a href="#{s.key}">{html.escape(s.title)}</a></li>' for s in self.sections)
-        parts = [
-            "<!doctype html><html><head><meta charset='utf-8'>",
-            f"<meta name='{_MARKER}' content='{html.escape(self.kind, quote=True)}'>",
-            f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>",
-            f"<h1>{html.escape(self.title)}</h1><p>{self.intro}</p><ol class='toc'>{toc}</ol>",
-        ]
-        for s in self.sections:
-            parts.append(f"<section id='{s.key}'><h2>{html.escape(s.title)}</h2>")
-            parts.extend(s.body)
-            if s.note:
-                parts.append(f"<p class='note'>{s.note}</p>")
-            parts.append("</section>")
-        parts.append("</body></html>")
-        return "\n".join(parts)
 
 
 _CSS = """
@@ -138,10 +93,8 @@ td.l,th.l{text-align:left}img{max-width:100%;height:auto;border:1px solid #eee}
 
 def figure_html(fig, alt: str, caption: str = "") -> str:
     """A matplotlib figure as an embedded PNG ``<figure>``."""
-    from flexnet.viz.figures import save
-
     buf = io.BytesIO()
-    save(fig, buf)
+    figures.save(fig, buf)
     data = base64.b64encode(buf.getvalue()).decode("ascii")
     cap = f"<figcaption>{caption}</figcaption>" if caption else ""
     return f"<figure><img alt='{html.escape(alt)}' src='data:image/png;base64,{data}'>{cap}</figure>"
@@ -165,182 +118,63 @@ def plain_text(markup: str) -> str:
     return html.unescape(re.sub(r"<[^>]+>", "", markup))
 
 
-def _degrees(value: float) -> str:
-    """A phase in degrees to 0.1°, without a negative zero."""
-    text = f"{value:.1f}"
-    return "0.0" if text == "-0.0" else text
+def draw(request: Figure):
+    """The matplotlib figure of a figure request."""
+    return FIGURES[request.draw](*request.args, **request.kwargs)
 
 
-# ------------------------------------------------------------- sections
-def dof_section(mechs: dict[str, Mechanism], expected: dict[str, int]) -> Section:
-    """Coordinates, constraints and DOF of each mechanism."""
-    rows, data = [], {}
-    for name, mech in mechs.items():
-        ok = mech.dof == expected.get(name, mech.dof)
-        rows.append(
-            [
-                name,
-                len(mech.stages),
-                len(mech.coordinates),
-                mech.n_constraints,
-                mech.dof,
-                expected.get(name, "–"),
-                " ".join(mech.independent),
-            ]
-        )
-        data[name] = {
-            "stages": len(mech.stages),
-            "coordinates": len(mech.coordinates),
-            "constraints": mech.n_constraints,
-            "dof": mech.dof,
-            "independent": mech.independent,
-            "paper_dof": expected.get(name),
-            "agrees": ok,
-        }
-    body = [
-        table_html(
-            ["mechanism", "stages", "coordinates", "constraints", "DOF", "paper DOF", "independent"],
-            rows,
-            left=1,
-        )
+def _block_html(block: Block) -> str:
+    if isinstance(block, Table):
+        return table_html(block.header, block.rows, block.left)
+    if isinstance(block, Figure):
+        return figure_html(draw(block), block.alt, block.caption)
+    return block
+
+
+def section_figures(section: Section) -> dict[str, Any]:
+    """The named figures of a section, drawn: name → matplotlib figure (for saving as files)."""
+    return {f.name: draw(f) for f in section.figures if f.name}
+
+
+def page(findings: Findings) -> str:
+    """``report.html`` of ``findings``: self-contained, figures embedded."""
+    toc = "".join(f'<li><a href="#{s.key}">{html.escape(s.title)}</a></li>' for s in findings.sections)
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<meta name='{_MARKER}' content='{html.escape(findings.kind, quote=True)}'>",
+        f"<title>{html.escape(findings.title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{html.escape(findings.title)}</h1><p>{findings.intro}</p><ol class='toc'>{toc}</ol>",
     ]
-    note = "Degrees of freedom come from the rank of the constraint Jacobian; both match the paper (SR4DOF 4, XY stage 10)."
-    if not all(d["agrees"] for d in data.values()):
-        note = "<span class='bad'>A DOF count differs from the paper.</span>"
-    return Section("dof", "Degrees of freedom", body, note, data)
+    for s in findings.sections:
+        parts.append(f"<section id='{s.key}'><h2>{html.escape(s.title)}</h2>")
+        parts.extend(_block_html(block) for block in s.body)
+        if s.note:
+            parts.append(f"<p class='note'>{s.note}</p>")
+        parts.append("</section>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
 
 
-def mechanism_report(
-    mech: Mechanism,
-    path: Path,
-    overrides: dict,
-    input: str,
-    output: str,
-    grid: dict[str, np.ndarray],
-    progress: Callable[[str], None] | None = None,
-) -> Report:
-    """``flexnet report``: structure, operating point, modes, Bode, pole-zero map, zeros and a CNMP map."""
-    from flexnet.viz.figures import bode_figure, pole_zero_figure
+def write(findings: Findings, out: Path, force: bool = False) -> tuple[Path, Path]:
+    """Write ``report.html`` and ``results.json`` of ``findings`` into ``out``
+    (which must not hold another kind of report unless ``force``, see :func:`check_folder`)."""
+    check_folder(out, findings.kind, force)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FlexnetError(f"cannot create the folder {out} ({exc.strerror})") from None
+    html_path = out / "report.html"
+    html_path.write_text(page(findings), encoding="utf-8")
+    results = out / "results.json"
+    results.write_text(json.dumps(to_jsonable(findings.results()), indent=1), encoding="utf-8")
+    return html_path, results
 
-    step = progress or (lambda message: None)
-    settings = ", ".join(f"{k} = {v}" for k, v in overrides.items()) or "file defaults"
-    report = Report(
-        f"flexnet report — {mech.name}",
-        f"From <code>{html.escape(str(path))}</code> ({html.escape(settings)}).",
-        kind=f"the report of {mech.name}",
-    )
-    step("structure")
-    section = dof_section({mech.name: mech}, {})
-    section.note = (
-        "; ".join(mech.notes) or "Independent coordinates chosen automatically from the constraint Jacobian."
-    )
-    report.sections.append(section)
-    step("operating point")
-    model = mech.linearize()
-    op = model.operating_point
-    rows = [[c, f"{v * 1e3:+.5f}"] for c, v in op.displacements.items()]
-    flex = [[n, f"{op.deflections[n] * 1e3:+.5f}", f"{op.axial_forces[n]:+.4g}"] for n in op.deflections]
-    body = [
-        table_html(["coordinate", "displacement [mm]"], rows),
-        table_html(["flexure", "transverse deflection [mm]", "axial force [N]"], flex),
-    ]
-    if op.holding_forces:
-        body.append(
-            table_html(["held coordinate", "force [N]"], [[c, f] for c, f in op.holding_forces.items()])
-        )
-    report.sections.append(
-        Section(
-            "operating_point",
-            "Operating point",
-            body,
-            "; ".join(op.warnings),
-            {
-                "displacements_m": op.displacements,
-                "axial_forces_n": op.axial_forces,
-                "holding_forces_n": op.holding_forces,
-            },
-        )
-    )
-    step("modes")
-    m = analysis.modes(model)
-    header = ["mode", "f [Hz]", *m.independent]
-    rows = [
-        [str(k + 1), float(f), *[f"{v:+.4f}" for v in m.shapes_unit[:, k]]]
-        for k, f in enumerate(m.frequencies_hz)
-    ]
-    report.sections.append(
-        Section(
-            "modes",
-            "Modes",
-            [table_html(header, rows)],
-            "",
-            {"frequencies_hz": m.frequencies_hz, "shapes": m.shapes_unit},
-        )
-    )
-    step("frequency response and zeros")
-    fr = analysis.frequency_response(model, input, output)
-    z = analysis.zeros(model, input, output)
-    measured = analysis.measured_phase_drop(fr)
-    poles = 1j * m.frequencies_hz
-    body = [
-        figure_html(bode_figure([(f"{input}→{output}", fr)], title=f"{input} → {output}"), "Bode"),
-        figure_html(
-            pole_zero_figure(np.concatenate([poles, -poles]), z.zeros_hz, title="pole–zero map"), "pz"
-        ),
-        table_html(["class", "zeros"], [[k, v] for k, v in z.classes.items()]),
-    ]
-    classes = {k: v for k, v in z.classes.items() if v}
-    text = (
-        f"Zero classes: {classes or 'none'}; phase drop {z.phase_drop_deg:.0f}° predicted from the zeros, "
-        f"{measured:.1f}° measured from the damped response."
-    )
-    if z.cancellations:
-        text += (
-            " Cancelled modes: " + ", ".join(f"{c['mode']} ({c['reason']})" for c in z.cancellations) + "."
-        )
-    if z.discriminant is not None:
-        text += f" D (eq. 8, scaled) = {z.discriminant:.4g}."
-    report.sections.append(
-        Section(
-            "zeros",
-            f"Channel {input} → {output}",
-            body,
-            text,
-            {
-                "zeros_hz": z.zeros_hz,
-                "classes": z.classes,
-                "phase_drop_deg": z.phase_drop_deg,
-                "phase_drop_measured_deg": measured,
-                "discriminant": z.discriminant,
-            },
-        )
-    )
-    if grid:
-        step("CNMP map")
-        from flexnet.studies.maps import cnmp_map
 
-        study = cnmp_map(mech, input, output, grid)
-        body = []
-        if len(grid) == 2:
-            from flexnet.viz.figures import cnmp_map_figure
+class Report(Findings):
+    """Findings that write themselves (:func:`write`, :func:`page`)."""
 
-            body.append(figure_html(cnmp_map_figure(study), "CNMP map"))
-        else:
-            from flexnet.viz.figures import cnmp_line_figure
+    def write(self, out: Path, force: bool = False) -> tuple[Path, Path]:
+        return write(self, out, force)
 
-            ((name, values),) = study.axes.items()
-            body.append(figure_html(cnmp_line_figure(study), "CNMP zeros along the grid"))
-            body.append(
-                table_html([name, "CNMP zeros"], [[f"{v:.4g}", int(c)] for v, c in zip(values, study.cnmp)])
-            )
-        share = float(np.mean(study.region))
-        report.sections.append(
-            Section(
-                "cnmp_map",
-                "CNMP map",
-                body,
-                f"CNMP zeros at {share:.1%} of {study.result.points} points.",
-                {"axes": study.axes, "cnmp": study.cnmp, "discriminant": study.discriminant},
-            )
-        )
-    return report
+    def html(self) -> str:
+        return page(self)

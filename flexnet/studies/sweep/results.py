@@ -9,7 +9,6 @@ import numpy as np
 
 from flexnet.errors import ModelError
 from flexnet.studies.sweep.roles import grid_points
-from flexnet.viz import display
 
 __all__ = ["SweepResult"]
 
@@ -189,9 +188,6 @@ class SweepResult:
             float(header["elapsed_s"]),
             fingerprint=header.get("fingerprint", ""),
         )
-
-    def _repr_html_(self) -> str:
-        return display.sweep_result_html(self)
 
     @classmethod
     def load(cls, path: str) -> SweepResult:
