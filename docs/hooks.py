@@ -3,7 +3,7 @@
 ``docs/yaml-reference.md`` is prose with one marker, ``<!-- flexnet:schema -->``,
 which :func:`on_page_markdown` replaces by a table of every key of the
 format, from the JSON Schema of the same pydantic models that validate files
-(:func:`flexnet.format.schema.json_schema`); the page cannot disagree with the
+(:func:`flexnet.model.mechanism.file_schema`); the page cannot disagree with the
 loader.  The Python API pages come from the docstrings (mkdocstrings).
 """
 
@@ -13,27 +13,13 @@ from typing import Any
 
 MARKER = "<!-- flexnet:schema -->"
 
-#: Order of the sections of the YAML reference; definitions not listed come last.
-_DEF_ORDER = [
-    "StageSpec",
-    "ParallelogramSpec",
-    "DPFMSpec",
-    "SpringSpec",
-    "BeamSpec",
-    "ChannelSpec",
-    "OperatingPointSpec",
-    "PrescribedSpec",
-    "LoadSpec",
-    "DampingSpec",
-]
+#: The sections of the reference that are not element entries, in this order
+#: (element entries follow the stages, in the order of the element registry).
+_DEF_ORDER = ["StageSpec", "ChannelSpec", "OperatingPointSpec", "PrescribedSpec", "LoadSpec", "DampingSpec"]
 
-#: Where each definition is used in a file (for the section headings).
+#: Where the top-level definitions are used in a file (for the section headings).
 _DEF_PLACE = {
     "StageSpec": "`stages.NAME`",
-    "ParallelogramSpec": "an item of `elements` with `type: parallelogram`",
-    "DPFMSpec": "an item of `elements` with `type: dpfm`",
-    "SpringSpec": "an item of `elements` with `type: spring`",
-    "BeamSpec": "`beam` of a parallelogram or DPFM",
     "ChannelSpec": "`inputs.NAME` and `outputs.NAME`",
     "OperatingPointSpec": "`operating_point`",
     "PrescribedSpec": "an item of `operating_point.prescribed`",
@@ -41,35 +27,31 @@ _DEF_PLACE = {
     "DampingSpec": "`damping`",
 }
 
-#: Descriptions shown for fields whose schema entry has none.
-_FALLBACK = {
-    ("MechanismSpec", "name"): "Name of the mechanism (titles of outputs and figures).",
-    ("MechanismSpec", "description"): "One line describing the mechanism.",
-    ("MechanismSpec", "stages"): "The rigid stages, by name. `ground` is implicit and fixed.",
-    ("MechanismSpec", "elements"): "Flexures and springs joining the stages (the edges of the graph).",
-    ("MechanismSpec", "inputs"): "Named force inputs.",
-    ("MechanismSpec", "outputs"): "Named displacement outputs.",
-    ("MechanismSpec", "operating_point"): "Static state to linearize about.",
-    ("MechanismSpec", "damping"): "Damping used by frequency responses.",
-    ("ParallelogramSpec", "type"): "Element type tag.",
-    ("ParallelogramSpec", "name"): "Element name (default: generated).",
-    ("DPFMSpec", "type"): "Element type tag.",
-    ("DPFMSpec", "name"): "Module name; its parallelograms are `NAME.ps` and `NAME.sr`.",
-    ("DPFMSpec", "primary"): "The stage the module guides.",
-    ("DPFMSpec", "reference"): "The stage (or `ground`) the module is mounted on.",
-    ("SpringSpec", "type"): "Element type tag.",
-    ("SpringSpec", "name"): "Element name (default: generated).",
-    ("SpringSpec", "from"): "Stage the spring acts on.",
-    ("SpringSpec", "to"): "Other end of the spring.",
-    ("ChannelSpec", "stage"): "Stage the force acts on / whose displacement is measured.",
-    ("ChannelSpec", "direction"): "Direction of the force or of the measured displacement.",
-    ("PrescribedSpec", "coordinate"): "`STAGE.x` or `STAGE.y`.",
-    ("LoadSpec", "stage"): "Stage the force acts on.",
-    ("LoadSpec", "direction"): "Direction of the force.",
-    ("OperatingPointSpec", "prescribed"): "Prescribed displacements, each held by a force.",
-    ("OperatingPointSpec", "loads"): "Constant forces.",
-    ("DampingSpec", "model"): "`modal` (every mode has ratio `ratio`) or `rayleigh`.",
-}
+
+def _element_places(defs: dict[str, Any]) -> dict[str, str]:
+    """Each element entry's definition → where it goes, from the registry."""
+    from flexnet.model.elements import registry
+
+    return {t.spec.__name__: f"an item of `elements` with `type: {t.tag}`" for t in registry.types()}
+
+
+def _nested_places(defs: dict[str, Any]) -> dict[str, str]:
+    """Definitions used as a field of another (a parallelogram's `beam`): where."""
+    users: dict[str, list[str]] = {}
+    for owner, definition in defs.items():
+        for key, prop in definition.get("properties", {}).items():
+            for ref in _refs(prop):
+                users.setdefault(ref, []).append(f"`{key}` of [{owner}](#{_anchor(owner)})")
+    return {name: ", ".join(places) for name, places in users.items()}
+
+
+def _refs(fragment: Any) -> list[str]:
+    if isinstance(fragment, dict):
+        here = [fragment["$ref"].rsplit("/", 1)[-1]] if "$ref" in fragment else []
+        return here + [r for v in fragment.values() for r in _refs(v)]
+    if isinstance(fragment, list):
+        return [r for v in fragment for r in _refs(v)]
+    return []
 
 
 def _anchor(name: str) -> str:
@@ -139,7 +121,7 @@ def _fields_table(model: str, s: dict) -> list[str]:
     required = set(s.get("required", []))
     rows = ["| key | type | required | default | meaning |", "|---|---|---|---|---|"]
     for key, prop in s.get("properties", {}).items():
-        description = prop.get("description") or _FALLBACK.get((model, key), "")
+        description = prop.get("description", "")
         req = "yes" if key in required else ""
         rows.append(
             f"| `{key}` | {_cell(_type_of(prop))} | {req} | {_default_of(prop)} | {_cell(description)} |"
@@ -148,15 +130,19 @@ def _fields_table(model: str, s: dict) -> list[str]:
 
 
 def schema_tables(schema: dict[str, Any]) -> str:
-    """The Markdown tables of every definition of ``schema``: the top level first."""
+    """The Markdown tables of every definition of ``schema``: the top level first,
+    the stages, the element entries, what they nest, then the rest."""
     defs = schema.get("$defs", {})
-    order = [d for d in _DEF_ORDER if d in defs] + sorted(d for d in defs if d not in _DEF_ORDER)
+    places = {**_nested_places(defs), **_DEF_PLACE, **_element_places(defs)}
+    elements = list(_element_places(defs))
+    nested = sorted(d for d in defs if d not in _DEF_ORDER and d not in elements)
+    order = [_DEF_ORDER[0], *elements, *nested, *_DEF_ORDER[1:]]
     out = ["## Top level", "", *_fields_table("MechanismSpec", schema), ""]
-    for name in order:
+    for name in (d for d in order if d in defs):
         s = defs[name]
         out += [f"## {name}", ""]
-        if name in _DEF_PLACE:
-            out += [f"Used as {_DEF_PLACE[name]}.", ""]
+        if name in places:
+            out += [f"Used as {places[name]}.", ""]
         if s.get("description"):
             out += [" ".join(s["description"].split()), ""]
         out += [*_fields_table(name, s), ""]
@@ -167,6 +153,6 @@ def on_page_markdown(markdown: str, page, config, files) -> str:
     """Fill the schema marker of the YAML reference."""
     if MARKER not in markdown:
         return markdown
-    from flexnet.format.schema import json_schema
+    from flexnet.model.mechanism import file_schema
 
-    return markdown.replace(MARKER, schema_tables(json_schema()))
+    return markdown.replace(MARKER, schema_tables(file_schema()))

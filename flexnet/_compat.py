@@ -105,6 +105,10 @@ MOVED_NAMES: dict[str, dict[str, str]] = {
         "CACHED_MAP": "flexnet.paper.fe_cache:FE_CNMP_MAP",
         "cached_cnmp_map": "flexnet.paper.fe_cache:cached_cnmp_map",
     },
+    "flexnet.onset_study": {
+        "path_mechanism": "flexnet.checks.random_mechanisms:random_path",
+        "run_path": "flexnet.checks.random_mechanisms:random_trial",
+    },
     "flexnet.report": {
         "FIG6_GRID": "flexnet.paper.reproduce:FIG6_GRID",
         "Report": "flexnet.viz.report:Report",
@@ -124,6 +128,18 @@ MOVED_NAMES: dict[str, dict[str, str]] = {
         "table2_section": "flexnet.paper.reproduce:table2_section",
         "table_html": "flexnet.viz.report:table_html",
         "veering_section": "flexnet.paper.reproduce:veering_section",
+    },
+    "flexnet.schema": {
+        "json_schema": "flexnet.model.mechanism:file_schema",
+        "validate": "flexnet.model.mechanism:validate_file",
+        "BeamElementSpec": "flexnet.model.elements.beam:BeamElementSpec",
+        "BeamSpec": "flexnet.model.elements.parallelogram:BeamSpec",
+        "DPFMSpec": "flexnet.model.elements.parallelogram:DPFMSpec",
+        "ParallelogramSpec": "flexnet.model.elements.parallelogram:ParallelogramSpec",
+        "SpringSpec": "flexnet.model.elements.spring:SpringSpec",
+    },
+    "flexnet.testing": {
+        "KINDS": "flexnet.checks.random_mechanisms:KINDS",
     },
     "flexnet.report_beyond": {
         "FE_TABLE1": "flexnet.paper.fe_cache:FE_TABLE1",

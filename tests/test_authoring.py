@@ -14,7 +14,7 @@ from matplotlib.image import imread
 
 import flexnet
 from flexnet.cli.authoring import STARTERS
-from flexnet.format.schema import json_schema
+from flexnet.model.mechanism import file_schema as json_schema
 
 from .conftest import MECHANISMS, ROOT, SR4DOF, XY_STAGE
 

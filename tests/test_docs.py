@@ -119,7 +119,7 @@ def test_tutorial_commands_run(tmp_path, monkeypatch, capsys):
 
 
 def test_yaml_reference_covers_every_key_of_the_schema():
-    from flexnet.format.schema import json_schema
+    from flexnet.model.mechanism import file_schema as json_schema
 
     hooks = _hooks()
     source = (DOCS / "yaml-reference.md").read_text()

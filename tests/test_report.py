@@ -383,7 +383,7 @@ def test_the_band_limit_map_is_the_sweep_s_and_a_wall_only_where_cnmp(results):
 
 def test_designs_their_band_and_how_often_they_hit_the_wall(results):
     from flexnet.paper.beyond import MC_SAMPLES, MC_SEED, MC_SIGMA
-    from flexnet.studies import tolerance
+    from flexnet.studies import ToleranceOptions, tolerance
 
     designs = {d["label"]: d for d in results["control"]["designs"]}
     symmetric, wrong, chosen = designs["symmetric"], designs["m2 > m3"], designs["m2 < m3, recommended"]
@@ -399,7 +399,9 @@ def test_designs_their_band_and_how_often_they_hit_the_wall(results):
     assert wrong["peak_for_band"] == pytest.approx(900.8, abs=0.05)
     for d in designs.values():
         mech = flexnet.load(SR4DOF, Y1o=0.05, dm23=d["dm23"])
-        t = tolerance(mech, "P", "X1", "Y1o", [0.05], MC_SIGMA, samples=MC_SAMPLES, seed=MC_SEED)
+        t = tolerance(
+            mech, "P", "X1", "Y1o", [0.05], ToleranceOptions(MC_SIGMA, samples=MC_SAMPLES, seed=MC_SEED)
+        )
         assert d["wall_count"] == int(t.counts[0])
     # the recommended design keeps P(CNMP) below 1 % over Y1o = 0-10 % with fresh random draws, and
     # one candidate step closer to symmetry does not (the search's grid steps by 1 %)
@@ -409,8 +411,7 @@ def test_designs_their_band_and_how_often_they_hit_the_wall(results):
         "X1",
         "Y1o",
         np.linspace(0, 0.1, 11),
-        MC_SIGMA,
-        seed=99,
+        ToleranceOptions(MC_SIGMA, seed=99),
     )
     closer = tolerance(
         flexnet.load(SR4DOF, dm23=chosen["dm23"] + 0.01),
@@ -418,8 +419,7 @@ def test_designs_their_band_and_how_often_they_hit_the_wall(results):
         "X1",
         "Y1o",
         np.linspace(0, 0.1, 11),
-        MC_SIGMA,
-        seed=99,
+        ToleranceOptions(MC_SIGMA, seed=99),
     )
     assert fresh.upper.max() < 0.01 <= closer.upper.max()
     assert chosen["wall_probability"] < 0.01 < symmetric["wall_probability"]

@@ -129,14 +129,21 @@ def test_wilson_interval_brackets_estimate():
 
 def test_large_negative_offset_has_no_cnmp_under_tolerance(sr4dof):
     t = studies.tolerance(
-        sr4dof.with_parameters(dm23=-0.2), "P", "X1", "Y1o", [0.04, 0.06, 0.08], mass_sigma=0.02, samples=3000
+        sr4dof.with_parameters(dm23=-0.2),
+        "P",
+        "X1",
+        "Y1o",
+        [0.04, 0.06, 0.08],
+        studies.ToleranceOptions(mass_sigma=0.02, samples=3000),
     )
     assert np.all(t.counts == 0)
     assert np.all(t.upper < 0.002)  # Wilson upper bound for 0/3000 at 95 %: 0.0013
 
 
 def test_symmetric_design_is_likely_cnmp_under_tolerance(sr4dof):
-    t = studies.tolerance(sr4dof, "P", "X1", "Y1o", [0.06], mass_sigma=0.02, samples=2000)
+    t = studies.tolerance(
+        sr4dof, "P", "X1", "Y1o", [0.06], studies.ToleranceOptions(mass_sigma=0.02, samples=2000)
+    )
     # measured P ≈ 0.42; dm23_eff = ε2 − ε3 > 0 about half the time inside the band
     assert t.lower[0] > 0.2
 
@@ -148,13 +155,20 @@ def test_uniform_distribution_and_stiffness_deviations(sr4dof):
         "X1",
         "Y1o",
         [0.06],
-        mass_sigma=0.02,
-        stiffness_sigma=0.02,
-        distribution="uniform",
-        samples=60,
+        studies.ToleranceOptions(mass_sigma=0.02, stiffness_sigma=0.02, distribution="uniform", samples=60),
     )
     assert 0 < t.probability[0] < 1
     assert any("solved per sample" in n for n in t.notes)
+
+
+def test_tolerance_options_refuse_what_is_not_a_tolerance():
+    with pytest.raises(flexnet.ModelError, match="samples must be at least 1"):
+        studies.ToleranceOptions(mass_sigma=0.02, samples=0)
+    with pytest.raises(flexnet.ModelError, match="non-negative"):
+        studies.ToleranceOptions(mass_sigma=-0.01)
+    with pytest.raises(flexnet.ModelError, match="unknown distribution `lognormal`"):
+        studies.ToleranceOptions(mass_sigma=0.01, distribution="lognormal")
+    assert studies.ToleranceOptions(mass_sigma=0.01, seed=4).reseeded().seed == 5
 
 
 def test_flexure_stiffness_perturbation_changes_operating_point(sr4dof):
@@ -168,18 +182,16 @@ def test_flexure_stiffness_perturbation_changes_operating_point(sr4dof):
 
 def test_design_asymmetry_offset_is_confirmed_by_tolerance(sr4dof):
     ops = np.linspace(0.0, 0.10, 11)
-    d = studies.design_asymmetry(
-        sr4dof, "P", "X1", {"dm23": np.linspace(-0.2, 0.0, 21)}, "Y1o", ops, mass_sigma=0.02, samples=1000
-    )
+    options = studies.ToleranceOptions(mass_sigma=0.02, samples=1000)
+    d = studies.design_asymmetry(sr4dof, "P", "X1", {"dm23": np.linspace(-0.2, 0.0, 21)}, "Y1o", ops, options)
     assert d.chosen is not None
     dm = d.chosen["dm23"]
     assert dm < 0  # the paper's insight: a negative intentional asymmetry avoids CNMP zeros
     assert d.boundary["dm23"] > dm and d.margin > 0
     assert d.check.upper.max() < 0.01
     # an independent study (other seed, more samples) at the chosen design
-    t = studies.tolerance(
-        sr4dof.with_parameters(dm23=dm), "P", "X1", "Y1o", ops, mass_sigma=0.02, samples=4000, seed=11
-    )
+    options = studies.ToleranceOptions(mass_sigma=0.02, samples=4000, seed=11)
+    t = studies.tolerance(sr4dof.with_parameters(dm23=dm), "P", "X1", "Y1o", ops, options)
     assert t.probability.max() < 0.01
     # ... while the symmetric design fails by far
     assert d.worst_upper[-1] > 0.2

@@ -394,20 +394,20 @@ def zeros(model: LinearModel, input: str, output: str) -> ChannelZeros:
         disc, reliable = discriminant(residue, m.omega**2)
     drop = 180.0 * (classes["RNMP"] + classes["CNMP"])
     return ChannelZeros(
-        input,
-        output,
-        u,
-        _s_from_u(u),
-        classes,
-        cancelled,
-        disc,
-        reliable,
-        drop,
-        residue,
-        m.frequencies_hz,
-        labels,
-        _s_from_u(far),
-        rho,
+        input=input,
+        output=output,
+        u=u,
+        zeros=_s_from_u(u),
+        classes=classes,
+        cancellations=cancelled,
+        discriminant=disc,
+        discriminant_reliable=reliable,
+        phase_drop_deg=drop,
+        residues=residue,
+        frequencies_hz=m.frequencies_hz,
+        labels=labels,
+        out_of_band=_s_from_u(far),
+        relative_degree=rho,
     )
 
 

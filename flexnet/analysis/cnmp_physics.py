@@ -229,5 +229,22 @@ def _quartet(m, w2, r, kept, u: complex, a, b) -> Quartet:
             approx_hz = complex(abs(root.real), abs(root.imag)) / (2 * np.pi)
             error = float(abs(complex(best.real, abs(best.imag)) - u) / abs(u))
             real_error = float(abs(approx_hz.real - zero_hz.real) / zero_hz.real)
-            return Quartet(u, zero_hz, mode, freqs, res, approx_hz, error, real_error)
-    return Quartet(u, zero_hz, mode, freqs, res, approx_hz, error)
+            return Quartet(
+                u=u,
+                zero_hz=zero_hz,
+                modes=mode,
+                frequencies_hz=freqs,
+                residues=res,
+                approximation_hz=approx_hz,
+                relative_error=error,
+                real_part_error=real_error,
+            )
+    return Quartet(
+        u=u,
+        zero_hz=zero_hz,
+        modes=mode,
+        frequencies_hz=freqs,
+        residues=res,
+        approximation_hz=approx_hz,
+        relative_error=error,
+    )

@@ -206,6 +206,20 @@ def channel_limits(
     hz = np.sort_complex(s / (2 * np.pi))
     if band_hz is not None:
         return Limits(
-            hz, epsilon, float(band_hz), sensitivity_peak_min(s, band_hz, epsilon), None, None, indeterminate
+            rhp_zeros_hz=hz,
+            epsilon=epsilon,
+            band_hz=float(band_hz),
+            sensitivity_peak_min=sensitivity_peak_min(s, band_hz, epsilon),
+            peak=None,
+            max_band_hz=None,
+            indeterminate=indeterminate,
         )
-    return Limits(hz, epsilon, None, None, float(peak), max_band_hz(s, peak, epsilon), indeterminate)
+    return Limits(
+        rhp_zeros_hz=hz,
+        epsilon=epsilon,
+        band_hz=None,
+        sensitivity_peak_min=None,
+        peak=float(peak),
+        max_band_hz=max_band_hz(s, peak, epsilon),
+        indeterminate=indeterminate,
+    )

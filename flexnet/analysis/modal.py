@@ -82,13 +82,13 @@ def modes(model: LinearModel) -> Modes:
     phi = _sign_fixed(phi)
     unit = phi / np.linalg.norm(phi, axis=0)
     return Modes(
-        omega / (2 * np.pi),
-        omega,
-        phi,
-        unit,
-        model.C @ unit,
-        list(model.coordinates),
-        list(model.independent),
+        frequencies_hz=omega / (2 * np.pi),
+        omega=omega,
+        shapes=phi,
+        shapes_unit=unit,
+        shapes_physical=model.C @ unit,
+        coordinates=list(model.coordinates),
+        independent=list(model.independent),
     )
 
 

@@ -85,7 +85,7 @@ def frequency_response(
     D = model.damping_matrix(ratio)
     if f_hz is not None:
         f = np.asarray(f_hz, float)
-        return FrequencyResponse(f, _evaluate(model, Q, c, D, f), input, output)
+        return FrequencyResponse(f_hz=f, response=_evaluate(model, Q, c, D, f), input=input, output=output)
     f_modes = modes(model).frequencies_hz
     low = max(f_modes[f_modes > 0].min(initial=1.0) / 100, 1e-6)
     high = 100 * max(f_modes.max(initial=1.0), low)
@@ -101,7 +101,7 @@ def frequency_response(
         f_new = np.concatenate([f, mid])
         order = np.argsort(f_new)
         f, g = f_new[order], np.concatenate([g, _evaluate(model, Q, c, D, mid)])[order]
-    return FrequencyResponse(f, g, input, output)
+    return FrequencyResponse(f_hz=f, response=g, input=input, output=output)
 
 
 def measured_phase_drop(response: FrequencyResponse) -> float:

@@ -241,14 +241,14 @@ def transmission_zeros(
     far, u = u[~inside], u[inside]
     classes, labels = classify_u(u, scale)
     return TransmissionZeros(
-        list(inputs),
-        list(outputs),
-        u,
-        _s_from_u(u),
-        classes,
-        labels,
-        cancelled,
-        m.frequencies_hz,
+        inputs=list(inputs),
+        outputs=list(outputs),
+        u=u,
+        zeros=_s_from_u(u),
+        classes=classes,
+        labels=labels,
+        cancellations=cancelled,
+        frequencies_hz=m.frequencies_hz,
         out_of_band=_s_from_u(far),
     )
 
@@ -323,7 +323,10 @@ class FrequencyResponseMatrix:
         from flexnet.analysis.response import FrequencyResponse
 
         return FrequencyResponse(
-            self.f_hz, self.response[:, output, input], self.inputs[input], self.outputs[output]
+            f_hz=self.f_hz,
+            response=self.response[:, output, input],
+            input=self.inputs[input],
+            output=self.outputs[output],
         )
 
 

@@ -60,6 +60,8 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 import yaml
 
+from flexnet.model.elements import registry
+
 if TYPE_CHECKING:
     from flexnet.model.mechanism import Mechanism
 
@@ -68,10 +70,12 @@ __all__ = [
     "random_mechanism",
     "random_channels",
     "random_path",
+    "random_trial",
     "mechanisms",
     "dpfm_chain",
     "TOPOLOGIES",
-    "KINDS",
+    "module_kinds",
+    "coupling_kinds",
 ]
 
 T = TypeVar("T")
@@ -79,8 +83,6 @@ T = TypeVar("T")
 #: Layouts: a chain (each stage hangs off the last), a tree (off any), a tree
 #: with one to three extra modules closing loops.
 TOPOLOGIES = ("chain", "tree", "loop")
-#: Flexure modules.
-KINDS = ("parallelogram", "dpfm")
 _AXIS_OF = {"+x": "x", "-x": "x", "+y": "y", "-y": "y"}
 _OTHER = {"x": "y", "y": "x"}
 
@@ -181,6 +183,7 @@ class GeneratedMechanism:
     expected_dof: int
     classes: dict[str, int] = field(default_factory=dict)
     grounded: bool = True
+    couplings: dict[str, tuple[str, str, str]] = field(default_factory=dict)
 
     @property
     def free(self) -> list[str]:
@@ -215,6 +218,7 @@ class GeneratedMechanism:
             "expected_dof": self.expected_dof,
             "classes": dict(self.classes),
             "grounded": self.grounded,
+            "couplings": dict(self.couplings),
         }
         return GeneratedMechanism(**{**fields, **changes})
 
@@ -246,7 +250,10 @@ class GeneratedMechanism:
             load["stage"] = stage(load["stage"])
         if "independent" in data:
             data["independent"] = [coordinate(c) for c in data["independent"]]
-        return self._copy(data, classes={coordinate(c): k for c, k in self.classes.items()})
+        couplings = {n: (stage(a), stage(b), axis) for n, (a, b, axis) in self.couplings.items()}
+        return self._copy(
+            data, classes={coordinate(c): k for c, k in self.classes.items()}, couplings=couplings
+        )
 
     def reordered(self, rng: np.random.Generator | int | None = None) -> GeneratedMechanism:
         """The same mechanism with stages and elements declared in a random order."""
@@ -299,15 +306,8 @@ class GeneratedMechanism:
         def fixed(end: str, along: str) -> bool:
             return end == "ground" or along in data["stages"][end].get("fixed", [])
 
-        data["elements"] = [
-            e
-            for e in data["elements"]
-            if not (
-                e["type"] == "spring"
-                and fixed(e["from"], e["axis"])
-                and fixed(e.get("to", "ground"), e["axis"])
-            )
-        ]
+        idle = {n for n, (a, b, along) in self.couplings.items() if fixed(a, along) and fixed(b, along)}
+        data["elements"] = [e for e in data["elements"] if e.get("name") not in idle]
         op = data.get("operating_point", {})
         if "prescribed" in op:
             op["prescribed"] = [p for p in op["prescribed"] if p["coordinate"] != coordinate]
@@ -316,7 +316,8 @@ class GeneratedMechanism:
         if "independent" in data:
             data["independent"] = [c for c in data["independent"] if c != coordinate]
         classes = self._without_class_of(coordinate)
-        return self._copy(data, expected_dof=self.expected_dof - 1, classes=classes)
+        couplings = {n: c for n, c in self.couplings.items() if n not in idle}
+        return self._copy(data, expected_dof=self.expected_dof - 1, classes=classes, couplings=couplings)
 
 
 def _along_axis(channel: Mapping[str, Any], stage: str, axis: str) -> bool:
@@ -331,6 +332,101 @@ class _PlainDumper(yaml.SafeDumper):
 
 
 # ---------------------------------------------------------------- generation
+def module_kinds() -> tuple[str, ...]:
+    """The element types random mechanisms guide their stages with: every
+    registered type whose sampler has the role ``module``."""
+    return tuple(t.tag for t in registry.types() if t.sampler and t.sampler.role == "module")
+
+
+def coupling_kinds() -> tuple[str, ...]:
+    """The element types random mechanisms add stiffness with (sampler role ``coupling``)."""
+    return tuple(t.tag for t in registry.types() if t.sampler and t.sampler.role == "coupling")
+
+
+class _Grower:
+    """The mechanism being grown: stages, element entries, ties, and the draws the
+    element types' samplers (:class:`flexnet.model.elements.registry.Sampler`) use."""
+
+    def __init__(self, choose):
+        self.choose = choose
+        self.ties = _Ties()
+        self.length0 = choose.real(0.03, 0.08)  # base beam length [m]
+        self.stiffness0 = choose.real(2e3, 2e4)  # base transverse stiffness [N/m]
+        self.stages: dict[str, dict[str, Any]] = {}
+        self.elements: list[dict[str, Any]] = []
+        self.couplings: dict[str, tuple[str, str, str]] = {}
+        self.lengths: list[float] = []
+        self.stiffnesses: list[float] = []
+
+    def number(self, value: float, unit: str) -> Any:
+        """``value`` [SI] as a number or, sometimes, a quantity with units."""
+        return _number(self.choose, value, unit)
+
+    def new_stage(self, mass_range: tuple[float, float]) -> str:
+        """Declare a stage of a random mass in ``mass_range`` [kg]; its name."""
+        name = f"s{len(self.stages) + 1}"
+        self.stages[name] = {"mass": _number(self.choose, self.choose.real(*mass_range), "kg")}
+        return name
+
+    def flexure_fields(self) -> dict[str, Any]:
+        """A flexure's ``length`` [m] and ``stiffness`` [N/m] about the base values."""
+        scale_l, scale_k = self.choose.real(0.8, 1.25), self.choose.real(0.7, 1.4)
+        self.lengths.append(self.length0 * scale_l)
+        self.stiffnesses.append(self.stiffness0 * scale_k)
+        return {
+            "length": _expression(self.choose, "L0", scale_l, self.length0, "m"),
+            "stiffness": _expression(self.choose, "k0", scale_k, self.stiffness0, "N/m"),
+        }
+
+    def add_module(self, kinds: Sequence[str], a: str, b: str | None, direction: str) -> str:
+        """A module from existing stage ``a`` to ``b`` (a new stage if None); returns b."""
+        kind = registry.element_type(self.choose.pick(kinds))
+        b = b or self.new_stage((0.05, 0.5))
+        entry, tied = kind.sampler.draw(self, f"e{len(self.elements) + 1}", a, b, direction)
+        self.elements.append(entry)
+        for one, other in tied:
+            self.ties.tie(one, other, _AXIS_OF[direction])
+        return b
+
+    def add_coupling(self, kinds: Sequence[str], ends: list[str]) -> None:
+        """A coupling (a spring) from a random coordinate to another stage along its axis."""
+        pairs = _coordinate_pairs(self.stages)
+        if not pairs:
+            return
+        stage, axis = self.choose.pick(pairs)
+        other = self.choose.pick([e for e in ends if e != stage] or ["ground"])
+        kind = registry.element_type(kinds[0] if len(kinds) == 1 else self.choose.pick(kinds))
+        name = f"e{len(self.elements) + 1}"
+        entry, _ = kind.sampler.draw(self, name, stage, other, axis)
+        self.elements.append(entry)
+        self.couplings[name] = (stage, other, axis)
+
+    def dof(self) -> int:
+        return _count_dof(self.stages, self.ties)
+
+
+def _grow(
+    g: _Grower, kinds, topology: str, modules: tuple[int, int], grounded: bool
+) -> tuple[str, list[str]]:
+    """The chain, tree or looped tree of modules from ground (or a free root)."""
+    root = "ground" if grounded else g.new_stage((0.05, 0.5))
+    motion = [root]
+    for _ in range(g.choose.integer(*modules)):
+        parent = motion[-1] if topology == "chain" else g.choose.pick(motion)
+        motion.append(g.add_module(kinds, parent, None, g.choose.pick(list(_AXIS_OF))))
+    if topology == "loop":
+        for _ in range(g.choose.integer(1, 3)):
+            _close_loop(g.choose, motion, g.ties, lambda a, b, d: g.add_module(kinds, a, b, d), g.dof)
+    return root, motion
+
+
+def _channels(choose, data: dict[str, Any], channels: list[str]) -> None:
+    data["inputs"] = {f"F{i + 1}": _channel(choose, c) for i, c in enumerate(_some(choose, channels, 2))}
+    data["outputs"] = {f"Y{i + 1}": _channel(choose, c) for i, c in enumerate(_some(choose, channels, 2))}
+    if choose.chance(0.5):
+        data["independent"] = _some(choose, channels, 3)
+
+
 def _generate(
     choose,
     modules: int | tuple[int, int],
@@ -341,104 +437,35 @@ def _generate(
     operating_point: bool,
     grounded: bool,
     reach: float,
+    couplings: Sequence[str] | None = None,
 ) -> GeneratedMechanism:
-    low, high = (modules, modules) if isinstance(modules, int) else modules
+    span = (modules, modules) if isinstance(modules, int) else modules
     topology = topology or choose.pick(TOPOLOGIES)
     if topology not in TOPOLOGIES:
         raise ValueError(f"topology must be one of {TOPOLOGIES}, not {topology!r}")
-    ties = _Ties()
-    length0 = choose.real(0.03, 0.08)  # base beam length [m]
-    stiffness0 = choose.real(2e3, 2e4)  # base transverse stiffness [N/m]
-    parameters: dict[str, Any] = {"L0": length0, "k0": stiffness0}
-    stages: dict[str, dict[str, Any]] = {}
-    elements: list[dict[str, Any]] = []
-    lengths: list[float] = []
-    stiffnesses: list[float] = []
-
-    def new_stage(mass_range: tuple[float, float]) -> str:
-        name = f"s{len(stages) + 1}"
-        stages[name] = {"mass": _number(choose, choose.real(*mass_range), "kg")}
-        return name
-
-    def flexure_fields() -> dict[str, Any]:
-        scale_l, scale_k = choose.real(0.8, 1.25), choose.real(0.7, 1.4)
-        lengths.append(length0 * scale_l)
-        stiffnesses.append(stiffness0 * scale_k)
-        return {
-            "length": _expression(choose, "L0", scale_l, length0, "m"),
-            "stiffness": _expression(choose, "k0", scale_k, stiffness0, "N/m"),
-        }
-
-    def add_module(a: str, b: str | None, direction: str) -> str:
-        """A module from existing stage ``a`` to ``b`` (a new stage if None)."""
-        axis = _AXIS_OF[direction]
-        kind = choose.pick(kinds)
-        b = b or new_stage((0.05, 0.5))
-        name = f"e{len(elements) + 1}"
-        if kind == "parallelogram":
-            ends = {"from": a, "to": b} if choose.chance(0.5) else {"from": b, "to": a}
-            elements.append(
-                {"type": "parallelogram", "name": name, **ends, "direction": direction, **flexure_fields()}
-            )
-            ties.tie(a, b, axis)
-        else:
-            secondary = new_stage((0.01, 0.05))
-            elements.append(
-                {
-                    "type": "dpfm",
-                    "name": name,
-                    "primary": b,
-                    "secondary": secondary,
-                    "reference": a,
-                    "direction": direction,
-                    **flexure_fields(),
-                }
-            )
-            ties.tie(b, secondary, axis)
-            ties.tie(secondary, a, axis)
-        return b
-
-    def dof() -> int:
-        return _count_dof(stages, ties)
-
-    root = "ground" if grounded else new_stage((0.05, 0.5))
-    motion = [root]
-    for _ in range(choose.integer(low, high)):
-        parent = motion[-1] if topology == "chain" else choose.pick(motion)
-        motion.append(add_module(parent, None, choose.pick(list(_AXIS_OF))))
-    if topology == "loop":
-        for _ in range(choose.integer(1, 3)):
-            _close_loop(choose, motion, ties, add_module, dof)
+    g = _Grower(choose)
+    _, motion = _grow(g, kinds, topology, span, grounded)
     if bearings and grounded:
         for _ in range(choose.integer(0, 2)):
-            _add_bearing(choose, stages, ties, dof)
-    if springs:
+            _add_bearing(choose, g.stages, g.ties, g.dof)
+    coupling = tuple(couplings) if couplings is not None else coupling_kinds()
+    if springs and coupling:
         for _ in range(choose.integer(0, 2)):
-            _add_spring(
-                choose, stages, elements, [s for s in motion if grounded or s != "ground"], stiffness0
-            )
-    free = _free_coordinates(stages, ties)
-    label = {root: k for k, root in enumerate(dict.fromkeys(_class(ties, c) for c in free))}
-    data: dict[str, Any] = {
-        "name": f"random_{topology}",
-        "parameters": parameters,
-        "stages": stages,
-        "elements": elements,
-    }
-    channels = free or _coordinates(stages)
-    data["inputs"] = {f"F{i + 1}": _channel(choose, c) for i, c in enumerate(_some(choose, channels, 2))}
-    data["outputs"] = {f"Y{i + 1}": _channel(choose, c) for i, c in enumerate(_some(choose, channels, 2))}
-    if choose.chance(0.5):
-        data["independent"] = _some(choose, channels, 3)
+            g.add_coupling(coupling, [s for s in motion if grounded or s != "ground"])
+    free = _free_coordinates(g.stages, g.ties)
+    label = {root: k for k, root in enumerate(dict.fromkeys(_class(g.ties, c) for c in free))}
+    parameters = {"L0": g.length0, "k0": g.stiffness0}
+    data: dict[str, Any] = {"name": f"random_{topology}", "parameters": parameters, "stages": g.stages}
+    data["elements"] = g.elements
+    _channels(choose, data, free or _coordinates(g.stages))
     prescribed: set = set()
     if operating_point and grounded and free:
-        op = _operating_point(
-            choose, free, stages, ties, reach * min(lengths), reach * min(stiffnesses) * min(lengths)
-        )
+        force = reach * min(g.stiffnesses) * min(g.lengths)
+        op = _operating_point(choose, free, g.stages, g.ties, reach * min(g.lengths), force)
         data["operating_point"] = op
-        prescribed = {_class(ties, p["coordinate"]) for p in op["prescribed"]}
-    classes = {c: label[_class(ties, c)] for c in free if _class(ties, c) not in prescribed}
-    return GeneratedMechanism(data, topology, dof(), classes, grounded)
+        prescribed = {_class(g.ties, p["coordinate"]) for p in op["prescribed"]}
+    classes = {c: label[_class(g.ties, c)] for c in free if _class(g.ties, c) not in prescribed}
+    return GeneratedMechanism(data, topology, g.dof(), classes, grounded, g.couplings)
 
 
 def _class(ties: _Ties, coordinate: str) -> tuple[str, str]:
@@ -499,24 +526,6 @@ def _add_bearing(choose, stages, ties: _Ties, dof) -> None:
     ties.tie(stage, "ground", axis)
 
 
-def _add_spring(choose, stages, elements, ends: list[str], stiffness0: float) -> None:
-    pairs = _coordinate_pairs(stages)
-    if not pairs:
-        return
-    stage, axis = choose.pick(pairs)
-    other = choose.pick([e for e in ends if e != stage] or ["ground"])
-    elements.append(
-        {
-            "type": "spring",
-            "name": f"e{len(elements) + 1}",
-            "from": stage,
-            "to": other,
-            "axis": axis,
-            "stiffness": _number(choose, stiffness0 * choose.real(0.1, 1.0), "N/m"),
-        }
-    )
-
-
 def _free_coordinates(stages, ties: _Ties) -> list[str]:
     return [f"{s}.{a}" for s, a in _coordinate_pairs(stages) if not ties.grounded(s, a)]
 
@@ -573,9 +582,10 @@ def random_mechanism(
     *,
     modules: int | tuple[int, int] = (1, 6),
     topology: str | None = None,
-    kinds: Sequence[str] = KINDS,
+    kinds: Sequence[str] | None = None,
     bearings: bool = True,
     springs: bool = True,
+    couplings: Sequence[str] | None = None,
     operating_point: bool = True,
     grounded: bool = True,
     reach: float = 0.04,
@@ -592,9 +602,14 @@ def random_mechanism(
     topology
         ``chain``, ``tree``, ``loop`` or None (any).
     kinds
-        Module kinds to use (``parallelogram``, ``dpfm``).
+        Element types that guide the stages (default :func:`module_kinds`:
+        every registered type whose sampler is a module, ``parallelogram`` and
+        ``dpfm`` as shipped).
     bearings, springs, operating_point
-        Whether to add bearings, springs, and prescriptions and loads.
+        Whether to add bearings, couplings (springs), and prescriptions and loads.
+    couplings
+        Element types that add stiffness (default :func:`coupling_kinds`:
+        ``spring`` as shipped).
     grounded
         False for a free-floating mechanism: no ground, no bearings, no
         operating point.
@@ -608,8 +623,18 @@ def random_mechanism(
     """
     if not isinstance(rng, np.random.Generator):
         rng = np.random.default_rng(rng)
+    kinds = module_kinds() if kinds is None else tuple(kinds)
     return _generate(
-        _NumpyChoices(rng), modules, topology, kinds, bearings, springs, operating_point, grounded, reach
+        _NumpyChoices(rng),
+        modules,
+        topology,
+        kinds,
+        bearings,
+        springs,
+        operating_point,
+        grounded,
+        reach,
+        couplings,
     )
 
 
@@ -617,9 +642,10 @@ def mechanisms(
     *,
     modules: int | tuple[int, int] = (1, 6),
     topology: str | None = None,
-    kinds: Sequence[str] = KINDS,
+    kinds: Sequence[str] | None = None,
     bearings: bool = True,
     springs: bool = True,
+    couplings: Sequence[str] | None = None,
     operating_point: bool = True,
     grounded: bool = True,
     reach: float = 0.04,
@@ -628,10 +654,21 @@ def mechanisms(
     :func:`random_mechanism`)."""
     from hypothesis import strategies as st
 
+    kinds = module_kinds() if kinds is None else tuple(kinds)
+
     @st.composite
     def strategy(draw):
         return _generate(
-            _DrawChoices(draw), modules, topology, kinds, bearings, springs, operating_point, grounded, reach
+            _DrawChoices(draw),
+            modules,
+            topology,
+            kinds,
+            bearings,
+            springs,
+            operating_point,
+            grounded,
+            reach,
+            couplings,
         )
 
     return strategy()
@@ -701,3 +738,19 @@ def random_path(seed: int) -> tuple[Mechanism, tuple[str, str], dict]:
     channel = (str(rng.choice(list(data["inputs"]))), str(rng.choice(list(data["outputs"]))))
     ends = {"top": float(rng.uniform(1.0, 2.5)), "tm": float(rng.uniform(-0.5, 1.0))}
     return type(generated)(data, generated.topology, generated.expected_dof).load(), channel, ends
+
+
+def random_trial(seed: int, points: int = 61):
+    """The CNMP-onset trial (:func:`flexnet.studies.onset.trial_along`) of the
+    random path of ``seed`` (None when its channel has no zeros or the path
+    leaves the model)."""
+    from flexnet.studies.onset import trial_along
+
+    mech, channel, ends = random_path(seed)
+    return trial_along(mech, channel, ends, points, seed)
+
+
+def __getattr__(name: str):
+    if name == "KINDS":  # the flexure modules, now from the element registry
+        return module_kinds()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -53,7 +53,7 @@ import numpy as np
 import sympy as sp
 
 from flexnet.errors import ModelError
-from flexnet.model.elements import ARC_LENGTH_COEFFICIENT, Element
+from flexnet.model.elements import ARC_LENGTH_COEFFICIENT, Element, registry
 from flexnet.model.graph import AXES, coordinate_name
 from flexnet.model.linear import LinearModel
 
@@ -521,11 +521,11 @@ def _check_symbolic(mech) -> None:
             file=mech.data.file,
         )
     for e in mech.elements:
-        torsional = getattr(e, "axis", 0) is None
-        if "symbolic" not in e.supports or torsional:
+        if "symbolic" not in e.capabilities:
+            covered = [t.tag for t in registry.types() if "symbolic" in t.supports]
             raise ModelError(
                 f"element {mech.data.where(e.name)} ({e.kind}) has no closed form: the closed form covers "
-                "ideal parallelograms, DPFMs and translational springs",
+                f"the element types {', '.join(covered)} (springs along a direction, not torsional ones)",
                 file=mech.data.file,
             )
 

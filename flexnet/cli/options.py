@@ -138,6 +138,7 @@ def bare_si_note(args: argparse.Namespace, mech, name: str, values, origin: str)
 
 
 def add_channel(parser) -> None:
+    """--input and --output: one channel, or square sets (``Fx,Fy``)."""
     parser.add_argument(
         "--input",
         required=True,
@@ -254,6 +255,7 @@ def parse_distribution(text: str) -> Distribution:
 
 
 def parse_ranges(items, flag) -> dict[str, Range]:
+    """Each ``NAME=START:STOP:N`` of a repeated flag, by name (a name given twice is an error)."""
     out: dict[str, Range] = {}
     for item in items or []:
         given = parse_range(item, flag)

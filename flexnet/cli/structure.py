@@ -24,28 +24,51 @@ def _element_rows(mech):
     return [{"name": e.name, "type": e.kind, "from": e.a, "to": e.b, **e.summary()} for e in mech.elements]
 
 
-#: How ``info`` prints an element quantity: key → (label, factor, unit).
-_SHOWN = {
-    "length_m": ("L", 1e3, "mm"),
-    "stiffness_n_per_m": ("k", 1.0, "N/m"),
-    "stiffness_n_m_per_rad": ("k", 1.0, "N m/rad"),
-    "transverse_stiffness_n_per_m": ("k", 1.0, "N/m"),
-    "beam_mass_kg": ("beams", 1e3, "g"),
-    "thickness_m": ("T", 1e3, "mm"),
-    "density_kg_per_m3": ("rho", 1.0, "kg/m^3"),
+#: The SI unit suffix of a summary key (``length_m``) → how ``info`` prints it: (factor, unit).
+_UNITS = {
+    "m": (1e3, "mm"),
+    "kg": (1e3, "g"),
+    "pa": (1e-9, "GPa"),
+    "n_per_m": (1.0, "N/m"),
+    "n_m_per_rad": (1.0, "N m/rad"),
+    "kg_per_m3": (1.0, "kg/m^3"),
+}
+#: Short labels of common quantities (others print under their own name).
+_LABELS = {
+    "length": "L",
+    "stiffness": "k",
+    "transverse_stiffness": "k",
+    "beam_mass": "beams",
+    "thickness": "T",
+    "height": "H",
+    "modulus": "E",
+    "density": "rho",
+    "axial_stiffness": "EA/L",
 }
 
 
+def _quantity(key: str) -> tuple[str, float, str] | None:
+    """``length_m`` → ("L", 1e3, "mm"): label, factor and unit of a summary key, or
+    None for a key without an SI unit suffix."""
+    for suffix in sorted(_UNITS, key=len, reverse=True):
+        if key.endswith(f"_{suffix}"):
+            name = key[: -len(suffix) - 1]
+            return (_LABELS.get(name, name), *_UNITS[suffix])
+    return None
+
+
 def _element_text(row: dict) -> str:
+    """One line of ``info`` per element: where it acts, then every scalar quantity of its summary."""
     where = row.get("direction", row.get("axis"))
     if "start_m" in row:
         where = f"from ({row['start_m'][0] * 1e3:.4g}, {row['start_m'][1] * 1e3:.4g}) mm"
-    shown = " ".join(
-        f"{label} {row[key] * factor:.6g} {unit}"
-        for key, (label, factor, unit) in _SHOWN.items()
-        if key in row
-    )
-    return f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']} {where} {shown}"
+    shown = []
+    for key, value in row.items():
+        quantity = _quantity(key)
+        if quantity is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+            label, factor, unit = quantity
+            shown.append(f"{label} {value * factor:.6g} {unit}")
+    return f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']} {where} {' '.join(shown)}"
 
 
 def _info_text(mech) -> str:
@@ -233,9 +256,9 @@ def _check(parser):
 @command("schema", "print the JSON Schema of the mechanism file format")
 def _schema(parser):
     def run(args):
-        from flexnet.format.schema import json_schema
+        from flexnet.model.mechanism import file_schema
 
-        json.dump(json_schema(), sys.stdout, indent=2)
+        json.dump(file_schema(), sys.stdout, indent=2)
         sys.stdout.write("\n")
 
     return run

@@ -82,78 +82,94 @@ def _sweep(parser):
     parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
     parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
 
-    def run(args):
-        import numpy as np
+    return _run_sweep
 
-        from flexnet import studies
-        from flexnet.studies.sweep import SweepInterrupted, sweep
 
-        grid = parse_ranges(args.grid, "--grid")
-        randoms = [parse_distribution(item) for item in args.random]
-        if grid and randoms:
-            raise UsageError("use either --grid or --random, not both")
-        if not grid and not randoms:
-            raise UsageError("give at least one --grid or --random")
-        if args.samples < 1:
-            raise UsageError(f"--samples must be at least 1, got {args.samples}")
-        if args.out and not args.out.endswith((".nc", ".json", ".csv")):
-            raise UsageError(f"--out must end in .nc, .json or .csv, got `{args.out}`")
-        if args.plot and (randoms or len(grid) > 2):
-            raise UsageError("--plot needs a grid of one or two parameters")
-        if args.scheduler and args.backend != "dask":
-            raise UsageError("--scheduler needs --backend dask")
-        if args.resume and not args.out:
-            raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
-        inputs, outputs = channel_set(args)
-        _require_extras(args)
-        limit = _limit_option(args, grid)
-        mech = load_from_args(args)
-        check_given(args, mech, [*grid.values(), *randoms], "--grid/--random")
-        options = dict(
-            backend=args.backend,
-            scheduler=args.scheduler,
-            progress=None if args.verbose else False,
-            limit=limit,
-            checkpoint=args.out,
-            resume=args.resume,
-        )
-        try:
-            if grid:
-                axes = {name: g.values for name, g in grid.items()}
-                cmap = studies.cnmp_map(mech, inputs, outputs, axes, **options)
-                result = cmap.result
-            else:
-                rng = np.random.default_rng(args.seed)
-                samples = {
-                    r.name: rng.normal(r.a, r.b, args.samples)
-                    if r.kind == "normal"
-                    else rng.uniform(r.a, r.b, args.samples)
-                    for r in randoms
-                }
-                result = sweep(mech, inputs, outputs, samples=samples, **options)
-        except SweepInterrupted as stop:
-            where = (
-                f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
-            )
-            note(args, f"interrupted after {stop.done} of {stop.total} points: {where}")
-            raise
-        for remark in result.notes:
-            note(args, remark)
-        if args.out:
-            result.save(args.out)
-        if args.plot:
-            _sweep_plot(cmap, args.plot)
-        if args.limit_plot:
-            from flexnet.viz.control_figures import band_limit_map_figure
-            from flexnet.viz.figures import save
+def _sweep_flags(args, grid, randoms) -> None:
+    """Refuse flags that do not go together (exit 2, one message)."""
+    if grid and randoms:
+        raise UsageError("use either --grid or --random, not both")
+    if not grid and not randoms:
+        raise UsageError("give at least one --grid or --random")
+    if args.samples < 1:
+        raise UsageError(f"--samples must be at least 1, got {args.samples}")
+    if args.out and not args.out.endswith((".nc", ".json", ".csv")):
+        raise UsageError(f"--out must end in .nc, .json or .csv, got `{args.out}`")
+    if args.plot and (randoms or len(grid) > 2):
+        raise UsageError("--plot needs a grid of one or two parameters")
+    if args.scheduler and args.backend != "dask":
+        raise UsageError("--scheduler needs --backend dask")
+    if args.resume and not args.out:
+        raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
 
-            save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
-        data = result.to_json()
-        data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
-        data["out"], data["plot"] = args.out, args.plot
-        emit(args, data, lambda: _sweep_text(result, args))
 
-    return run
+def _random_samples(randoms, count: int, seed: int) -> dict:
+    """``count`` draws of each --random parameter [SI]."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    return {
+        r.name: rng.normal(r.a, r.b, count) if r.kind == "normal" else rng.uniform(r.a, r.b, count)
+        for r in randoms
+    }
+
+
+def _swept(args, mech, inputs, outputs, grid, randoms, options):
+    """(result, CNMP map or None) of the sweep; an interruption is noted and re-raised."""
+    from flexnet import studies
+    from flexnet.studies.sweep import SweepInterrupted, sweep
+
+    try:
+        if grid:
+            cmap = studies.cnmp_map(mech, inputs, outputs, {n: g.values for n, g in grid.items()}, **options)
+            return cmap.result, cmap
+        samples = _random_samples(randoms, args.samples, args.seed)
+        return sweep(mech, inputs, outputs, samples=samples, **options), None
+    except SweepInterrupted as stop:
+        where = f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
+        note(args, f"interrupted after {stop.done} of {stop.total} points: {where}")
+        raise
+
+
+def _sweep_figures(args, result, cmap, limit) -> None:
+    if args.plot:
+        _sweep_plot(cmap, args.plot)
+    if args.limit_plot:
+        from flexnet.viz.control_figures import band_limit_map_figure
+        from flexnet.viz.figures import save
+
+        save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
+
+
+def _run_sweep(args) -> None:
+    import numpy as np
+
+    grid = parse_ranges(args.grid, "--grid")
+    randoms = [parse_distribution(item) for item in args.random]
+    _sweep_flags(args, grid, randoms)
+    inputs, outputs = channel_set(args)
+    _require_extras(args)
+    limit = _limit_option(args, grid)
+    mech = load_from_args(args)
+    check_given(args, mech, [*grid.values(), *randoms], "--grid/--random")
+    options = dict(
+        backend=args.backend,
+        scheduler=args.scheduler,
+        progress=None if args.verbose else False,
+        limit=limit,
+        checkpoint=args.out,
+        resume=args.resume,
+    )
+    result, cmap = _swept(args, mech, inputs, outputs, grid, randoms, options)
+    for remark in result.notes:
+        note(args, remark)
+    if args.out:
+        result.save(args.out)
+    _sweep_figures(args, result, cmap, limit)
+    data = result.to_json()
+    data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
+    data["out"], data["plot"] = args.out, args.plot
+    emit(args, data, lambda: _sweep_text(result, args))
 
 
 def _limit_option(args, grid) -> tuple[float, float] | None:
@@ -329,6 +345,20 @@ def _add_tolerance(parser, samples_default: int) -> None:
     _add_seed(parser, samples_default)
 
 
+def _tolerance_options(args):
+    """The tolerance flags as :class:`flexnet.studies.ToleranceOptions`."""
+    from flexnet import studies
+
+    return studies.ToleranceOptions(
+        mass_sigma=args.mass_sigma,
+        stiffness_sigma=args.stiffness_sigma,
+        distribution=args.distribution,
+        samples=args.samples,
+        seed=args.seed,
+        confidence=args.confidence,
+    )
+
+
 def _check_tolerance(args) -> Range:
     operating = parse_range(args.operating, "--operating")
     if args.mass_sigma < 0 or args.stiffness_sigma < 0:
@@ -372,19 +402,7 @@ def _tolerance(parser):
         name, values = operating.name, operating.values
         mech = load_from_args(args)
         check_given(args, mech, [operating], "--operating")
-        t = studies.tolerance(
-            mech,
-            args.input,
-            args.output,
-            name,
-            values,
-            args.mass_sigma,
-            args.stiffness_sigma,
-            args.distribution,
-            args.samples,
-            args.seed,
-            args.confidence,
-        )
+        t = studies.tolerance(mech, args.input, args.output, name, values, _tolerance_options(args))
         if args.plot:
             from flexnet.viz.figures import save, tolerance_figure
 
@@ -439,20 +457,9 @@ def _design(parser):
             raise UsageError(f"--target must be between 0 and 1, got {args.target}")
         mech = load_from_args(args)
         check_given(args, mech, [operating, *given.values()], "--operating/--offset")
+        options = _tolerance_options(args)
         d = studies.design_asymmetry(
-            mech,
-            args.input,
-            args.output,
-            offsets,
-            name,
-            values,
-            args.mass_sigma,
-            args.stiffness_sigma,
-            args.distribution,
-            args.samples,
-            args.seed,
-            args.target,
-            args.confidence,
+            mech, args.input, args.output, offsets, name, values, options, args.target
         )
         for remark in d.notes:
             note(args, remark)

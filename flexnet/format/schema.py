@@ -30,6 +30,8 @@ A minimal file::
 from __future__ import annotations
 
 import copy
+import functools
+from collections.abc import Collection, Mapping, Sequence
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -39,6 +41,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    create_model,
     model_validator,
 )
 
@@ -48,12 +51,8 @@ from flexnet.format.source import line_of
 
 __all__ = [
     "MechanismSpec",
+    "Spec",
     "StageSpec",
-    "ParallelogramSpec",
-    "DPFMSpec",
-    "SpringSpec",
-    "BeamElementSpec",
-    "BeamSpec",
     "ChannelSpec",
     "PrescribedSpec",
     "LoadSpec",
@@ -62,7 +61,12 @@ __all__ = [
     "validate",
     "validate_ignoring_unknown_keys",
     "json_schema",
+    "mechanism_model",
     "GROUND",
+    "Number",
+    "Name",
+    "Direction",
+    "PoseDirection",
 ]
 
 #: Name of the implicit fixed stage.
@@ -96,11 +100,13 @@ Direction = Union[Literal["+x", "-x", "+y", "-y", "x", "y"], tuple[Number, Numbe
 PoseDirection = Union[Literal["+x", "-x", "+y", "-y", "x", "y", "theta"], tuple[Number, Number]]
 
 
-class _Spec(BaseModel):
+class Spec(BaseModel):
+    """Base of every model of the file: unknown keys are errors."""
+
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
 
-class StageSpec(_Spec):
+class StageSpec(Spec):
     """A rigid stage: it translates in the plane, and rotates when it has an ``inertia``."""
 
     mass: Number = Field(description="Mass [kg].")
@@ -120,163 +126,18 @@ class StageSpec(_Spec):
     label: str | None = Field(default=None, description="Text for drawings and reports.")
 
 
-class BeamSpec(_Spec):
-    """Beam geometry and material; the parallelogram's transverse stiffness is
-    ``count * 12 * E' * I / L**3`` with ``I = height * thickness**3 / 12`` and
-    the plate modulus ``E' = E / (1 - nu**2)`` (``modulus: plain`` uses E)."""
-
-    thickness: Number = Field(description="In-plane beam thickness T [m].")
-    height: Number = Field(description="Out-of-plane beam height H [m].")
-    E: Number = Field(description="Young's modulus [Pa].")
-    nu: Number = Field(default=0.0, description="Poisson's ratio [-].")
-    modulus: Literal["plate", "plain"] = Field(
-        default="plate", description="Bending modulus: plate E/(1-nu^2) (wide beams) or plain E."
-    )
-    count: int = Field(default=2, ge=1, le=1000, description="Number of parallel beams.")
-
-
-class _Section(_Spec):
-    thickness: Number | None = Field(default=None, description="In-plane beam thickness T [m].")
-    height: Number | None = Field(default=None, description="Out-of-plane beam height H [m].")
-    modulus: Number | None = Field(
-        default=None, description="Young's modulus E [Pa], for bending and stretching."
-    )
-    density: Number = Field(default=0.0, description="Beam density [kg/m^3] (0: massless beams).")
-
-
-_IDEAL_ONLY = ("stiffness", "beam", "beam_mass")
-_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments", "at")
-
-
-class _Flexure(_Section):
-    length: Number = Field(description="Beam length L [m].")
-    model: Literal["ideal", "beams"] = Field(
-        default="ideal",
-        description="`ideal`: the paper's parallelogram (3/5 arc-length law, rotation held); "
-        "`beams`: two real beams (flexnet.model.elements.beam) at `separation`.",
-    )
-    stiffness: Number | None = Field(
-        default=None, description="Transverse stiffness of the whole parallelogram [N/m] (ideal)."
-    )
-    beam: BeamSpec | None = Field(default=None, description="Beam geometry, instead of stiffness (ideal).")
-    beam_mass: Number = Field(
-        default=0.0, description="Mass of one parallelogram's beams [kg] (ideal; 0: massless)."
-    )
-    separation: Number | None = Field(default=None, description="Distance between the two beams [m] (beams).")
-    at: tuple[Number, Number] | None = Field(
-        default=None,
-        description="Centre of the beams' `to` ends at rest [m] (beams; parallelogram only); default: the "
-        "`to` stage's position, or with `to` ground the `from` ends centred on the `from` stage's position.",
-    )
-    segments: int = Field(default=8, ge=1, le=64, description="Sub-elements per beam (beams).")
-
-    @model_validator(mode="after")
-    def _fields_of_the_model(self):
-        given = self.model_fields_set
-        if self.model == "ideal":
-            wrong = [f for f in _BEAMS_ONLY if f in given]
-            if wrong:
-                raise ValueError(
-                    f"`{wrong[0]}` belongs to `model: beams`; an ideal parallelogram takes "
-                    "`stiffness` or `beam` (and `beam_mass`)"
-                )
-            if (self.stiffness is None) == (self.beam is None):
-                raise ValueError("give exactly one of `stiffness` or `beam`")
-        else:
-            wrong = [f for f in _IDEAL_ONLY if f in given]
-            if wrong:
-                raise ValueError(
-                    f"`{wrong[0]}` belongs to `model: ideal`; `model: beams` takes "
-                    "`separation`, `thickness`, `height`, `modulus` and optional `density`"
-                )
-            missing = [
-                f for f in ("separation", "thickness", "height", "modulus") if getattr(self, f) is None
-            ]
-            if missing:
-                raise ValueError(f"`model: beams` needs `{missing[0]}`")
-        return self
-
-
-class ParallelogramSpec(_Flexure):
-    """A parallelogram flexure joining stage ``from`` to stage ``to``."""
-
-    type: Literal["parallelogram"]
-    name: Name | None = None
-    from_: Name = Field(alias="from", description="Stage at the near end of the beams.")
-    to: Name = Field(description="Stage at the far end of the beams.")
-    direction: Direction = Field(description="Unit direction of the beams from `from` to `to`.")
-
-
-class DPFMSpec(_Flexure):
-    """A double parallelogram flexure module primary → secondary → reference (``at``
-    is for single parallelograms).
-
-    Expands to parallelograms ``NAME.ps`` (primary→secondary along
-    ``direction``) and ``NAME.sr`` (secondary→reference along its opposite).
-    """
-
-    type: Literal["dpfm"]
-    name: Name | None = None
-
-    @model_validator(mode="after")
-    def _no_at(self):
-        if self.at is not None:
-            raise ValueError(
-                "`at` places one parallelogram's beams; write the DPFM as two parallelograms to use it"
-            )
-        return self
-
-    primary: Name
-    secondary: Name = Field(description="The secondary stage (declared under `stages`).")
-    reference: Name
-    direction: Direction = Field(description="Unit direction of the primary→secondary beams.")
-
-
-class SpringSpec(_Spec):
-    """A linear spring along ``axis`` between stage ``from`` and stage ``to`` (default ground);
-    ``axis: theta`` makes it torsional, between the stages' rotations."""
-
-    type: Literal["spring"]
-    name: Name | None = None
-    from_: Name = Field(alias="from")
-    to: Name = GROUND
-    axis: PoseDirection = Field(description="Direction along which the spring acts, or `theta`.")
-    stiffness: Number = Field(description="Stiffness [N/m], or [N m/rad] with `axis: theta`.")
-
-
-class BeamElementSpec(_Section):
-    """A slender beam clamped at ``start`` on stage ``from`` and at ``end`` on stage ``to``
-    (large deflection, stretching; see flexnet.model.elements.beam)."""
-
-    type: Literal["beam"]
-    name: Name | None = None
-    from_: Name = Field(alias="from", description="Stage the beam is clamped to at `start`.")
-    to: Name = Field(description="Stage the beam is clamped to at `end`.")
-    start: tuple[Number, Number] = Field(description="Attachment point on `from`, global, at rest [m].")
-    end: tuple[Number, Number] = Field(description="Attachment point on `to`, global, at rest [m].")
-    thickness: Number = Field(description="In-plane beam thickness T [m].")
-    height: Number = Field(description="Out-of-plane beam height H [m].")
-    modulus: Number = Field(description="Young's modulus E [Pa], for bending and stretching.")
-    segments: int = Field(default=8, ge=1, le=64, description="Corotational sub-elements.")
-
-
-ElementSpec = Annotated[
-    Union[ParallelogramSpec, DPFMSpec, SpringSpec, BeamElementSpec], Field(discriminator="type")
-]
-
-
-class ChannelSpec(_Spec):
+class ChannelSpec(Spec):
     """A force input or a displacement output on a stage, along ``direction``
     (``theta``: a moment [N m] or a rotation [rad])."""
 
-    stage: Name
-    direction: PoseDirection
+    stage: Name = Field(description="Stage the force acts on / whose displacement is measured.")
+    direction: PoseDirection = Field(description="Direction of the force or of the measured displacement.")
 
 
-class PrescribedSpec(_Spec):
+class PrescribedSpec(Spec):
     """A prescribed displacement of one coordinate (``STAGE.x``, ``STAGE.y`` or ``STAGE.theta``)."""
 
-    coordinate: str
+    coordinate: str = Field(description="`STAGE.x`, `STAGE.y` or `STAGE.theta`.")
     value: Number = Field(description="Displacement [m], or rotation [rad] for STAGE.theta.")
     held_by: str | None = Field(
         default=None,
@@ -284,33 +145,41 @@ class PrescribedSpec(_Spec):
     )
 
 
-class LoadSpec(_Spec):
+class LoadSpec(Spec):
     """A constant static force (or, with ``direction: theta``, moment) on a stage."""
 
-    stage: Name
-    direction: PoseDirection
+    stage: Name = Field(description="Stage the force acts on.")
+    direction: PoseDirection = Field(description="Direction of the force.")
     force: Number = Field(description="Force [N], or moment [N m] with `direction: theta`.")
 
 
-class OperatingPointSpec(_Spec):
-    prescribed: list[PrescribedSpec] = Field(default_factory=list)
-    loads: list[LoadSpec] = Field(default_factory=list)
+class OperatingPointSpec(Spec):
+    """The static state to linearize about: prescribed displacements and constant loads."""
+
+    prescribed: list[PrescribedSpec] = Field(
+        default_factory=list, description="Prescribed displacements, each held by a force."
+    )
+    loads: list[LoadSpec] = Field(default_factory=list, description="Constant forces.")
 
 
-class DampingSpec(_Spec):
+class DampingSpec(Spec):
     """Damping for frequency responses: modal ratio or Rayleigh ``D = alpha M + beta K``."""
 
-    model: Literal["modal", "rayleigh"] = "modal"
+    model: Literal["modal", "rayleigh"] = Field(
+        default="modal", description="`modal` (every mode has ratio `ratio`) or `rayleigh`."
+    )
     ratio: Number = Field(default=1e-3, description="Modal damping ratio [-].")
     alpha: Number = Field(default=0.0, description="Rayleigh mass coefficient [1/s].")
     beta: Number = Field(default=0.0, description="Rayleigh stiffness coefficient [s].")
 
 
-class MechanismSpec(_Spec):
+class MechanismSpec(Spec):
     """A planar flexure mechanism: stages (nodes) joined by elements (edges)."""
 
-    name: str | None = None
-    description: str | None = None
+    name: str | None = Field(
+        default=None, description="Name of the mechanism (titles of outputs and figures)."
+    )
+    description: str | None = Field(default=None, description="One line describing the mechanism.")
     parameters: dict[Name, Number] = Field(
         default_factory=dict,
         description="Named numbers; later ones may use earlier ones. Each has the dimension of its "
@@ -318,16 +187,24 @@ class MechanismSpec(_Spec):
         "a bare number, or an expression of numbers only, is SI in the unit of the fields that use it "
         "(`Y1o: 0.05` in `value: Y1o*L` is a fraction). Every use is checked.",
     )
-    stages: dict[Name, StageSpec]
-    elements: list[ElementSpec]
-    inputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
-    outputs: dict[Name, ChannelSpec] = Field(default_factory=dict)
-    operating_point: OperatingPointSpec = Field(default_factory=OperatingPointSpec)
+    stages: dict[Name, StageSpec] = Field(
+        description="The rigid stages, by name. `ground` is implicit and fixed."
+    )
+    elements: list[Any] = Field(
+        description="Flexures and springs joining the stages (the edges of the graph)."
+    )
+    inputs: dict[Name, ChannelSpec] = Field(default_factory=dict, description="Named force inputs.")
+    outputs: dict[Name, ChannelSpec] = Field(default_factory=dict, description="Named displacement outputs.")
+    operating_point: OperatingPointSpec = Field(
+        default_factory=OperatingPointSpec, description="Static state to linearize about."
+    )
     independent: list[str] = Field(default_factory=list, description="Coordinates preferred as independent.")
     geometric_stiffness: bool = Field(
         default=True, description="Include the load-stiffening term sum(lambda * Hessian(g))."
     )
-    damping: DampingSpec = Field(default_factory=DampingSpec)
+    damping: DampingSpec = Field(
+        default_factory=DampingSpec, description="Damping used by frequency responses."
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -339,13 +216,35 @@ class MechanismSpec(_Spec):
         return data
 
 
-_TAGS = {"parallelogram", "dpfm", "spring", "beam"}
+ElementModels = Mapping[str, type[BaseModel]]
 
 
-def _path(loc: tuple[Any, ...]) -> str:
+@functools.lru_cache(maxsize=16)
+def _mechanism_model(specs: tuple[type[BaseModel], ...]) -> type[MechanismSpec]:
+    entry: Any = specs[0] if len(specs) == 1 else Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007
+    description = MechanismSpec.model_fields["elements"].description
+    return create_model(
+        "MechanismSpec",
+        __base__=MechanismSpec,
+        __doc__=MechanismSpec.__doc__,
+        elements=(list[entry], Field(description=description)),
+    )
+
+
+def mechanism_model(element_models: ElementModels) -> type[MechanismSpec]:
+    """The model of a whole file whose ``elements`` entries are the given types.
+
+    ``element_models`` maps each element ``type`` to the pydantic model of its
+    entry (:func:`flexnet.model.elements.registry.spec_models`); an entry is
+    validated against the model its ``type`` names.
+    """
+    return _mechanism_model(tuple(element_models.values()))
+
+
+def _path(loc: tuple[Any, ...], tags: Collection[str]) -> str:
     parts: list[str] = []
     for i, item in enumerate(loc):
-        if i >= 2 and loc[i - 2] == "elements" and item in _TAGS:
+        if i >= 2 and loc[i - 2] == "elements" and item in tags:
             continue  # discriminator tag pydantic inserts
         if isinstance(item, str) and item.startswith(("function-", "tagged-union")):
             continue
@@ -357,38 +256,47 @@ def _path(loc: tuple[Any, ...]) -> str:
     return ".".join(parts)
 
 
-def _message(error: dict[str, Any]) -> str:
+def _listing(tags: Sequence[str]) -> str:
+    """``a, b, c or d``."""
+    return tags[0] if len(tags) == 1 else f"{', '.join(tags[:-1])} or {tags[-1]}"
+
+
+def _message(error: dict[str, Any], tags: Sequence[str]) -> str:
     kind = error["type"]
     if kind == "extra_forbidden":
         return "unknown key (check the spelling; see `flexnet schema`)"
     if kind == "missing":
         return "required field is missing"
     if kind == "union_tag_invalid":
-        return f"unknown element type {error.get('input', {}).get('type')!r}; expected one of {sorted(_TAGS)}"
+        return f"unknown element type {error.get('input', {}).get('type')!r}; expected one of {sorted(tags)}"
     if kind == "union_tag_not_found":
-        return "element needs a `type` (parallelogram, dpfm, spring or beam)"
+        return f"element needs a `type` ({_listing(tags)})"
     msg = error["msg"]
     return msg.removeprefix("Value error, ")
 
 
 def validate(
-    data: dict[str, Any], lines: dict[str, int] | None = None, file: str | None = None
+    data: dict[str, Any],
+    element_models: ElementModels,
+    lines: dict[str, int] | None = None,
+    file: str | None = None,
 ) -> MechanismSpec:
-    """Validate parsed YAML against the schema.
+    """Validate parsed YAML against the schema (its element entries against ``element_models``).
 
     Raises
     ------
     SchemaError
         Listing every problem with its field path and line.
     """
+    tags = list(element_models)
     try:
-        return MechanismSpec.model_validate(data)
+        return mechanism_model(element_models).model_validate(data)
     except ValidationError as exc:
         problems = []
         seen = set()
         for error in exc.errors():
-            path = _path(error["loc"])
-            message = _message(error)
+            path = _path(error["loc"], tags)
+            message = _message(error, tags)
             if (path, message) in seen:
                 continue
             seen.add((path, message))
@@ -400,6 +308,7 @@ def validate(
 def validate_ignoring_unknown_keys(
     data: dict[str, Any],
     problems: list[Problem],
+    element_models: ElementModels,
     lines: dict[str, int] | None = None,
     file: str | None = None,
 ) -> MechanismSpec | None:
@@ -426,7 +335,7 @@ def validate_ignoring_unknown_keys(
             return None
         del node[key]
     try:
-        return validate(trimmed, lines, file)
+        return validate(trimmed, element_models, lines, file)
     except SchemaError:
         return None
 
@@ -457,9 +366,9 @@ def _merge_union_messages(problems: list[Problem]) -> list[Problem]:
     return merged
 
 
-def json_schema() -> dict[str, Any]:
-    """JSON Schema of the mechanism file format (for editors)."""
-    schema = MechanismSpec.model_json_schema(by_alias=True)
+def json_schema(element_models: ElementModels) -> dict[str, Any]:
+    """JSON Schema of the mechanism file format with the given element types (for editors)."""
+    schema = mechanism_model(element_models).model_json_schema(by_alias=True)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "flexnet mechanism"
     return schema

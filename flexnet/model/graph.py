@@ -3,7 +3,7 @@
 Evaluates parameters and every numeric field (SI units), checks that the
 values are physical and the names refer to declared stages, builds each
 entry under ``elements`` through the element registry
-(:data:`flexnet.model.elements.REGISTRY`: a DPFM becomes two parallelograms, a
+(:mod:`flexnet.model.elements.registry`: a DPFM becomes two parallelograms, a
 parallelogram of real beams two beams), and builds a
 :class:`networkx.MultiGraph` whose nodes are stages (plus ``ground``) and
 whose edges carry the :mod:`flexnet.model.elements` objects under the attribute
@@ -27,7 +27,7 @@ from flexnet.format.expressions import MAX_MAGNITUDE, ExpressionError, evaluate,
 from flexnet.format.schema import GROUND, MechanismSpec
 from flexnet.format.source import line_of
 from flexnet.format.units import Dimension
-from flexnet.model.elements import REGISTRY, Element
+from flexnet.model.elements import Element, element_type
 
 __all__ = [
     "Stage",
@@ -134,7 +134,7 @@ class MechanismData:
 
 class _Resolver:
     """Evaluates fields with their paths, collecting every problem; also the
-    context the element builders of :data:`flexnet.model.elements.REGISTRY` see."""
+    context the element builders of :mod:`flexnet.model.elements.registry` see."""
 
     max_magnitude = MAX_MAGNITUDE
 
@@ -333,11 +333,12 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[
     origin: dict[str, str] = {}
     for i, e in enumerate(spec.elements):
         path = f"elements.{i}"
-        name = e.name or f"{_DEFAULT_PREFIX.get(e.type, e.type)}{i + 1}"
+        kind = element_type(e.type)
+        name = e.name or f"{kind.prefix}{i + 1}"
         if name in names:
             res.problem(f"{path}.name", f"duplicate element name `{name}` (also {names[name]})")
         names[name] = path
-        built = REGISTRY[e.type](e, name, path, res)
+        built = kind.build(e, name, path, res)
         for element in built:
             if element.a == element.b:
                 res.problem(path, f"element `{name}` joins stage `{element.a}` to itself")
@@ -350,9 +351,6 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[
         line = line_of(dict(res.lines), origin[e.name])
         sources[e.name] = f"{origin[e.name]}, line {line}" if line is not None else origin[e.name]
     return elements, sources, origin
-
-
-_DEFAULT_PREFIX = {"parallelogram": "p", "dpfm": "dpfm", "spring": "k", "beam": "b"}
 
 
 def _channel(name: str, stage: str, direction: Any, path: str, res: _Resolver, what: str) -> Channel:

@@ -11,15 +11,16 @@ from scipy import sparse
 
 from flexnet.errors import Problem, SchemaError
 from flexnet.format.library import resolve
-from flexnet.format.schema import MechanismSpec, validate, validate_ignoring_unknown_keys
+from flexnet.format.schema import MechanismSpec, json_schema, validate, validate_ignoring_unknown_keys
 from flexnet.format.source import parse_yaml, read_yaml
+from flexnet.model.elements import spec_models
 from flexnet.model.elimination import Elimination, select_independent, velocity_map
 from flexnet.model.graph import MechanismData, build, operating_values
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 from flexnet.model.linear import LinearModel
 from flexnet.model.statics import OperatingPoint, solve_operating_point
 
-__all__ = ["Mechanism", "load", "loads", "check", "OWN_MODE_MARGIN"]
+__all__ = ["Mechanism", "load", "loads", "check", "validate_file", "file_schema", "OWN_MODE_MARGIN"]
 
 #: The band a lumped model describes ends this factor below the lowest mode it
 #: lacks (the rule of :func:`flexnet.checks.fe.compare.band_edge`; for SR4DOF of real
@@ -215,7 +216,7 @@ def load(path: str | Path, allow_free: bool = False, **parameters: Any) -> Mecha
         For a valid file describing a mechanism that cannot be analysed.
     """
     data, lines = read_yaml(resolve(path))
-    spec = validate(data, lines, str(path))
+    spec = validate_file(data, lines, str(path))
     return _from_spec(spec, parameters, lines, str(path), allow_free)
 
 
@@ -237,10 +238,10 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
     except SchemaError as exc:
         return None, list(exc.problems)
     try:
-        spec = validate(data, lines, name)
+        spec = validate_file(data, lines, name)
     except SchemaError as exc:
         problems = list(exc.problems)
-        rest = validate_ignoring_unknown_keys(data, problems, lines, name)
+        rest = validate_ignoring_unknown_keys(data, problems, spec_models(), lines, name)
         if rest is not None:
             try:
                 build(rest, parameters, lines, name)
@@ -256,5 +257,23 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
 def loads(text: str, name: str | None = None, allow_free: bool = False, **parameters: Any) -> Mechanism:
     """Load a mechanism from YAML text (see :func:`load`)."""
     data, lines = parse_yaml(text, file=name)
-    spec = validate(data, lines, name)
+    spec = validate_file(data, lines, name)
     return _from_spec(spec, parameters, lines, name, allow_free)
+
+
+def validate_file(data: dict, lines: dict[str, int] | None = None, file: str | None = None) -> MechanismSpec:
+    """Validate a parsed file against the schema with every registered element type
+    (:func:`flexnet.format.schema.validate`).
+
+    Raises
+    ------
+    SchemaError
+        Listing every problem with its field path and line.
+    """
+    return validate(data, spec_models(), lines, file)
+
+
+def file_schema() -> dict:
+    """The JSON Schema of mechanism files, with every registered element type
+    (:func:`flexnet.format.schema.json_schema`; ``flexnet schema`` prints it)."""
+    return json_schema(spec_models())

@@ -316,7 +316,15 @@ def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterati
     warnings = _check_deflections(assembly, deflections)
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
     return OperatingPoint(
-        q, assembly.coordinates, lam, holding, deflections, axial, residual, iterations, warnings
+        q=q,
+        coordinates=assembly.coordinates,
+        multipliers=lam,
+        holding_forces=holding,
+        deflections=deflections,
+        axial_forces=axial,
+        residual=residual,
+        iterations=iterations,
+        warnings=warnings,
     )
 
 

@@ -455,12 +455,11 @@ def _motion_word(mech: Mechanism, stages: list[str], axis: str) -> str:
     """'yaw', 'axial on their beams', 'transverse on their flexures' or 'in x'."""
     if axis == "theta":
         return "yaw"
-    attached = [
-        e for e in mech.elements if getattr(e, "direction", None) is not None and set(e.stages) & set(stages)
-    ]
+    attached = [e for e in mech.elements if e.beam_direction is not None and set(e.stages) & set(stages)]
     if attached:
-        cosines = [abs(float(np.asarray(e.direction) @ _AXIS_VECTORS[axis])) for e in attached]
-        what = "beams" if all(e.kind == "beam" for e in attached) else "flexures"
+        cosines = [abs(float(np.asarray(e.beam_direction) @ _AXIS_VECTORS[axis])) for e in attached]
+        nouns = {e.noun for e in attached}
+        what = nouns.pop() if len(nouns) == 1 else "flexures"
         whose = "its" if len(stages) == 1 else "their"
         if min(cosines) > 0.99:
             return f"axial on {whose} {what}"
@@ -827,29 +826,23 @@ def _band_limit_map(path: Path, grid: dict) -> tuple[list, dict, str]:
 def _recommended_asymmetry(path: Path):
     """flexnet.studies.design_asymmetry over dm23 ∈ [−20 %, 0] for Y1o ∈ [0, 10 %]."""
     from flexnet.studies.asymmetry import design_asymmetry
+    from flexnet.studies.monte_carlo import ToleranceOptions
 
-    return design_asymmetry(
-        load(path),
-        "P",
-        "X1",
-        {"dm23": np.linspace(-0.2, 0.0, 21)},
-        "Y1o",
-        np.linspace(0.0, 0.10, 11),
-        mass_sigma=MC_SIGMA,
-        samples=2000,
-        seed=MC_SEED,
-    )
+    options = ToleranceOptions(mass_sigma=MC_SIGMA, samples=2000, seed=MC_SEED)
+    offsets = {"dm23": np.linspace(-0.2, 0.0, 21)}
+    return design_asymmetry(load(path), "P", "X1", offsets, "Y1o", np.linspace(0.0, 0.10, 11), options)
 
 
 def _design_row(path: Path, label: str, dm23: float) -> tuple[list, dict]:
     from flexnet.analysis.limits import channel_limits
-    from flexnet.studies.monte_carlo import tolerance
+    from flexnet.studies.monte_carlo import ToleranceOptions, tolerance
 
     mech = load(path, Y1o=paper.TABLE1_Y1O, dm23=dm23)
     z = analysis.zeros(mech.linearize(), "P", "X1")
     peak = channel_limits(z.zeros, z.labels, z.u, peak=PEAK, epsilon=EPSILON)
     band = channel_limits(z.zeros, z.labels, z.u, band_hz=BAND_HZ, epsilon=EPSILON)
-    mc = tolerance(mech, "P", "X1", "Y1o", [paper.TABLE1_Y1O], MC_SIGMA, samples=MC_SAMPLES, seed=MC_SEED)
+    options = ToleranceOptions(mass_sigma=MC_SIGMA, samples=MC_SAMPLES, seed=MC_SEED)
+    mc = tolerance(mech, "P", "X1", "Y1o", [paper.TABLE1_Y1O], options)
     share, low, high = float(mc.probability[0]), float(mc.lower[0]), float(mc.upper[0])
     row = [
         label,

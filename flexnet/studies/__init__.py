@@ -12,6 +12,7 @@ from flexnet.studies.maps import CnmpMap, cnmp_map
 from flexnet.studies.mode_tracking import Veering, mac, veering
 from flexnet.studies.monte_carlo import (
     Tolerance,
+    ToleranceOptions,
     tolerance,
     toleranced_flexures,
     wilson_interval,
@@ -19,6 +20,7 @@ from flexnet.studies.monte_carlo import (
 )
 
 __all__ = [
+    "ToleranceOptions",
     "AsymmetryDesign",
     "design_asymmetry",
     "CnmpMap",

@@ -71,10 +71,10 @@ def cnmp_map(
     disc = result.data["discriminant"]
     cnmp = result.data["cnmp"]
     return CnmpMap(
-        dict(result.axes),
-        None if np.all(np.isnan(disc)) else disc,
-        result.data["discriminant_reliable"].astype(bool),
-        cnmp,
-        cnmp > 0,
-        result,
+        axes=dict(result.axes),
+        discriminant=None if np.all(np.isnan(disc)) else disc,
+        reliable=result.data["discriminant_reliable"].astype(bool),
+        cnmp=cnmp,
+        region=cnmp > 0,
+        result=result,
     )

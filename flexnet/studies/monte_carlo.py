@@ -25,7 +25,14 @@ from flexnet.studies.sweep import (
 )
 from flexnet.studies.sweep.batched import _group
 
-__all__ = ["Tolerance", "tolerance", "wilson_interval", "with_flexure_stiffness", "toleranced_flexures"]
+__all__ = [
+    "ToleranceOptions",
+    "Tolerance",
+    "tolerance",
+    "wilson_interval",
+    "with_flexure_stiffness",
+    "toleranced_flexures",
+]
 
 
 # ------------------------------------------------------------- tolerance
@@ -80,6 +87,43 @@ def with_flexure_stiffness(mech: Mechanism, factors: Sequence[float]) -> Mechani
     return Mechanism(dataclasses.replace(mech.data, elements=elements), mech.spec)
 
 
+@dataclass(frozen=True)
+class ToleranceOptions:
+    """A manufacturing tolerance and how a Monte Carlo study samples it.
+
+    Attributes
+    ----------
+    mass_sigma, stiffness_sigma
+        Relative standard deviations [-] of every stage mass and every
+        flexure's transverse stiffness (0: not perturbed).
+    distribution
+        ``"normal"`` or ``"uniform"`` (on ±√3 σ, the same standard deviation).
+    samples, seed
+        Monte Carlo samples per operating point and the seed of the generator.
+    confidence
+        Level of the Wilson score interval of P(CNMP).
+    """
+
+    mass_sigma: float
+    stiffness_sigma: float = 0.0
+    distribution: str = "normal"
+    samples: int = 2000
+    seed: int | None = 0
+    confidence: float = 0.95
+
+    def __post_init__(self):
+        if self.samples < 1:
+            raise ModelError("samples must be at least 1")
+        if self.mass_sigma < 0 or self.stiffness_sigma < 0:
+            raise ModelError("tolerances must be non-negative")
+        if self.distribution not in ("normal", "uniform"):
+            raise ModelError(f"unknown distribution `{self.distribution}`: use normal or uniform")
+
+    def reseeded(self) -> ToleranceOptions:
+        """The same tolerance with the next seed (an independent check)."""
+        return dataclasses.replace(self, seed=None if self.seed is None else self.seed + 1)
+
+
 @dataclass
 class Tolerance:
     """P(CNMP) versus operating point under random manufacturing deviations.
@@ -92,11 +136,8 @@ class Tolerance:
         Estimated P(CNMP) and its confidence interval (Wilson), per value.
     counts
         Samples with CNMP zeros, per value.
-    samples, confidence
-        Monte Carlo samples per value; confidence level of the interval.
-    mass_sigma, stiffness_sigma, distribution
-        The tolerance: relative standard deviations of every stage mass and
-        every parallelogram stiffness.
+    options
+        The tolerance and its sampling (samples per value, seed, confidence).
     elapsed_s, notes
         Wall time and remarks (method, cost).
     """
@@ -107,14 +148,33 @@ class Tolerance:
     lower: np.ndarray
     upper: np.ndarray
     counts: np.ndarray
-    samples: int
-    confidence: float
-    mass_sigma: float
-    stiffness_sigma: float
-    distribution: str
-    seed: int | None
+    options: ToleranceOptions
     elapsed_s: float
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def samples(self) -> int:
+        return self.options.samples
+
+    @property
+    def confidence(self) -> float:
+        return self.options.confidence
+
+    @property
+    def mass_sigma(self) -> float:
+        return self.options.mass_sigma
+
+    @property
+    def stiffness_sigma(self) -> float:
+        return self.options.stiffness_sigma
+
+    @property
+    def distribution(self) -> str:
+        return self.options.distribution
+
+    @property
+    def seed(self) -> int | None:
+        return self.options.seed
 
 
 def _cnmp_counts(
@@ -141,25 +201,28 @@ def _cnmp_counts(
     return counts
 
 
-def _draws(mech, samples, mass_sigma, stiffness_sigma, distribution, seed):
-    rng = np.random.default_rng(seed)
-    mass_dev = _deviations(rng, distribution, mass_sigma, (samples, len(mech.stages)))
+def _draws(mech: Mechanism, options: ToleranceOptions) -> tuple[np.ndarray, np.ndarray | None]:
+    """Relative mass deviations (samples × stages) and stiffness factors (samples × flexures, or None)."""
+    rng = np.random.default_rng(options.seed)
+    shape = (options.samples, len(mech.stages))
+    mass_dev = _deviations(rng, options.distribution, options.mass_sigma, shape)
     flexures = len(toleranced_flexures(mech))
     factors = None
-    if stiffness_sigma:
-        factors = 1.0 + _deviations(rng, distribution, stiffness_sigma, (samples, flexures))
+    if options.stiffness_sigma:
+        size = (options.samples, flexures)
+        factors = 1.0 + _deviations(rng, options.distribution, options.stiffness_sigma, size)
         if not np.all(factors > 0):
             raise ModelError("some stiffness samples are not positive: reduce stiffness_sigma")
     return mass_dev, factors
 
 
-def _method_notes(samples: int, stiffness_sigma: float, distribution: str) -> list[str]:
+def _method_notes(options: ToleranceOptions) -> list[str]:
     notes = [
-        f"{samples} samples per operating point; the same deviations at every operating point "
+        f"{options.samples} samples per operating point; the same deviations at every operating point "
         "(common random numbers)",
         "every stage mass is perturbed independently; uniform deviations span ±√3 σ",
     ]
-    if stiffness_sigma:
+    if options.stiffness_sigma:
         notes.append(
             "every flexure's stiffness (a parallelogram's k, a beam's EI through its thickness) is "
             "perturbed independently and the operating point is "
@@ -174,12 +237,7 @@ def tolerance(
     output: str,
     operating_param: str,
     operating_values: Sequence[float],
-    mass_sigma: float,
-    stiffness_sigma: float = 0.0,
-    distribution: str = "normal",
-    samples: int = 2000,
-    seed: int | None = 0,
-    confidence: float = 0.95,
+    options: ToleranceOptions,
 ) -> Tolerance:
     """Probability of CNMP zeros under random manufacturing deviations.
 
@@ -197,21 +255,15 @@ def tolerance(
     ----------
     operating_param, operating_values
         The operating point (e.g. ``Y1o``, a fraction of L).
-    mass_sigma, stiffness_sigma
-        Relative standard deviations [-].
-    distribution
-        ``"normal"`` or ``"uniform"`` (on ±√3 σ, same standard deviation).
-    samples, seed
-        Monte Carlo samples per value and the seed of the generator.
-    confidence
-        Level of the Wilson score interval.
+    options
+        The tolerance and its sampling (:class:`ToleranceOptions`).
 
     Examples
     --------
     >>> import flexnet
-    >>> from flexnet.studies import tolerance
+    >>> from flexnet.studies import ToleranceOptions, tolerance
     >>> mech = flexnet.load("mechanisms/sr4dof.yaml", dm23=-0.2)
-    >>> t = tolerance(mech, "P", "X1", "Y1o", [0.06], mass_sigma=0.02, samples=500)
+    >>> t = tolerance(mech, "P", "X1", "Y1o", [0.06], ToleranceOptions(mass_sigma=0.02, samples=500))
     >>> int(t.counts[0])
     0
     """
@@ -219,29 +271,20 @@ def tolerance(
     values = np.asarray(list(operating_values), float)
     if operating_param not in mech.parameters:
         raise ModelError(f"no parameter `{operating_param}` (declared: {', '.join(sorted(mech.parameters))})")
-    if samples < 1:
-        raise ModelError("samples must be at least 1")
-    if mass_sigma < 0 or stiffness_sigma < 0:
-        raise ModelError("tolerances must be non-negative")
-    mass_dev, factors = _draws(mech, samples, mass_sigma, stiffness_sigma, distribution, seed)
+    mass_dev, factors = _draws(mech, options)
     counts = np.zeros(values.size, int)
     for k, value in enumerate(values):
         at = mech.with_parameters(**{operating_param: float(value)})
         counts[k] = _cnmp_counts(at, input, output, stage_masses(at), mass_dev, factors)[0]
-    lower, upper = wilson_interval(counts, samples, confidence)
+    lower, upper = wilson_interval(counts, options.samples, options.confidence)
     return Tolerance(
-        operating_param,
-        values,
-        counts / samples,
-        lower,
-        upper,
-        counts,
-        samples,
-        confidence,
-        mass_sigma,
-        stiffness_sigma,
-        distribution,
-        seed,
-        time.perf_counter() - t0,
-        _method_notes(samples, stiffness_sigma, distribution),
+        operating_param=operating_param,
+        operating_values=values,
+        probability=counts / options.samples,
+        lower=lower,
+        upper=upper,
+        counts=counts,
+        options=options,
+        elapsed_s=time.perf_counter() - t0,
+        notes=_method_notes(options),
     )

@@ -195,7 +195,15 @@ def trial_along(mech: Mechanism, channel, ends: dict, points: int = 61, seed: in
         refine_transition(mech, channel, ends, t[k], t[k + 1], int(cnmp[k]))
         for k in np.flatnonzero(np.diff(cnmp))
     ]
-    return PathTrial(seed, tuple(channel), t, freq, cnmp, find_veerings(t, freq, shapes), transitions)
+    return PathTrial(
+        seed=seed,
+        channel=tuple(channel),
+        t=t,
+        frequencies_hz=freq,
+        cnmp=cnmp,
+        veerings=find_veerings(t, freq, shapes),
+        transitions=transitions,
+    )
 
 
 #: Path families of shipped mechanisms: the SR4DOF and the XY stage with random
@@ -310,18 +318,18 @@ def summarize(trials: list[PathTrial], near: float = NEAR) -> StudySummary:
             if not trial.cnmp.any():
                 quiet.append((trial.seed, v.t, v.pair))
     return StudySummary(
-        len(trials),
-        sum(bool(t.cnmp.any()) for t in trials),
-        sum(bool(t.veerings) for t in trials),
-        onsets,
-        len(distances),
-        coincident,
-        np.array(distances, float),
-        intervals,
-        containing,
-        lonely,
-        veer_count,
-        veer_near,
-        veer_inside,
-        quiet,
+        paths=len(trials),
+        paths_with_cnmp=sum(bool(t.cnmp.any()) for t in trials),
+        paths_with_veering=sum(bool(t.veerings) for t in trials),
+        onsets=onsets,
+        onsets_in_band=len(distances),
+        coincident=coincident,
+        distances=np.array(distances, float),
+        intervals_in_band=intervals,
+        intervals_containing_veering=containing,
+        onset_without_veering=lonely,
+        veerings=veer_count,
+        veerings_near_onset=veer_near,
+        veerings_in_cnmp=veer_inside,
+        veering_without_cnmp=quiet,
     )

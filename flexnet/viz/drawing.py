@@ -151,6 +151,18 @@ class _Box:
                 steps.append((self.lo[k] - point[k]) / u[k])
         return point + max(0.0, min(steps, default=0.0)) * u
 
+    def mark(self, u: np.ndarray, point: np.ndarray) -> None:
+        """Record that something attaches to the body at ``point`` [mm] on its face
+        toward ``u`` (the nearest axis-aligned face for a slanted ``u``)."""
+        k, sign = _dominant(u)
+        side = ("+" if sign > 0 else "-") + "xy"[k]
+        self.sides[side].append(float(point[1 - k]))
+
+    def overlaps(self, bbox: Bbox) -> bool:
+        """Does ``bbox`` [mm] overlap a solid part of the body (its windows left out)?"""
+        cells, _ = self.outline()
+        return any(Bbox([c.min(axis=0), c.max(axis=0)]).overlaps(bbox) for c in cells)
+
     def corners(self) -> np.ndarray:
         return np.array([self.lo, [self.hi[0], self.lo[1]], self.hi, [self.lo[0], self.hi[1]]])
 
@@ -469,8 +481,60 @@ def _segment_boxes(tail: np.ndarray, head: np.ndarray, half_width: float, pieces
     ]
 
 
-class _Drawing:
-    """One drawing of one mechanism (state shared by the drawing steps)."""
+def _toward(A: _Box, B: _Box) -> np.ndarray:
+    """Unit vector from ``A``'s position to ``B``'s."""
+    span = B.position - A.position
+    return span / (np.linalg.norm(span) or 1.0)
+
+
+def _stretch(box: _Box, n: np.ndarray, line_point: np.ndarray, sp: float) -> None:
+    """Stretch ``box`` across the beam pair through ``line_point`` (axis-aligned beams only)."""
+    side = _side(np.abs(n))
+    if side is None:
+        return
+    k = 0 if side == "+x" else 1
+    c, margin = line_point[k], 0.3 * sp
+    box.cover(k, c - sp / 2 - margin, c + sp / 2 + margin)
+
+
+def _beam_lines(through: np.ndarray, n: np.ndarray, sp: float) -> list[np.ndarray]:
+    """Points on the two beam lines, ``sp`` apart about the line through ``through``."""
+    return [through - 0.5 * sp * n, through + 0.5 * sp * n]
+
+
+def _placement(edge, face, u, kind, length, start):
+    """(tail, head, label anchor, face, start) of a channel arrow on ``face`` at ``edge`` [mm]:
+    an input pushes toward the face or pulls away from it, an output leaves it."""
+    if kind == "input":
+        tail, head = (edge - length * u, edge) if face @ u < 0 else (edge, edge + length * u)
+        return tail, head, (tail if face @ u < 0 else head), face, start
+    return edge, edge + length * u, edge + length * u, face, start
+
+
+def _beside(box: _Box, gap: float) -> list[tuple[np.ndarray, str, str]]:
+    """Places (position, ha, va) beside ``box``: the sides with the fewest
+    attachments first, each at its middle, then toward its ends."""
+    order = sorted(("+y", "-y", "+x", "-x"), key=lambda s: len(box.sides[s]))
+    places = []
+    for side in order:
+        for f in (0.5, 0.15, 0.85):
+            if side in ("+y", "-y"):
+                x = box.lo[0] + f * box.size[0]
+                y = box.hi[1] + gap if side == "+y" else box.lo[1] - gap
+                places.append((np.array([x, y]), "center", "bottom" if side == "+y" else "top"))
+            else:
+                y = box.lo[1] + f * box.size[1]
+                x = box.hi[0] + gap if side == "+x" else box.lo[0] - gap
+                places.append((np.array([x, y]), "left" if side == "+x" else "right", "center"))
+    return places
+
+
+# ------------------------------------------------------------------ the drawing's parts
+class _Sheet:
+    """What every step of one drawing shares: the mechanism, its bodies [mm],
+    the elements' primitives at rest, the guided pairs once placed and the
+    scene drawn so far, and the questions the steps ask of them (is a place
+    free? where does a point of a body move?)."""
 
     def __init__(self, mech, ax: Axes):
         self.mech = mech
@@ -480,7 +544,6 @@ class _Drawing:
         self.scene = _Scene(ax, self.ref)
         self.ax = ax
         self.pairs: list[_Pair] = []
-        self._arcs: dict[str, int] = {}  # arcs drawn so far about each stage
         self.rest = DrawingGeometry({n: p for n, p in self.positions.items() if n != GROUND})
         self.shapes, self.plain = self.describe(self.rest)
         self.notes = [undrawn_note(e) for e in self.plain]
@@ -496,6 +559,7 @@ class _Drawing:
         return shapes, plain
 
     def of_kind(self, kind: type, shapes: list | None = None) -> list:
+        """The primitives of class ``kind`` (among ``shapes``; default those at rest)."""
         return [s for s in (self.shapes if shapes is None else shapes) if isinstance(s, kind)]
 
     def encloses(self, outer: str, inner: str) -> bool:
@@ -518,195 +582,230 @@ class _Drawing:
                 continue
             if stage is not None and self.encloses(name, stage) and not box.windows:
                 continue
-            if self._overlaps_body(box, bbox):
+            if box.overlaps(bbox):
                 return True
         return self.scene.blocked(bbox, kinds)
 
-    @staticmethod
-    def _overlaps_body(box: _Box, bbox: Bbox) -> bool:
-        cells, _ = box.outline()
-        return any(Bbox([c.min(axis=0), c.max(axis=0)]).overlaps(bbox) for c in cells)
-
-    # ---------------------------------------------------------- geometry
-    def fit_beams(self) -> None:
-        """Bodies reach the points where real beams are clamped to them."""
-        if self.schematic:
-            return
-        for beam in self.of_kind(BeamShape):
-            u = beam.rest_direction
-            for stage, point, out in (
-                (beam.stages[0], beam.rest_start, u),
-                (beam.stages[1], beam.rest_end, -u),
-            ):
-                if stage != GROUND:
-                    self.boxes[stage].attachments.append((np.asarray(point) * _MM, out))
-        for box in self.boxes.values():
-            if box.attachments:
-                _fit_to_attachments(box, 0.05 * self.ref)
-                for point, out in box.attachments:
-                    self._mark(box, out, point)
-            self.scene.extend(box.lo, box.hi)
-
-    def _spacing(self, stage: str, n: np.ndarray) -> float:
-        """Beam spacing of a pair on ``stage``'s line: half its nominal extent across the beams."""
-        size = self.boxes[stage].nominal
-        return min(0.5 * (abs(n[0]) * size[0] + abs(n[1]) * size[1]), 0.25 * self.ref)
-
-    def _ground_spacing(self, stage: str, n: np.ndarray) -> float:
-        """A stage's beams to ground are spaced like those of its heaviest neighbour."""
-        neighbours = [s for s in self.mech.graph.neighbors(stage) if s != GROUND] or [stage]
-        heaviest = max(neighbours, key=lambda s: self.mech.stages[s].mass)
-        return max(self._spacing(heaviest, n), self._spacing(stage, n))
-
-    def plan_parallelograms(self) -> None:
-        """Place every guided pair and stretch light stages across their beams."""
-        plans = []
-        for g in self.of_kind(GuidedPair):
-            a, b = g.stages
-            if self.schematic:
-                plans.append(("schematic", g))
-                continue
-            if GROUND in (a, b):
-                stage = b if a == GROUND else a
-                out = g.direction if b == GROUND else -g.direction
-                plans.append(("ground", g, stage, out))
-                continue
-            heavy = a if self.mech.stages[a].mass >= self.mech.stages[b].mass else b
-            plans.append(("pair", g, heavy))
-        # First stretch (a DPFM's secondary stage spans both of its beam pairs), then place.
-        for plan in plans:
-            if plan[0] == "pair":
-                g, heavy = plan[1], plan[2]
-                n = _normal(g.direction)
-                light = g.stages[1] if heavy == g.stages[0] else g.stages[0]
-                self._stretch(self.boxes[light], n, self.boxes[heavy].position, self._spacing(heavy, n))
-            elif plan[0] == "ground":
-                g, stage, out = plan[1:]
-                n = _normal(out)
-                self._stretch(
-                    self.boxes[stage], n, self.boxes[stage].position, self._ground_spacing(stage, n)
-                )
-        for plan in plans:
-            getattr(self, f"_place_{plan[0]}")(*plan[1:])
-
-    def _stretch(self, box: _Box, n: np.ndarray, line_point: np.ndarray, sp: float) -> None:
-        """Stretch ``box`` across the beam pair through ``line_point`` (axis-aligned beams only)."""
-        side = _side(np.abs(n))
-        if side is None:
-            return
-        k = 0 if side == "+x" else 1
-        c, margin = line_point[k], 0.3 * sp
-        box.cover(k, c - sp / 2 - margin, c + sp / 2 + margin)
-
-    @staticmethod
-    def _lines(through: np.ndarray, n: np.ndarray, sp: float) -> list[np.ndarray]:
-        """Points on the two beam lines, ``sp`` apart about the line through ``through``."""
-        return [through - 0.5 * sp * n, through + 0.5 * sp * n]
-
-    def _place_pair(self, g: GuidedPair, heavy: str) -> None:
-        d, n = g.direction, _normal(g.direction)
-        A, B = self.boxes[g.stages[0]], self.boxes[g.stages[1]]
-        sp = self._spacing(heavy, n)
-        beams = []
-        for point in self._lines(self.boxes[heavy].position, n, sp):
-            qa = A.position + ((point - A.position) @ n) * n
-            qb = B.position + ((point - B.position) @ n) * n
-            root, tip = A.exit(qa, d), B.exit(qb, -d)
-            if (tip - root) @ d < 0.05 * self.ref:  # B is not ahead of A along d: draw length L
-                tip = root + g.length * _MM * d
-            beams.append((root, tip))
-            self._mark(A, d, root)
-            self._mark(B, -d, tip)
-        self.pairs.append(_Pair(g, beams, g.stages, d))
-
-    def _place_ground(self, g: GuidedPair, stage: str, out: np.ndarray) -> None:
-        box = self.boxes[stage]
-        n = _normal(out)
-        sp = self._ground_spacing(stage, n)
-        beams = []
-        for point in self._lines(box.position, n, sp):
-            root = box.exit(point, out)
-            beams.append((root, root + g.length * _MM * out))
-            self._mark(box, out, root)
-        wall_centre = 0.5 * (beams[0][1] + beams[1][1])
-        self.pairs.append(_Pair(g, beams, (stage, GROUND), out, (wall_centre, 0.8 * sp)))
-
-    def _place_schematic(self, g: GuidedPair) -> None:
-        A, B = self.boxes[g.stages[0]], self.boxes[g.stages[1]]
-        u = self._toward(A, B)
-        n = _normal(u)
-        sp = min(0.12 * self.ref, 0.6 * min(A.nominal.min(), B.nominal.min()))
-        same = sum(1 for p in self.pairs if set(p.ends) == set(g.stages))
-        shift = same * 2.2 * sp * n
-        beams = []
-        for t in (-sp / 2, sp / 2):
-            offset = t * n + shift
-            root, tip = A.exit(A.position + offset, u), B.exit(B.position + offset, -u)
-            beams.append((root, tip))
-            self._mark(A, u, root)
-            self._mark(B, -u, tip)
-        self.pairs.append(_Pair(g, beams, g.stages, u))
-
-    @staticmethod
-    def _toward(A: _Box, B: _Box) -> np.ndarray:
-        span = B.position - A.position
-        return span / (np.linalg.norm(span) or 1.0)
-
-    def _mark(self, box: _Box, u: np.ndarray, point: np.ndarray) -> None:
-        """Record that something attaches to ``box`` at ``point`` on its face
-        toward ``u`` (the nearest axis-aligned face for a slanted ``u``)."""
-        k, sign = _dominant(u)
-        side = ("+" if sign > 0 else "-") + "xy"[k]
-        box.sides[side].append(float(point[1 - k]))
-
-    # ---------------------------------------------------------- drawing at rest
-    def draw_pairs(self, moved: DrawingGeometry | None = None) -> None:
-        for pair in self.pairs:
-            for root, tip in pair.beams:
-                if moved is None:
-                    self.scene.line([root, tip], block="beam", color=_BEAM, lw=1.6, zorder=2)
-                else:
-                    self._deformed_beam(pair, root, tip, moved)
-            if pair.wall is not None and moved is None:
-                self.scene.wall(pair.wall[0], pair.along, pair.wall[1])
-
-    def _deformed_beam(self, pair: _Pair, root, tip, moved: DrawingGeometry) -> None:
-        """A guided beam between its moved ends (points of the stages' bodies)."""
-        a, b = pair.ends
-        ends = [self._moved_points(stage, np.array([p]), moved)[0] for stage, p in ((a, root), (b, tip))]
-        turns = (float(moved.pose(a)[2]), float(moved.pose(b)[2]))
-        pts = hermite_curve(ends[0], ends[1], pair.along, turns)
-        self.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=4)
-
-    def _moved_points(self, stage: str, pts: np.ndarray, moved: DrawingGeometry) -> np.ndarray:
+    def moved_points(self, stage: str, pts: np.ndarray, moved: DrawingGeometry) -> np.ndarray:
         """Points [mm] fixed to ``stage``'s body, where ``moved`` puts them."""
         if stage == GROUND or stage not in self.boxes:
             return pts
         metres = np.asarray(pts, float) / _MM
         return moved.moved(stage, metres, metres - self.boxes[stage].position / _MM) * _MM
 
+    def arc_radius(self, box: _Box, low: float, high: float) -> float:
+        """Radius [mm] of an arc about a stage's reference point: 0.3 of the body's
+        smaller side within [low, high] reference lengths, kept off its windows."""
+        radius = float(np.clip(0.3 * box.size.min(), low * self.ref, high * self.ref))
+        for lo, hi in box.windows:
+            gap = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - box.position, box.position - hi))))
+            radius = min(radius, max(gap - 0.02 * self.ref, 0.04 * self.ref))
+        return radius
+
+    def pt_per_mm(self) -> float:
+        """Printed points per millimetre of drawing, for the current figure size."""
+        pts = np.array(self.scene.points) if self.scene.points else np.zeros((1, 2))
+        extent = pts.max(axis=0) - pts.min(axis=0) + 0.16 * self.ref
+        fig = self.ax.figure
+        bbox = self.ax.get_position()
+        width_pt = bbox.width * fig.get_figwidth() * 72
+        height_pt = bbox.height * fig.get_figheight() * 72
+        return min(width_pt / extent[0], height_pt / extent[1])
+
+
+class _Planner:
+    """Where the flexures go, before anything is drawn: bodies reach the points
+    where real beams are clamped to them, guided pairs are placed one beam
+    spacing apart, and light stages are stretched across the pairs they carry."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+
+    def fit_beams(self) -> None:
+        """Bodies reach the points where real beams are clamped to them."""
+        sheet = self.sheet
+        if sheet.schematic:
+            return
+        for beam in sheet.of_kind(BeamShape):
+            self._attach(beam)
+        for box in sheet.boxes.values():
+            if box.attachments:
+                _fit_to_attachments(box, 0.05 * sheet.ref)
+                for point, out in box.attachments:
+                    box.mark(out, point)
+            sheet.scene.extend(box.lo, box.hi)
+
+    def _attach(self, beam: BeamShape) -> None:
+        """Record where ``beam`` is clamped to its stages at rest [mm], and the direction it leaves in."""
+        u = beam.rest_direction
+        for stage, point, out in (
+            (beam.stages[0], beam.rest_start, u),
+            (beam.stages[1], beam.rest_end, -u),
+        ):
+            if stage != GROUND:
+                self.sheet.boxes[stage].attachments.append((np.asarray(point) * _MM, out))
+
+    def plan_parallelograms(self) -> None:
+        """Place every guided pair and stretch light stages across their beams."""
+        plans = [self._plan(g) for g in self.sheet.of_kind(GuidedPair)]
+        # First stretch (a DPFM's secondary stage spans both of its beam pairs), then place.
+        for plan in plans:
+            self._stretch_for(plan)
+        for plan in plans:
+            getattr(self, f"_place_{plan[0]}")(*plan[1:])
+
+    def _plan(self, g: GuidedPair) -> tuple:
+        """How a pair is placed: ``("schematic", g)``, ``("ground", g, stage,
+        outward)`` or ``("pair", g, heavier stage)``."""
+        a, b = g.stages
+        if self.sheet.schematic:
+            return ("schematic", g)
+        if GROUND in (a, b):
+            stage = b if a == GROUND else a
+            out = g.direction if b == GROUND else -g.direction
+            return ("ground", g, stage, out)
+        stages = self.sheet.mech.stages
+        heavy = a if stages[a].mass >= stages[b].mass else b
+        return ("pair", g, heavy)
+
+    def _stretch_for(self, plan: tuple) -> None:
+        """Stretch the light stage of a pair (or the stage of a pair to ground) across its beams."""
+        boxes = self.sheet.boxes
+        if plan[0] == "pair":
+            g, heavy = plan[1], plan[2]
+            n = _normal(g.direction)
+            light = g.stages[1] if heavy == g.stages[0] else g.stages[0]
+            _stretch(boxes[light], n, boxes[heavy].position, self._spacing(heavy, n))
+        elif plan[0] == "ground":
+            g, stage, out = plan[1:]
+            n = _normal(out)
+            _stretch(boxes[stage], n, boxes[stage].position, self._ground_spacing(stage, n))
+
+    def _spacing(self, stage: str, n: np.ndarray) -> float:
+        """Beam spacing [mm] of a pair on ``stage``'s line: half its nominal extent across the beams."""
+        size = self.sheet.boxes[stage].nominal
+        return min(0.5 * (abs(n[0]) * size[0] + abs(n[1]) * size[1]), 0.25 * self.sheet.ref)
+
+    def _ground_spacing(self, stage: str, n: np.ndarray) -> float:
+        """A stage's beams to ground are spaced like those of its heaviest neighbour."""
+        mech = self.sheet.mech
+        neighbours = [s for s in mech.graph.neighbors(stage) if s != GROUND] or [stage]
+        heaviest = max(neighbours, key=lambda s: mech.stages[s].mass)
+        return max(self._spacing(heaviest, n), self._spacing(stage, n))
+
+    def _place_pair(self, g: GuidedPair, heavy: str) -> None:
+        """A pair between two stages, along d on the heavier stage's line."""
+        sheet = self.sheet
+        d, n = g.direction, _normal(g.direction)
+        A, B = sheet.boxes[g.stages[0]], sheet.boxes[g.stages[1]]
+        sp = self._spacing(heavy, n)
+        beams = []
+        for point in _beam_lines(sheet.boxes[heavy].position, n, sp):
+            qa = A.position + ((point - A.position) @ n) * n
+            qb = B.position + ((point - B.position) @ n) * n
+            root, tip = A.exit(qa, d), B.exit(qb, -d)
+            if (tip - root) @ d < 0.05 * sheet.ref:  # B is not ahead of A along d: draw length L
+                tip = root + g.length * _MM * d
+            beams.append((root, tip))
+            A.mark(d, root)
+            B.mark(-d, tip)
+        sheet.pairs.append(_Pair(g, beams, g.stages, d))
+
+    def _place_ground(self, g: GuidedPair, stage: str, out: np.ndarray) -> None:
+        """A pair from ``stage`` to ground: length L along ``out``, ending at a wall."""
+        box = self.sheet.boxes[stage]
+        n = _normal(out)
+        sp = self._ground_spacing(stage, n)
+        beams = []
+        for point in _beam_lines(box.position, n, sp):
+            root = box.exit(point, out)
+            beams.append((root, root + g.length * _MM * out))
+            box.mark(out, root)
+        wall_centre = 0.5 * (beams[0][1] + beams[1][1])
+        self.sheet.pairs.append(_Pair(g, beams, (stage, GROUND), out, (wall_centre, 0.8 * sp)))
+
+    def _place_schematic(self, g: GuidedPair) -> None:
+        """A pair of a schematic: along the line joining its stages, beside any earlier pair between them."""
+        sheet = self.sheet
+        A, B = sheet.boxes[g.stages[0]], sheet.boxes[g.stages[1]]
+        u = _toward(A, B)
+        n = _normal(u)
+        sp = min(0.12 * sheet.ref, 0.6 * min(A.nominal.min(), B.nominal.min()))
+        same = sum(1 for p in sheet.pairs if set(p.ends) == set(g.stages))
+        shift = same * 2.2 * sp * n
+        beams = []
+        for t in (-sp / 2, sp / 2):
+            offset = t * n + shift
+            root, tip = A.exit(A.position + offset, u), B.exit(B.position + offset, -u)
+            beams.append((root, tip))
+            A.mark(u, root)
+            B.mark(-u, tip)
+        sheet.pairs.append(_Pair(g, beams, g.stages, u))
+
+
+class _Flexures:
+    """Guided pairs, real beams (with their clamps to ground) and the plain lines
+    of elements that cannot draw themselves: solid at rest, dashed between the
+    moved ends of the bodies in a displaced state."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+
+    def draw_pairs(self, moved: DrawingGeometry | None = None) -> None:
+        """The placed guided pairs: at rest with their walls, or deformed to ``moved``."""
+        scene = self.sheet.scene
+        for pair in self.sheet.pairs:
+            for root, tip in pair.beams:
+                if moved is None:
+                    scene.line([root, tip], block="beam", color=_BEAM, lw=1.6, zorder=2)
+                else:
+                    self._deformed_beam(pair, root, tip, moved)
+            if pair.wall is not None and moved is None:
+                scene.wall(pair.wall[0], pair.along, pair.wall[1])
+
+    def _deformed_beam(self, pair: _Pair, root, tip, moved: DrawingGeometry) -> None:
+        """A guided beam between its moved ends (points of the stages' bodies)."""
+        a, b = pair.ends
+        ends = [self.sheet.moved_points(stage, np.array([p]), moved)[0] for stage, p in ((a, root), (b, tip))]
+        turns = (float(moved.pose(a)[2]), float(moved.pose(b)[2]))
+        pts = hermite_curve(ends[0], ends[1], pair.along, turns)
+        self.sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=4)
+
     def draw_beams(self, shapes: list | None = None, deformed: bool = False) -> None:
         """Real beams: centrelines as thick as the beams (at least 1.2 pt)."""
-        pt_per_mm = self._pt_per_mm()
-        for beam in self.of_kind(BeamShape, shapes):
-            if self.schematic:
-                A, B = self.boxes[beam.stages[0]], self.boxes[beam.stages[1]]
-                u = self._toward(A, B)
-                pts = np.array([A.exit(A.position, u), B.exit(B.position, -u)])
-            else:
-                pts = beam.centreline() * _MM
+        sheet = self.sheet
+        pt_per_mm = sheet.pt_per_mm()
+        for beam in sheet.of_kind(BeamShape, shapes):
+            pts = self._centreline(beam)
             if deformed:
-                self.scene.line(pts, block=None, color=_DEFORMED, ls="--", lw=1.3, zorder=4)
+                sheet.scene.line(pts, block=None, color=_DEFORMED, ls="--", lw=1.3, zorder=4)
             else:
                 lw = float(np.clip(beam.thickness * _MM * pt_per_mm, 1.2, 4.0))
-                self.scene.line(pts, block="beam", color=_BEAM, lw=lw, zorder=2)
-        if not deformed and not self.schematic:
+                sheet.scene.line(pts, block="beam", color=_BEAM, lw=lw, zorder=2)
+        if not deformed and not sheet.schematic:
             self._beam_clamps()
+
+    def _centreline(self, beam: BeamShape) -> np.ndarray:
+        """The beam's centreline [mm]; in a schematic, the line between the bodies of its stages."""
+        if self.sheet.schematic:
+            A, B = self.sheet.boxes[beam.stages[0]], self.sheet.boxes[beam.stages[1]]
+            u = _toward(A, B)
+            return np.array([A.exit(A.position, u), B.exit(B.position, -u)])
+        return beam.centreline() * _MM
 
     def _beam_clamps(self) -> None:
         """A wall at every beam end clamped to ground (ends on one line share a wall)."""
+        for key, points in self._ground_ends().items():
+            out = np.array(key[:2])
+            n = _normal(out)
+            along = [p @ n for p in points]
+            centre = points[0] + (0.5 * (max(along) + min(along)) - along[0]) * n
+            self.sheet.scene.wall(centre, out, 0.5 * (max(along) - min(along)) + 0.06 * self.sheet.ref)
+
+    def _ground_ends(self) -> dict[tuple, list[np.ndarray]]:
+        """Beam ends clamped to ground [mm], grouped by the line (outward direction and offset) they lie on."""
         groups: dict[tuple, list[np.ndarray]] = {}
-        for beam in self.of_kind(BeamShape):
+        for beam in self.sheet.of_kind(BeamShape):
             u = beam.rest_direction
             for stage, point, out in (
                 (beam.stages[0], beam.rest_start, -u),
@@ -716,55 +815,85 @@ class _Drawing:
                     p = np.asarray(point) * _MM
                     key = (*np.round(out, 6), round(float(p @ out), 3))
                     groups.setdefault(key, []).append(p)
-        for key, points in groups.items():
-            out = np.array(key[:2])
-            n = _normal(out)
-            along = [p @ n for p in points]
-            centre = points[0] + (0.5 * (max(along) + min(along)) - along[0]) * n
-            self.scene.wall(centre, out, 0.5 * (max(along) - min(along)) + 0.06 * self.ref)
+        return groups
 
     def draw_plain(self) -> None:
         """Elements that cannot draw themselves: a dotted line between their stages."""
-        for e in self.plain:
+        sheet = self.sheet
+        for e in sheet.plain:
             a, b = e.stages
             ends = []
             for stage, other in ((a, b), (b, a)):
-                if stage in self.boxes:
-                    ends.append(self.boxes[stage].position)
+                if stage in sheet.boxes:
+                    ends.append(sheet.boxes[stage].position)
                 else:  # ground without a position: below the other stage
-                    ends.append(self.boxes[other].position - np.array([0.0, 0.4 * self.ref]))
-            self.scene.line(ends, block="beam", color=_PLAIN, lw=1.4, ls=":", zorder=2)
-            if GROUND in e.stages and GROUND not in self.boxes:
-                self.scene.wall(ends[1] if b == GROUND else ends[0], np.array([0.0, -1.0]), 0.08 * self.ref)
+                    ends.append(sheet.boxes[other].position - np.array([0.0, 0.4 * sheet.ref]))
+            sheet.scene.line(ends, block="beam", color=_PLAIN, lw=1.4, ls=":", zorder=2)
+            if GROUND in e.stages and GROUND not in sheet.boxes:
+                sheet.scene.wall(ends[1] if b == GROUND else ends[0], np.array([0.0, -1.0]), 0.08 * sheet.ref)
+
+
+class _Springs:
+    """Springs: zigzags along their axis, torsional ones as spirals; a spring to
+    ground leaves its stage on the clearer side and ends at a wall."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
 
     def draw_springs(self) -> None:
-        for spring in self.of_kind(SpringShape):
+        """Every spring primitive, between its stages or from its stage to ground."""
+        for spring in self.sheet.of_kind(SpringShape):
             a, b = spring.stages
-            if self.schematic or GROUND not in (a, b):
-                self._spring_between(spring)
+            if self.sheet.schematic or GROUND not in (a, b):
+                self._between(spring)
+            elif spring.axis is None:
+                self._torsion_to_ground(a if b == GROUND else b)
             else:
-                self._spring_to_ground(spring, a if b == GROUND else b)
+                self._to_ground(spring, a if b == GROUND else b)
 
-    def _spring_between(self, spring: SpringShape) -> None:
-        A, B = (self.boxes[s] for s in spring.stages)
-        u = self._toward(A, B)
+    def _between(self, spring: SpringShape) -> None:
+        """A spring between two bodies, on the line joining their positions."""
+        sheet = self.sheet
+        A, B = (sheet.boxes[s] for s in spring.stages)
+        u = _toward(A, B)
         start, end = A.exit(A.position, u), B.exit(B.position, -u)
         if spring.axis is None:
             middle = 0.5 * (start + end)
-            self.scene.line([start, middle], block="spring", color=_SPRING, lw=1.4, zorder=3)
-            self.scene.spiral(middle, 0.05 * self.ref)
-            self.scene.line([middle, end], block="spring", color=_SPRING, lw=1.4, zorder=3)
+            sheet.scene.line([start, middle], block="spring", color=_SPRING, lw=1.4, zorder=3)
+            sheet.scene.spiral(middle, 0.05 * sheet.ref)
+            sheet.scene.line([middle, end], block="spring", color=_SPRING, lw=1.4, zorder=3)
         else:
-            self.scene.zigzag(start, end, 0.06 * self.ref)
+            sheet.scene.zigzag(start, end, 0.06 * sheet.ref)
 
-    def _spring_to_ground(self, spring: SpringShape, stage: str) -> None:
-        box = self.boxes[stage]
-        if spring.axis is None:
-            outer = self.scene.spiral(box.position, 0.07 * self.ref)
-            self.scene.wall(outer, np.array([0.0, -1.0]), 0.05 * self.ref, depth=0.05 * self.ref)
-            return
-        width, length = 0.06 * self.ref, 0.3 * self.ref
-        centroid = np.mean([b.position for n, b in self.boxes.items() if n != GROUND], axis=0)
+    def _torsion_to_ground(self, stage: str) -> None:
+        """A spiral about the stage's reference point, its outer end on a small wall."""
+        ref = self.sheet.ref
+        outer = self.sheet.scene.spiral(self.sheet.boxes[stage].position, 0.07 * ref)
+        self.sheet.scene.wall(outer, np.array([0.0, -1.0]), 0.05 * ref, depth=0.05 * ref)
+
+    def _to_ground(self, spring: SpringShape, stage: str) -> None:
+        """A zigzag from the stage's face along the chosen direction of its axis to a wall."""
+        sheet = self.sheet
+        box = sheet.boxes[stage]
+        width, length = 0.06 * sheet.ref, 0.3 * sheet.ref
+        u = self._ground_direction(spring, stage, width, length)
+        start = box.exit(box.position, u)
+        end = start + length * u
+        sheet.scene.zigzag(start, end, width)
+        sheet.scene.wall(end, u, 1.6 * width)
+        box.mark(u, start)
+        far = end + 0.09 * sheet.ref * u
+        n = _normal(u)
+        ext = np.array([start, far, start + 1.6 * width * n, far - 1.6 * width * n])
+        box.extras.append((ext.min(axis=0), ext.max(axis=0)))
+
+    def _ground_direction(self, spring: SpringShape, stage: str, width: float, length: float) -> np.ndarray:
+        """Which way along its axis a spring to ground leaves ``stage``: clear of
+        beams first, then on the face with fewer attachments, then away from the
+        other stages."""
+        sheet = self.sheet
+        box = sheet.boxes[stage]
+        centroid = np.mean([b.position for n, b in sheet.boxes.items() if n != GROUND], axis=0)
         axis = np.asarray(spring.axis, float)
         choices = []
         for sign in (1.0, -1.0):
@@ -773,23 +902,23 @@ class _Drawing:
             busy = len(box.sides[side]) if side else 0
             away = float(u @ (box.position - centroid))
             start = box.exit(box.position, u)
-            path = _segment_boxes(start, start + (length + 0.09 * self.ref) * u, width)
-            clash = any(self.blocked(piece, stage, own=False, kinds=("beam",)) for piece in path)
+            path = _segment_boxes(start, start + (length + 0.09 * sheet.ref) * u, width)
+            clash = any(sheet.blocked(piece, stage, own=False, kinds=("beam",)) for piece in path)
             choices.append((clash, busy, -away, sign))
         *_, sign = min(choices)
-        u = sign * axis
-        start = box.exit(box.position, u)
-        end = start + length * u
-        self.scene.zigzag(start, end, width)
-        self.scene.wall(end, u, 1.6 * width)
-        self._mark(box, u, start)
-        far = end + 0.09 * self.ref * u
-        n = _normal(u)
-        ext = np.array([start, far, start + 1.6 * width * n, far - 1.6 * width * n])
-        box.extras.append((ext.min(axis=0), ext.max(axis=0)))
+        return sign * axis
+
+
+class _Bearings:
+    """Fixed coordinates: rollers on hatched ground for a stage fixed along one
+    axis, a cross-hatched body for one fixed in x and y."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
 
     def draw_bearings(self) -> None:
-        for box in self.boxes.values():
+        """The bearing of every stage with fixed translations."""
+        for box in self.sheet.boxes.values():
             if box.name == GROUND or not box.fixed:
                 continue
             if set(box.fixed) >= {"x", "y"}:
@@ -802,7 +931,7 @@ class _Drawing:
                     lw=0,
                     zorder=5.5,
                 )
-                self.ax.add_patch(box_patch)
+                self.sheet.ax.add_patch(box_patch)
                 continue
             if "x" not in box.fixed and "y" not in box.fixed:
                 continue
@@ -811,146 +940,204 @@ class _Drawing:
     def _rollers(self, box: _Box, axis: int) -> None:
         """Rollers on the side (across the fixed axis) that carries fewer beams,
         as large as the free space there allows."""
+        sheet = self.sheet
         sides = ("-y", "+y") if axis == 1 else ("-x", "+x")
         side = min(sides, key=lambda s: (len(box.sides[s]), sides.index(s)))
         out = np.array({"-y": (0, -1), "+y": (0, 1), "-x": (-1, 0), "+x": (1, 0)}[side], float)
         edge = box.hi[axis] if out[axis] > 0 else box.lo[axis]
         k = 1 - axis
         span = box.hi[k] - box.lo[k]
-        for r in (0.045 * self.ref, 0.035 * self.ref, 0.025 * self.ref):
+        r, region = self._roller_radius(box, axis, out, edge)
+        for f in (0.2, 0.5, 0.8):
+            c = np.zeros(2)
+            c[k] = box.lo[k] + f * span
+            c[axis] = edge + r * out[axis]
+            sheet.ax.add_patch(Circle(c, r, facecolor="white", edgecolor=_GROUND, lw=1.2, zorder=3))
+            sheet.scene.extend(c + r * out)
+        centre = np.zeros(2)
+        centre[k] = box.lo[k] + 0.5 * span
+        centre[axis] = edge + 2 * r * out[axis]
+        sheet.scene.wall(centre, out, 0.6 * span, depth=2 * r)
+        box.sides[side].append(float(box.position[k]))
+        box.extras.append((region.min, region.max))
+
+    def _roller_radius(self, box: _Box, axis: int, out: np.ndarray, edge: float) -> tuple[float, Bbox]:
+        """The largest roller radius [mm] whose rollers and ground (the region
+        returned) keep clear of other stages' beam attachments, else the smallest."""
+        ref = self.sheet.ref
+        k = 1 - axis
+        for r in (0.045 * ref, 0.035 * ref, 0.025 * ref):
             reach = np.zeros(2)
             reach[axis] = edge + 4 * r * out[axis]
             reach[k] = box.hi[k]
             corner = np.zeros(2)
             corner[axis], corner[k] = edge, box.lo[k]
             region = Bbox([np.minimum(corner, reach), np.maximum(corner, reach)])
-            if not self._crowds_attachments(region, box.name, 0.04 * self.ref):
+            if not self._crowds_attachments(region, box.name, 0.04 * ref):
                 break
-        for f in (0.2, 0.5, 0.8):
-            c = np.zeros(2)
-            c[k] = box.lo[k] + f * span
-            c[axis] = edge + r * out[axis]
-            self.ax.add_patch(Circle(c, r, facecolor="white", edgecolor=_GROUND, lw=1.2, zorder=3))
-            self.scene.extend(c + r * out)
-        centre = np.zeros(2)
-        centre[k] = box.lo[k] + 0.5 * span
-        centre[axis] = edge + 2 * r * out[axis]
-        self.scene.wall(centre, out, 0.6 * span, depth=2 * r)
-        box.sides[side].append(float(box.position[k]))
-        box.extras.append((region.min, region.max))
+        return r, region
 
     def _crowds_attachments(self, region: Bbox, stage: str, margin: float) -> bool:
         """Does ``region`` come within ``margin`` of another stage's beam attachments?"""
         grown = Bbox([region.min - margin, region.max + margin])
         return any(
             grown.contains(*p)
-            for name, box in self.boxes.items()
+            for name, box in self.sheet.boxes.items()
             if name != stage
             for p, _ in box.attachments
         )
 
+
+class _Bodies:
+    """The stages' bodies: boxes, frames with windows around the stages they
+    enclose, ground boxes of a schematic, and the mark of a rotating stage."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+
     def cut_windows(self) -> None:
         """A body that encloses other stages becomes a frame with a window around
         each of them (their bodies and symbols, with a clearance)."""
-        clearance = 0.025 * self.ref
-        for name, box in self.boxes.items():
-            for other, inner in self.boxes.items():
-                if self.encloses(name, other):
+        sheet = self.sheet
+        clearance = 0.025 * sheet.ref
+        for name, box in sheet.boxes.items():
+            for other, inner in sheet.boxes.items():
+                if sheet.encloses(name, other):
                     parts = [(inner.lo, inner.hi), *inner.extras]
                     lo = np.min([p[0] for p in parts], axis=0) - clearance
                     hi = np.max([p[1] for p in parts], axis=0) + clearance
                     box.windows.append((lo, hi))
 
     def draw_boxes(self) -> None:
-        for box in self.boxes.values():
+        """Every body, with its reference point marked (+) if the stage rotates."""
+        for box in self.sheet.boxes.values():
             if box.name == GROUND:
-                self.ax.add_patch(
-                    Rectangle(
-                        box.lo,
-                        *box.size,
-                        facecolor="white",
-                        edgecolor=_GROUND,
-                        hatch="////",
-                        lw=1.5,
-                        zorder=5,
-                    )
-                )
+                self._ground(box)
             elif not box.windows:
-                self.ax.add_patch(
-                    Rectangle(
-                        box.lo, *box.size, facecolor=_STAGE_FACE, edgecolor=_STAGE_EDGE, lw=1.6, zorder=5
-                    )
-                )
+                self._solid(box)
             else:
-                cells, edges = box.outline()
-                for cell in cells:
-                    self.ax.add_patch(Polygon(cell, closed=True, facecolor=_STAGE_FACE, lw=0, zorder=5))
-                for edge in edges:
-                    self.ax.plot(*edge.T, color=_STAGE_EDGE, lw=1.6, zorder=5.1, solid_capstyle="projecting")
+                self._frame(box)
             if box.rotates:
-                s = 0.04 * self.ref
-                for d in (np.array([s, 0.0]), np.array([0.0, s])):
-                    self.ax.plot(
-                        *np.array([box.position - d, box.position + d]).T,
-                        color=_STAGE_EDGE,
-                        lw=1.0,
-                        zorder=5.2,
-                    )
-            self.scene.extend(box.lo, box.hi)
+                self._reference_mark(box)
+            self.sheet.scene.extend(box.lo, box.hi)
 
-    # ---------------------------------------------------------- displaced states
+    def _ground(self, box: _Box) -> None:
+        """Ground of a schematic: a hatched box."""
+        self.sheet.ax.add_patch(
+            Rectangle(
+                box.lo,
+                *box.size,
+                facecolor="white",
+                edgecolor=_GROUND,
+                hatch="////",
+                lw=1.5,
+                zorder=5,
+            )
+        )
+
+    def _solid(self, box: _Box) -> None:
+        """A body without windows: one filled box."""
+        self.sheet.ax.add_patch(
+            Rectangle(box.lo, *box.size, facecolor=_STAGE_FACE, edgecolor=_STAGE_EDGE, lw=1.6, zorder=5)
+        )
+
+    def _frame(self, box: _Box) -> None:
+        """A body with windows: its solid cells filled, its outline drawn."""
+        ax = self.sheet.ax
+        cells, edges = box.outline()
+        for cell in cells:
+            ax.add_patch(Polygon(cell, closed=True, facecolor=_STAGE_FACE, lw=0, zorder=5))
+        for edge in edges:
+            ax.plot(*edge.T, color=_STAGE_EDGE, lw=1.6, zorder=5.1, solid_capstyle="projecting")
+
+    def _reference_mark(self, box: _Box) -> None:
+        """A + at the reference point of a stage that rotates."""
+        s = 0.04 * self.sheet.ref
+        for d in (np.array([s, 0.0]), np.array([0.0, s])):
+            self.sheet.ax.plot(
+                *np.array([box.position - d, box.position + d]).T,
+                color=_STAGE_EDGE,
+                lw=1.0,
+                zorder=5.2,
+            )
+
+
+class _DisplacedState:
+    """A displaced state (a mode shape, the operating point): the bodies and
+    flexures moved, dashed, and each stage's motion as a labelled arrow and arc."""
+
+    def __init__(self, sheet: _Sheet, flexures: _Flexures):
+        self.sheet = sheet
+        self.flexures = flexures
+
     def draw_displaced(self, moved: DrawingGeometry) -> None:
         """The displaced state as a dashed overlay: bodies moved as rigid bodies,
         guided pairs and real beams between their moved ends."""
-        for box in self.boxes.values():
+        for box in self.sheet.boxes.values():
             if box.name == GROUND or not np.any(moved.pose(box.name)):
                 continue
-            _, edges = box.outline()
-            if not box.windows:
-                corners = self._moved_points(box.name, box.corners(), moved)
-                self.ax.add_patch(
-                    Polygon(
-                        corners, closed=True, facecolor="none", edgecolor=_DEFORMED, lw=1.3, ls="--", zorder=7
-                    )
+            self._moved_body(box, moved)
+        self.flexures.draw_pairs(moved)
+        shapes, _ = self.sheet.describe(moved)
+        self.flexures.draw_beams(shapes, deformed=True)
+
+    def _moved_body(self, box: _Box, moved: DrawingGeometry) -> None:
+        """The outline of ``box`` where ``moved`` puts it (a polygon, or a frame's edges)."""
+        sheet = self.sheet
+        if not box.windows:
+            corners = sheet.moved_points(box.name, box.corners(), moved)
+            sheet.ax.add_patch(
+                Polygon(
+                    corners, closed=True, facecolor="none", edgecolor=_DEFORMED, lw=1.3, ls="--", zorder=7
                 )
-                self.scene.extend(*corners)
-                continue
-            for edge in edges:
-                pts = self._moved_points(box.name, edge, moved)
-                self.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=7)
-        self.draw_pairs(moved)
-        shapes, _ = self.describe(moved)
-        self.draw_beams(shapes, deformed=True)
+            )
+            sheet.scene.extend(*corners)
+            return
+        _, edges = box.outline()
+        for edge in edges:
+            pts = sheet.moved_points(box.name, edge, moved)
+            sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=7)
 
     def draw_motion(self, moved: DrawingGeometry, labels: dict[str, tuple[str, str]]) -> None:
         """Arrows from each stage's position along its displayed translation (at
         least a short one, so that a small motion keeps its direction) and an
         arc for its rotation, labelled with ``labels[stage]`` = (translation, rotation)."""
-        shortest = 0.15 * self.ref
         for name, (move_text, turn_text) in labels.items():
-            box = self.boxes[name]
+            box = self.sheet.boxes[name]
             x, y, theta = moved.pose(name)
-            u = np.array([x, y]) * _MM
-            size = float(np.linalg.norm(u))
             if move_text:
-                vec = u if size >= shortest else u * (shortest / size)
-                p = box.position
-                self._mark(box, vec, p)
-                self.scene.arrow(p, p + vec, _MODE, lw=2.4 if size >= shortest else 1.6, z=9)
-                unit = vec / np.linalg.norm(vec)
-                self._tag(p + vec + 0.05 * self.ref * unit, unit, move_text)
+                self._translation(box, np.array([x, y]) * _MM, move_text)
             if turn_text:
-                radius = self._arc_radius(box, 0.06, 0.12)
-                sweep = math.copysign(math.radians(110), theta)
-                start = math.radians(200) if theta > 0 else math.radians(-20)
-                tip = self.scene.arc(box.position, radius, start, sweep, _MODE, lw=1.6, z=9)
-                out = (tip - box.position) / radius
-                self._tag(tip + 0.05 * self.ref * out, out, turn_text)
+                self._rotation(box, theta, turn_text)
+
+    def _translation(self, box: _Box, u: np.ndarray, text: str) -> None:
+        """An arrow from the stage's position along its displayed translation ``u`` [mm]."""
+        sheet = self.sheet
+        shortest = 0.15 * sheet.ref
+        size = float(np.linalg.norm(u))
+        vec = u if size >= shortest else u * (shortest / size)
+        p = box.position
+        box.mark(vec, p)
+        sheet.scene.arrow(p, p + vec, _MODE, lw=2.4 if size >= shortest else 1.6, z=9)
+        unit = vec / np.linalg.norm(vec)
+        self._tag(p + vec + 0.05 * sheet.ref * unit, unit, text)
+
+    def _rotation(self, box: _Box, theta: float, text: str) -> None:
+        """An arc of 110° about the stage's reference point, turning with ``theta``."""
+        sheet = self.sheet
+        radius = sheet.arc_radius(box, 0.06, 0.12)
+        sweep = math.copysign(math.radians(110), theta)
+        start = math.radians(200) if theta > 0 else math.radians(-20)
+        tip = sheet.scene.arc(box.position, radius, start, sweep, _MODE, lw=1.6, z=9)
+        out = (tip - box.position) / radius
+        self._tag(tip + 0.05 * sheet.ref * out, out, text)
 
     def _tag(self, at: np.ndarray, unit: np.ndarray, text: str) -> None:
+        """A motion's label at ``at`` [mm], aligned away from the arrow's ``unit`` direction."""
+        sheet = self.sheet
         ha = "left" if unit[0] > 0.3 else "right" if unit[0] < -0.3 else "center"
         va = "bottom" if unit[1] > 0.3 else "top" if unit[1] < -0.3 else "center"
-        self.ax.text(
+        sheet.ax.text(
             *at,
             text,
             fontsize=8.5,
@@ -959,35 +1146,46 @@ class _Drawing:
             zorder=10,
             bbox={"boxstyle": "round,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.8},
         )
-        self.scene.extend(at + 0.15 * self.ref * unit)
-        pt = self._pt_per_mm()
-        self.scene.block(
+        sheet.scene.extend(at + 0.15 * sheet.ref * unit)
+        pt = sheet.pt_per_mm()
+        sheet.scene.block(
             _label_corners(at, ha, va, (len(text) * 5.1 + 2) / pt, 11 / pt), "label", closed=True
         )
 
-    # ---------------------------------------------------------- inputs and outputs
+
+class _Channels:
+    """The declared inputs and outputs: arrows for forces and displacements,
+    arcs for moments and rotations, each with its name, placed clear of
+    bodies, beams and earlier symbols."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+        self._arcs: dict[str, int] = {}  # arcs drawn so far about each stage
+
     def draw_channels(self) -> None:
         """Inputs as solid arrows (pushing on the face behind them, or pulling on
         the face ahead when that one is clearer), outputs as dashed arrows
         leaving the face they point to; moments and rotations as arcs.  An
         arrow that would cross a body or a beam moves along the face, then to
         the faces beside."""
-        for kind, channels in (("input", self.mech.data.inputs), ("output", self.mech.data.outputs)):
+        data = self.sheet.mech.data
+        for kind, channels in (("input", data.inputs), ("output", data.outputs)):
             for name, ch in channels.items():
-                box = self.boxes[ch.stage]
+                box = self.sheet.boxes[ch.stage]
                 direction = np.asarray(ch.direction, float)
                 if np.linalg.norm(direction[:2]) > 1e-12:
-                    self._channel_arrow(name, kind, box, direction[:2] / np.linalg.norm(direction[:2]))
+                    self._arrow(name, kind, box, direction[:2] / np.linalg.norm(direction[:2]))
                 if abs(direction[2]) > 1e-12:
-                    self._channel_arc(name, kind, box, direction[2])
+                    self._arc(name, kind, box, direction[2])
 
-    def _channel_arc(self, name: str, kind: str, box: _Box, sense: float) -> None:
+    def _arc(self, name: str, kind: str, box: _Box, sense: float) -> None:
         """A moment or a rotation: an arc of 240° about the stage's reference point,
         on the body, turned so that its label is clear."""
+        sheet = self.sheet
         color = _INPUT if kind == "input" else _OUTPUT
         earlier = self._arcs.get(box.name, 0)
         self._arcs[box.name] = earlier + 1
-        radius = self._arc_radius(box, 0.07, 0.14) * (1 + 0.5 * earlier)
+        radius = sheet.arc_radius(box, 0.07, 0.14) * (1 + 0.5 * earlier)
         sweep = math.copysign(math.radians(240), sense)
         tips = (
             (210, 30, 270, 90, 300, 120, 240, 60)
@@ -995,55 +1193,61 @@ class _Drawing:
             else (30, 210, 90, 270, 120, 300, 60, 240)
         )
         starts = [math.radians(t) - sweep for t in tips]
-
-        def label_box(start):
-            out = np.array([math.cos(start + sweep), math.sin(start + sweep)])
-            corners = self._channel_label_place(name, box.position + (radius + 0.02 * self.ref) * out, out)[3]
-            return Bbox([corners.min(axis=0), corners.max(axis=0)])
-
-        start = next((a for a in starts if not self.blocked(label_box(a), box.name, own=False)), starts[0])
-        tip = self.scene.arc(
+        start = self._arc_start(name, box, radius, sweep, starts)
+        tip = sheet.scene.arc(
             box.position, radius, start, sweep, color, lw=2.0, ls="-" if kind == "input" else "--"
         )
         out = (tip - box.position) / radius
-        self._channel_label(name, tip + 0.02 * self.ref * out, out, color)
+        self._label(name, tip + 0.02 * sheet.ref * out, out, color)
 
-    def _arc_radius(self, box: _Box, low: float, high: float) -> float:
-        """Radius [mm] of an arc about a stage's reference point: 0.3 of the body's
-        smaller side within [low, high] reference lengths, kept off its windows."""
-        radius = float(np.clip(0.3 * box.size.min(), low * self.ref, high * self.ref))
-        for lo, hi in box.windows:
-            gap = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - box.position, box.position - hi))))
-            radius = min(radius, max(gap - 0.02 * self.ref, 0.04 * self.ref))
-        return radius
+    def _arc_start(self, name: str, box: _Box, radius: float, sweep: float, starts: list[float]) -> float:
+        """The first of ``starts`` [rad] whose arc puts its label in a clear place (else the first)."""
+        sheet = self.sheet
 
-    def _channel_arrow(self, name: str, kind: str, box: _Box, u: np.ndarray) -> None:
-        length = 0.32 * self.ref
+        def label_box(start):
+            out = np.array([math.cos(start + sweep), math.sin(start + sweep)])
+            corners = self._label_place(name, box.position + (radius + 0.02 * sheet.ref) * out, out)[3]
+            return Bbox([corners.min(axis=0), corners.max(axis=0)])
+
+        return next((a for a in starts if not sheet.blocked(label_box(a), box.name, own=False)), starts[0])
+
+    def _arrow(self, name: str, kind: str, box: _Box, u: np.ndarray) -> None:
+        """A force or a displacement along unit ``u``: the first clear placement, else the first."""
+        sheet = self.sheet
+        length = 0.32 * sheet.ref
         color = _INPUT if kind == "input" else _OUTPUT
-        candidates = self._arrow_candidates(box, u, kind, length)
+        candidates = self._candidates(box, u, kind, length)
         chosen = next(
             (
                 c
                 for c in candidates
                 if not any(
-                    self.blocked(piece, box.name, own=False)
-                    for piece in _segment_boxes(c[0], c[1], 0.05 * self.ref)
+                    sheet.blocked(piece, box.name, own=False)
+                    for piece in _segment_boxes(c[0], c[1], 0.05 * sheet.ref)
                 )
             ),
             candidates[0],
         )
         tail, head, anchor, face, start = chosen
         if kind == "input":
-            self.scene.arrow(tail, head, color, lw=2.4)
+            sheet.scene.arrow(tail, head, color, lw=2.4)
         else:
-            self.scene.arrow(tail, head, color, lw=2.0, ls=(0, (3, 1.5)))
-        self._channel_label(name, anchor, face, color)
-        self._mark(box, face, start)
+            sheet.scene.arrow(tail, head, color, lw=2.0, ls=(0, (3, 1.5)))
+        self._label(name, anchor, face, color)
+        box.mark(face, start)
 
-    def _arrow_candidates(self, box: _Box, u: np.ndarray, kind: str, length: float) -> list:
+    def _candidates(self, box: _Box, u: np.ndarray, kind: str, length: float) -> list:
         """(tail, head, label anchor, face, start) of each placement, best first:
         on the faces along ``u`` (the clearer first, offsets along the face), then
         on the body, then beside the faces across ``u``."""
+        return [
+            *self._on_faces(box, u, kind, length),
+            *self._on_body(box, u),
+            *self._beside_body(box, u, length),
+        ]
+
+    def _on_faces(self, box: _Box, u: np.ndarray, kind: str, length: float) -> list:
+        """Placements on the faces along ``u``, the clearer face first, offsets along each face."""
         faces = [-u, u] if kind == "input" else [u]
         push = faces[0]
         # Pull (draw ahead of the stage) only when that face is clearly clearer.
@@ -1063,30 +1267,36 @@ class _Drawing:
                     )
                     start[k] += offset
                 edge = box.exit(start, face)
-                if not box.solid(edge - 0.01 * self.ref * face):
+                if not box.solid(edge - 0.01 * self.sheet.ref * face):
                     continue
-                out.append(self._placement(edge, face, u, kind, length, start))
+                out.append(_placement(edge, face, u, kind, length, start))
+        return out
+
+    @staticmethod
+    def _on_body(box: _Box, u: np.ndarray) -> list:
+        """Placements on the body itself, through its centre and beside it across ``u``."""
         n = _normal(u)
         extent, height = abs(box.size @ u), abs(box.size @ n)
-        for shift in (0.0, -0.3, 0.3):  # on the body itself
+        out = []
+        for shift in (0.0, -0.3, 0.3):
             centre = box.center + shift * height * n
             tail, head = centre - 0.35 * extent * u, centre + 0.35 * extent * u
             if box.solid(tail) and box.solid(head):
                 out.append((tail, head, 0.5 * (tail + head), n, centre))
-        for across in (n, -n):  # beside the body
-            edge = box.exit(box.position, across) + 0.05 * self.ref * across
+        return out
+
+    def _beside_body(self, box: _Box, u: np.ndarray, length: float) -> list:
+        """Placements beside the faces across ``u``."""
+        n = _normal(u)
+        out = []
+        for across in (n, -n):
+            edge = box.exit(box.position, across) + 0.05 * self.sheet.ref * across
             tail = edge - 0.5 * length * u
             out.append((tail, tail + length * u, tail + length * u, u, box.position))
         return out
 
     @staticmethod
-    def _placement(edge, face, u, kind, length, start):
-        if kind == "input":
-            tail, head = (edge - length * u, edge) if face @ u < 0 else (edge, edge + length * u)
-            return tail, head, (tail if face @ u < 0 else head), face, start
-        return edge, edge + length * u, edge + length * u, face, start
-
-    def _crowding(self, box: _Box, face: np.ndarray) -> float:
+    def _crowding(box: _Box, face: np.ndarray) -> float:
         """How hard it is to fit an arrow on ``face``: 0 when free, more with less clearance."""
         side = _side(face)
         if side is None or not box.sides[side]:
@@ -1096,32 +1306,91 @@ class _Drawing:
         clearance = min(abs(box.position[k] + offset - t) for t in box.sides[side])
         return 1.0 + 1.0 / (1.0 + clearance)
 
-    def _channel_label(self, text, anchor, face, color) -> None:
-        pos, ha, va, corners = self._channel_label_place(text, anchor, face)
-        self.ax.text(*pos, text, color=color, fontsize=10, fontweight="bold", ha=ha, va=va, zorder=8)
-        self.scene.extend(pos + 0.2 * self.ref * face)
-        self.scene.block(corners, "label", closed=True)
+    def _label(self, text, anchor, face, color) -> None:
+        """A channel's name beyond ``anchor`` [mm] on the side of ``face``."""
+        pos, ha, va, corners = self._label_place(text, anchor, face)
+        self.sheet.ax.text(*pos, text, color=color, fontsize=10, fontweight="bold", ha=ha, va=va, zorder=8)
+        self.sheet.scene.extend(pos + 0.2 * self.sheet.ref * face)
+        self.sheet.scene.block(corners, "label", closed=True)
 
-    def _channel_label_place(self, text: str, anchor: np.ndarray, face: np.ndarray):
+    def _label_place(self, text: str, anchor: np.ndarray, face: np.ndarray):
         """Position, alignment and corners [mm] of a channel's label beyond ``anchor``."""
-        pos = anchor + 0.06 * self.ref * face
+        pos = anchor + 0.06 * self.sheet.ref * face
         ha = "left" if face[0] > 0.5 else "right" if face[0] < -0.5 else "center"
         va = "bottom" if face[1] > 0.5 else "top" if face[1] < -0.5 else "center"
-        pt = self._pt_per_mm()
+        pt = self.sheet.pt_per_mm()
         return pos, ha, va, _label_corners(pos, ha, va, (len(text) * 6.0 + 2) / pt, 12 / pt)
 
-    # ---------------------------------------------------------- limits and labels
-    def finish(self, title: str, labels_outside: bool = False) -> None:
-        """Stage labels, limits (everything drawn plus the labels), titles and axis labels."""
-        self.ax.set_aspect("equal", adjustable="box")
-        labels = self._plan_labels(self._pt_per_mm(), labels_outside)
+
+class _StageLabels:
+    """Each stage's name and mass (and label when it fits): on the body when it
+    fits there, else beside it, in the first place that is clear."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+
+    def plan(self, pt_per_mm: float, outside: bool) -> list[tuple]:
+        """Name and mass of each stage: inside its box when they fit on the body
+        (beside it first when ``outside`` and a side is free), else beside it,
+        the sides with the fewest attachments first; the first place clear of
+        bodies, beams, springs, arrows and earlier labels wins.
+        Returns (position, text, ha, va, width, height) per label, sizes in mm."""
+        labels = []
+        for box in self.sheet.boxes.values():
+            if box.name == GROUND:
+                continue
+            pos, ha, va, text = self._choose(box, pt_per_mm, outside)
+            w, h = self._size(text, pt_per_mm)
+            labels.append((pos, "\n".join(text), ha, va, w, h))
+            self.sheet.scene.block(_label_corners(pos, ha, va, w, h), "label", closed=True)
+        return labels
+
+    def _choose(self, box: _Box, pt_per_mm: float, outside: bool) -> tuple:
+        """(position, ha, va, lines) of ``box``'s label: the first clear candidate, else the first."""
+        lines = [box.name, _grams(box.mass)]
+        full = [*lines, box.label] if box.label else lines
+        text = full if self._fits(box, full, pt_per_mm) else lines
+        inside = []
+        if self._fits(box, text, pt_per_mm):
+            up = np.array([0.0, 0.5 * (box.size[1] - self._size(text, pt_per_mm)[1])])
+            inside = [
+                (c, "center", "center", text, False) for c in (box.center, box.center + up, box.center - up)
+            ]
+        beside = [(*place, lines, True) for place in _beside(box, 3 / pt_per_mm)]
+        free_side = any(not box.sides[s] for s in box.sides)
+        order = beside + inside if outside and free_side else inside + beside
+        chosen = next((c for c in order if not self._blocked(box, c, pt_per_mm)), (inside or beside)[0])
+        return chosen[:4]
+
+    @staticmethod
+    def _size(lines: list[str], pt_per_mm: float) -> tuple[float, float]:
+        """Width and height [mm] of a label of ``lines``."""
+        w = (max(len(t) for t in lines) * 0.6 * _LABEL_PT + 4) / pt_per_mm
+        h = (len(lines) * 1.2 * _LABEL_PT + 3) / pt_per_mm
+        return w, h
+
+    def _fits(self, box: _Box, lines: list[str], pt_per_mm: float) -> bool:
+        """Does a label of ``lines`` fit on ``box`` (a body without windows)?"""
+        w, h = self._size(lines, pt_per_mm)
+        return box.size[0] >= w and box.size[1] >= h and not box.windows
+
+    def _blocked(self, box: _Box, candidate: tuple, pt_per_mm: float) -> bool:
+        """Would the label ``candidate`` of ``box`` meet a body or something drawn?"""
+        pos, ha, va, text, own = candidate
+        corners = _label_corners(pos, ha, va, *self._size(text, pt_per_mm))
+        return self.sheet.blocked(Bbox([corners.min(axis=0), corners.max(axis=0)]), box.name, own=own)
+
+    def reserve(self, labels: list[tuple]) -> None:
+        """Make the limits include the planned ``labels``."""
         for pos, _, ha, va, w, h in labels:
             x0 = pos[0] - {"left": 0, "center": w / 2, "right": w}[ha]
             y0 = pos[1] - {"bottom": 0, "center": h / 2, "top": h}[va]
-            self.scene.extend((x0, y0), (x0 + w, y0 + h))
-        self._set_limits()
+            self.sheet.scene.extend((x0, y0), (x0 + w, y0 + h))
+
+    def draw(self, labels: list[tuple]) -> None:
+        """The planned ``labels``, on white."""
         for pos, text, ha, va, _, _ in labels:
-            self.ax.text(
+            self.sheet.ax.text(
                 *pos,
                 text,
                 fontsize=_LABEL_PT,
@@ -1131,148 +1400,187 @@ class _Drawing:
                 linespacing=1.15,
                 bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.75},
             )
-        self.ax.set_title(title, fontsize=11)
-        if self.schematic:
-            self.ax.set_xticks([])
-            self.ax.set_yticks([])
-        else:
-            self.ax.set_xlabel("x [mm]")
-            self.ax.set_ylabel("y [mm]")
-        notes = ([LAYOUT_NOTE] if self.schematic else []) + self.notes
-        if notes:
-            self.ax.set_xlabel(("x [mm]\n" if not self.schematic else "") + "\n".join(notes), fontsize=9)
+
+
+class _Finish:
+    """The last steps: stage labels, limits around everything drawn, title,
+    axis labels with the drawing's notes, and the legend below the axes."""
+
+    def __init__(self, sheet: _Sheet):
+        self.sheet = sheet
+        self.labels = _StageLabels(sheet)
+
+    def finish(self, title: str, labels_outside: bool = False) -> None:
+        """Stage labels, limits (everything drawn plus the labels), titles and axis labels."""
+        sheet = self.sheet
+        sheet.ax.set_aspect("equal", adjustable="box")
+        labels = self.labels.plan(sheet.pt_per_mm(), labels_outside)
+        self.labels.reserve(labels)
+        self._set_limits()
+        self.labels.draw(labels)
+        self._titles(title)
 
     def _set_limits(self) -> None:
-        pts = np.array(self.scene.points)
-        pad = 0.08 * self.ref
+        """Axis limits [mm] around every point drawn, with a margin."""
+        pts = np.array(self.sheet.scene.points)
+        pad = 0.08 * self.sheet.ref
         lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
-        self.ax.set_xlim(lo[0], hi[0])
-        self.ax.set_ylim(lo[1], hi[1])
+        self.sheet.ax.set_xlim(lo[0], hi[0])
+        self.sheet.ax.set_ylim(lo[1], hi[1])
 
-    def _pt_per_mm(self) -> float:
-        """Printed points per millimetre of drawing, for the current figure size."""
-        pts = np.array(self.scene.points) if self.scene.points else np.zeros((1, 2))
-        extent = pts.max(axis=0) - pts.min(axis=0) + 0.16 * self.ref
-        fig = self.ax.figure
-        bbox = self.ax.get_position()
-        width_pt = bbox.width * fig.get_figwidth() * 72
-        height_pt = bbox.height * fig.get_figheight() * 72
-        return min(width_pt / extent[0], height_pt / extent[1])
-
-    def _plan_labels(self, pt_per_mm: float, outside: bool):
-        """Name and mass of each stage: inside its box when they fit on the body
-        (beside it first when ``outside`` and a side is free), else beside it,
-        the sides with the fewest attachments first; the first place clear of
-        bodies, beams, springs, arrows and earlier labels wins.
-        Returns (position, text, ha, va, width, height) per label, sizes in mm."""
-
-        def size(lines):
-            w = (max(len(t) for t in lines) * 0.6 * _LABEL_PT + 4) / pt_per_mm
-            h = (len(lines) * 1.2 * _LABEL_PT + 3) / pt_per_mm
-            return w, h
-
-        def fits(box, lines):
-            w, h = size(lines)
-            return box.size[0] >= w and box.size[1] >= h and not box.windows
-
-        labels = []
-        for box in self.boxes.values():
-            if box.name == GROUND:
-                continue
-            lines = [box.name, _grams(box.mass)]
-            full = [*lines, box.label] if box.label else lines
-            text = full if fits(box, full) else lines
-            inside = []
-            if fits(box, text):
-                up = np.array([0.0, 0.5 * (box.size[1] - size(text)[1])])
-                inside = [
-                    (c, "center", "center", text, False)
-                    for c in (box.center, box.center + up, box.center - up)
-                ]
-            beside = [(*place, lines, True) for place in self._beside(box, 3 / pt_per_mm)]
-            free_side = any(not box.sides[s] for s in box.sides)
-            order = beside + inside if outside and free_side else inside + beside
-            chosen = next((c for c in order if not self._label_blocked(box, c, size)), (inside or beside)[0])
-            pos, ha, va, text, _ = chosen
-            w, h = size(text)
-            labels.append((pos, "\n".join(text), ha, va, w, h))
-            self.scene.block(_label_corners(pos, ha, va, w, h), "label", closed=True)
-        return labels
-
-    def _label_blocked(self, box: _Box, candidate, size) -> bool:
-        pos, ha, va, text, own = candidate
-        corners = _label_corners(pos, ha, va, *size(text))
-        return self.blocked(Bbox([corners.min(axis=0), corners.max(axis=0)]), box.name, own=own)
-
-    @staticmethod
-    def _beside(box: _Box, gap: float) -> list[tuple[np.ndarray, str, str]]:
-        """Places (position, ha, va) beside ``box``: the sides with the fewest
-        attachments first, each at its middle, then toward its ends."""
-        order = sorted(("+y", "-y", "+x", "-x"), key=lambda s: len(box.sides[s]))
-        places = []
-        for side in order:
-            for f in (0.5, 0.15, 0.85):
-                if side in ("+y", "-y"):
-                    x = box.lo[0] + f * box.size[0]
-                    y = box.hi[1] + gap if side == "+y" else box.lo[1] - gap
-                    places.append((np.array([x, y]), "center", "bottom" if side == "+y" else "top"))
-                else:
-                    y = box.lo[1] + f * box.size[1]
-                    x = box.hi[0] + gap if side == "+x" else box.lo[0] - gap
-                    places.append((np.array([x, y]), "left" if side == "+x" else "right", "center"))
-        return places
+    def _titles(self, title: str) -> None:
+        """Title and axis labels [mm] (none on a schematic), the notes under the x axis."""
+        ax, schematic = self.sheet.ax, self.sheet.schematic
+        ax.set_title(title, fontsize=11)
+        if schematic:
+            ax.set_xticks([])
+            ax.set_yticks([])
+        else:
+            ax.set_xlabel("x [mm]")
+            ax.set_ylabel("y [mm]")
+        notes = ([LAYOUT_NOTE] if schematic else []) + self.sheet.notes
+        if notes:
+            ax.set_xlabel(("x [mm]\n" if not schematic else "") + "\n".join(notes), fontsize=9)
 
     def legend(self, displaced: tuple[str, str] | None, rotation: bool = False) -> None:
         """The legend below the axes: for a displaced state ``displaced`` =
         (what the arrows show, what the dashed overlay shows)."""
-        handles = []
         if displaced is not None:
-            motion, displaced = displaced
-            handles.append(Line2D([], [], color=_MODE, lw=2.4, marker=">", markersize=6, label=motion))
-            handles.append(Line2D([], [], color=_DEFORMED, lw=1.3, ls="--", label=displaced))
-            if rotation:
-                handles.append(
-                    Line2D(
-                        [],
-                        [],
-                        color=_MODE,
-                        lw=1.6,
-                        marker="$\\circlearrowleft$",
-                        markersize=9,
-                        label="rotation (drawn to the translations' scale)",
-                    )
-                )
+            handles = self._state_handles(*displaced, rotation)
         else:
-            inputs, outputs = self.mech.data.inputs.values(), self.mech.data.outputs.values()
-            if inputs:
-                label = f"input ({_channel_kinds(inputs, 'force', 'moment')})"
-                handles.append(Line2D([], [], color=_INPUT, lw=2.4, marker=">", markersize=6, label=label))
-            if outputs:
-                handles.append(
-                    Line2D(
-                        [],
-                        [],
-                        color=_OUTPUT,
-                        lw=2.0,
-                        ls=(0, (3, 1.5)),
-                        marker=">",
-                        markersize=6,
-                        label=f"output ({_channel_kinds(outputs, 'displacement', 'rotation')})",
-                    )
-                )
+            handles = self._channel_handles()
         if handles:
-            lines = self.ax.get_xlabel().count("\n") + 1
-            base = -10 if self.schematic else -26
-            below = offset_copy(self.ax.transAxes, fig=self.ax.figure, y=base - 12 * lines, units="points")
-            self.ax.legend(
-                handles=handles,
-                loc="upper center",
-                bbox_to_anchor=(0.5, 0.0),
-                bbox_transform=below,
-                ncol=len(handles),
-                fontsize=8.5,
-                frameon=False,
+            self._place_legend(handles)
+
+    @staticmethod
+    def _state_handles(motion: str, overlay: str, rotation: bool) -> list[Line2D]:
+        """Legend entries of a displaced state: the arrows, the overlay and, if shown, the arcs."""
+        handles = [
+            Line2D([], [], color=_MODE, lw=2.4, marker=">", markersize=6, label=motion),
+            Line2D([], [], color=_DEFORMED, lw=1.3, ls="--", label=overlay),
+        ]
+        if rotation:
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color=_MODE,
+                    lw=1.6,
+                    marker="$\\circlearrowleft$",
+                    markersize=9,
+                    label="rotation (drawn to the translations' scale)",
+                )
             )
+        return handles
+
+    def _channel_handles(self) -> list[Line2D]:
+        """Legend entries of the inputs and outputs (what kinds each draws)."""
+        data = self.sheet.mech.data
+        inputs, outputs = data.inputs.values(), data.outputs.values()
+        handles = []
+        if inputs:
+            label = f"input ({_channel_kinds(inputs, 'force', 'moment')})"
+            handles.append(Line2D([], [], color=_INPUT, lw=2.4, marker=">", markersize=6, label=label))
+        if outputs:
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color=_OUTPUT,
+                    lw=2.0,
+                    ls=(0, (3, 1.5)),
+                    marker=">",
+                    markersize=6,
+                    label=f"output ({_channel_kinds(outputs, 'displacement', 'rotation')})",
+                )
+            )
+        return handles
+
+    def _place_legend(self, handles: list[Line2D]) -> None:
+        """One row of ``handles`` centred below the axes, under the x label and notes."""
+        ax = self.sheet.ax
+        lines = ax.get_xlabel().count("\n") + 1
+        base = -10 if self.sheet.schematic else -26
+        below = offset_copy(ax.transAxes, fig=ax.figure, y=base - 12 * lines, units="points")
+        ax.legend(
+            handles=handles,
+            loc="upper center",
+            bbox_to_anchor=(0.5, 0.0),
+            bbox_transform=below,
+            ncol=len(handles),
+            fontsize=8.5,
+            frameon=False,
+        )
+
+
+class _Drawing(_Sheet):
+    """One drawing of one mechanism: the shared sheet and the parts that work on
+    it, in the steps :func:`draw_mechanism` runs (planning, flexures, springs,
+    bearings, bodies, a displaced state or the channels, finishing)."""
+
+    def __init__(self, mech, ax: Axes):
+        super().__init__(mech, ax)
+        self.planner = _Planner(self)
+        self.flexures = _Flexures(self)
+        self.springs = _Springs(self)
+        self.bearings = _Bearings(self)
+        self.bodies = _Bodies(self)
+        self.displaced = _DisplacedState(self, self.flexures)
+        self.channels = _Channels(self)
+        self.finishing = _Finish(self)
+
+    def fit_beams(self) -> None:
+        """Bodies reach the points where real beams are clamped to them."""
+        self.planner.fit_beams()
+
+    def plan_parallelograms(self) -> None:
+        """Place every guided pair and stretch light stages across their beams."""
+        self.planner.plan_parallelograms()
+
+    def draw_pairs(self) -> None:
+        """The guided pairs at rest."""
+        self.flexures.draw_pairs()
+
+    def draw_beams(self) -> None:
+        """The real beams at rest, with their clamps to ground."""
+        self.flexures.draw_beams()
+
+    def draw_plain(self) -> None:
+        """Elements that cannot draw themselves, as dotted lines."""
+        self.flexures.draw_plain()
+
+    def draw_springs(self) -> None:
+        """The springs."""
+        self.springs.draw_springs()
+
+    def draw_bearings(self) -> None:
+        """Rollers and fixed bodies."""
+        self.bearings.draw_bearings()
+
+    def cut_windows(self) -> None:
+        """Windows in the frames around the stages they enclose."""
+        self.bodies.cut_windows()
+
+    def draw_boxes(self) -> None:
+        """The bodies."""
+        self.bodies.draw_boxes()
+
+    def draw_state(self, moved: DrawingGeometry, labels: dict[str, tuple[str, str]]) -> None:
+        """A displaced state: the dashed overlay, then the labelled motion of each stage."""
+        self.displaced.draw_displaced(moved)
+        self.displaced.draw_motion(moved, labels)
+
+    def draw_channels(self) -> None:
+        """The inputs and outputs."""
+        self.channels.draw_channels()
+
+    def finish(self, title: str, labels_outside: bool = False) -> None:
+        """Stage labels, limits, title and axis labels."""
+        self.finishing.finish(title, labels_outside)
+
+    def legend(self, displaced: tuple[str, str] | None, rotation: bool = False) -> None:
+        """The legend below the axes."""
+        self.finishing.legend(displaced, rotation)
 
 
 def _channel_kinds(channels, translation: str, rotation: str) -> str:
@@ -1474,8 +1782,7 @@ def draw_mechanism(
     rotation = False
     if state is not None:
         moved = DrawingGeometry(drawing.rest.positions, poses)
-        drawing.draw_displaced(moved)
-        drawing.draw_motion(moved, labels)
+        drawing.draw_state(moved, labels)
         rotation = any(t[1] for t in labels.values())
     else:
         drawing.draw_channels()

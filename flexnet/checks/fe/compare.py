@@ -165,7 +165,9 @@ def match_modes(
     rows, rank = scipy.optimize.linear_sum_assignment(mac, maximize=True)
     rank = rank[np.argsort(rows)]
     unmatched = np.setdiff1d(np.arange(n_fe), rank)
-    return ModeMatch(fe_hz[rank], rank, mac[np.arange(n_lumped), rank], fe_hz[unmatched])
+    return ModeMatch(
+        fe_hz=fe_hz[rank], rank=rank, mac=mac[np.arange(n_lumped), rank], unmatched_hz=fe_hz[unmatched]
+    )
 
 
 def lumped_modes(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
@@ -253,7 +255,12 @@ def channel_zeros(
     classes, _ = analysis.classify_u(inside, (2 * np.pi * edge_hz) ** 2)
     beyond = both_roots_hz(lumped.u[size >= edge_hz])
     return ZeroComparison(
-        input, output, both_roots_hz(inside), classes, beyond, fe_zeros(lin, input, output, edge_hz)
+        input=input,
+        output=output,
+        lumped_zeros_hz=both_roots_hz(inside),
+        lumped_classes=classes,
+        lumped_beyond_band_hz=beyond,
+        fe=fe_zeros(lin, input, output, edge_hz),
     )
 
 

@@ -91,7 +91,14 @@ class FELinear:
         rows = self.index
         for k, (old, new) in enumerate(zip(coordinate_masses(self.parts), coordinate_masses(parts))):
             M[rows[k], rows[k]] += new - old
-        return FELinear(self.K, M, self.coordinates, self.index, self.condensed, parts)
+        return FELinear(
+            K=self.K,
+            M=M,
+            coordinates=self.coordinates,
+            index=self.index,
+            condensed=self.condensed,
+            parts=parts,
+        )
 
 
 def coordinate_masses(parts: FEParts) -> np.ndarray:
@@ -210,9 +217,23 @@ def linearize(fe: FEModel, full: bool | None = None) -> FELinear:
             )
         K = tangent_stiffness(fe)
         index = np.arange(len(coordinates))
-        return FELinear(K, np.diag(coordinate_masses(fe.parts)), coordinates, index, True, fe.parts)
+        return FELinear(
+            K=K,
+            M=np.diag(coordinate_masses(fe.parts)),
+            coordinates=coordinates,
+            index=index,
+            condensed=True,
+            parts=fe.parts,
+        )
     K = _full_tangent(ops, fe)
-    return FELinear(K, mass_matrix(fe), coordinates, _coordinate_equations(ops, fe), False, fe.parts)
+    return FELinear(
+        K=K,
+        M=mass_matrix(fe),
+        coordinates=coordinates,
+        index=_coordinate_equations(ops, fe),
+        condensed=False,
+        parts=fe.parts,
+    )
 
 
 def solve(

@@ -144,11 +144,11 @@ def fe_cnmp_map(
             progress(k, len(points))
     shape = tuple(v.size for v in axes.values())
     return FECnmpMap(
-        axes,
-        np.array([z.cnmp for z in results]).reshape(shape),
-        np.array([z.band_edge_hz for z in results]).reshape(shape),
-        [z.zeros_hz for z in results],
-        time.perf_counter() - t0,
+        axes=axes,
+        cnmp=np.array([z.cnmp for z in results]).reshape(shape),
+        band_edge_hz=np.array([z.band_edge_hz for z in results]).reshape(shape),
+        zeros_hz=[z.zeros_hz for z in results],
+        elapsed_s=time.perf_counter() - t0,
     )
 
 

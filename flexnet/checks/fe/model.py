@@ -375,7 +375,13 @@ def build_fe_model(parts: FEParts, elements_per_beam: int = ELEMENTS_PER_BEAM) -
         build.spring(s.name, s.a, s.b, s.axis, s.stiffness)
     for t in parts.ties:
         build.spring(t.name, t.a, t.b, None, t.stiffness)
-    return FEModel(parts, build.stage_nodes, beams, elements_per_beam, build.elements)
+    return FEModel(
+        parts=parts,
+        stage_nodes=build.stage_nodes,
+        beam_nodes=beams,
+        elements_per_beam=elements_per_beam,
+        elements=build.elements,
+    )
 
 
 # --- statics -----------------------------------------------------------------------

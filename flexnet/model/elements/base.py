@@ -169,10 +169,23 @@ class Element:
     mass_field: ClassVar[str | None] = None
     #: The unit of :attr:`mass_field` (``"kg"``, ``"kg/m^3"``), or None.
     mass_unit: ClassVar[str | None] = None
+    #: How descriptions name several elements of the class (``"flexures"``, ``"beams"``).
+    noun: ClassVar[str] = "elements"
 
     @property
     def stages(self) -> tuple[str, str]:
         return (self.a, self.b)
+
+    @property
+    def capabilities(self) -> frozenset[str]:
+        """What this element supports: the class's :attr:`supports`, less what
+        this instance cannot do (a torsional spring has no closed form)."""
+        return type(self).supports
+
+    @property
+    def beam_direction(self) -> np.ndarray | None:
+        """Unit vector along which the element's beams run at rest, or None (no beams)."""
+        return None
 
     @property
     def constraint_count(self) -> int:

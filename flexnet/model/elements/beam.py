@@ -41,11 +41,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from flexnet.errors import ConvergenceError
+from flexnet.format.schema import Name, Number
 from flexnet.model.elements.base import (
     CLAMPED_CLAMPED,
     ENDS,
@@ -54,6 +56,8 @@ from flexnet.model.elements.base import (
     attachment_motion,
     relative_motion,
 )
+from flexnet.model.elements.registry import ElementType
+from flexnet.model.elements.section import SectionSpec
 
 __all__ = ["Beam", "SEGMENTS", "build_beam", "beam_pair", "sub_element"]
 
@@ -73,6 +77,23 @@ _ROUNDOFF_STEP = 1e-14
 #: refused (0.23 % and 0.28 % at 40 %: the limit of what was measured).
 ACCURATE_DEFLECTION = 0.20
 VALID_DEFLECTION = 0.40
+
+
+# ------------------------------------------------------------- file entry
+class BeamElementSpec(SectionSpec):
+    """A slender beam clamped at ``start`` on stage ``from`` and at ``end`` on stage ``to``
+    (large deflection, stretching; see flexnet.model.elements.beam)."""
+
+    type: Literal["beam"] = Field(description="Element type tag.")
+    name: Name | None = Field(default=None, description="Element name (default: generated, `b1`, `b2`, ...).")
+    from_: Name = Field(alias="from", description="Stage the beam is clamped to at `start`.")
+    to: Name = Field(description="Stage the beam is clamped to at `end`.")
+    start: tuple[Number, Number] = Field(description="Attachment point on `from`, global, at rest [m].")
+    end: tuple[Number, Number] = Field(description="Attachment point on `to`, global, at rest [m].")
+    thickness: Number = Field(description="In-plane beam thickness T [m].")
+    height: Number = Field(description="Out-of-plane beam height H [m].")
+    modulus: Number = Field(description="Young's modulus E [Pa], for bending and stretching.")
+    segments: int = Field(default=8, ge=1, le=64, description="Corotational sub-elements.")
 
 
 def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
@@ -224,6 +245,7 @@ class Beam(Element):
 
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection"})
     kind: ClassVar[str] = "beam"
+    noun: ClassVar[str] = "beams"
     mass_field: ClassVar[str] = "density"
     mass_unit: ClassVar[str] = "kg/m^3"
     accurate_deflection: ClassVar[float] = ACCURATE_DEFLECTION
@@ -248,6 +270,10 @@ class Beam(Element):
     def length(self) -> float:
         """Rest length L [m]."""
         return float(np.hypot(*(np.asarray(self.end) - np.asarray(self.start))))
+
+    @property
+    def beam_direction(self) -> np.ndarray:
+        return self.direction
 
     @property
     def direction(self) -> np.ndarray:
@@ -658,3 +684,7 @@ def beam_pair(
         )
         for k, side in ((1, 0.5 * separation), (2, -0.5 * separation))
     ]
+
+
+#: The ``beam`` entry (registered in :mod:`flexnet.model.elements`).
+BEAM = ElementType(BeamElementSpec, build_beam, prefix="b", classes=(Beam,))

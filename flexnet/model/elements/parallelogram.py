@@ -36,10 +36,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 
+from flexnet.format.schema import Direction, Name, Number, Spec
 from flexnet.model.elements.base import (
     CLAMPED_CLAMPED,
     ENDS,
@@ -49,6 +51,8 @@ from flexnet.model.elements.base import (
     relative_motion,
     rotation,
 )
+from flexnet.model.elements.registry import ElementType, Sampler
+from flexnet.model.elements.section import SectionSpec
 
 __all__ = [
     "Parallelogram",
@@ -77,6 +81,114 @@ ACCURATE_DEFLECTION = 0.10
 #: shortening is 2.2 % short of the elastica's, and the error grows as (t/L)²
 #: (3.2 % at 30 %, 9.3 % at 50 %; docs/theory.md).
 VALID_DEFLECTION = 0.25
+
+
+# ------------------------------------------------------------- file entries
+class BeamSpec(Spec):
+    """Beam geometry and material; the parallelogram's transverse stiffness is
+    ``count * 12 * E' * I / L**3`` with ``I = height * thickness**3 / 12`` and
+    the plate modulus ``E' = E / (1 - nu**2)`` (``modulus: plain`` uses E)."""
+
+    thickness: Number = Field(description="In-plane beam thickness T [m].")
+    height: Number = Field(description="Out-of-plane beam height H [m].")
+    E: Number = Field(description="Young's modulus [Pa].")
+    nu: Number = Field(default=0.0, description="Poisson's ratio [-].")
+    modulus: Literal["plate", "plain"] = Field(
+        default="plate", description="Bending modulus: plate E/(1-nu^2) (wide beams) or plain E."
+    )
+    count: int = Field(default=2, ge=1, le=1000, description="Number of parallel beams.")
+
+
+_IDEAL_ONLY = ("stiffness", "beam", "beam_mass")
+_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments", "at")
+
+
+class FlexureSpec(SectionSpec):
+    """What a parallelogram and a DPFM share: the beams, as an ideal pair (`model: ideal`) or two real beams (`model: beams`)."""
+
+    length: Number = Field(description="Beam length L [m].")
+    model: Literal["ideal", "beams"] = Field(
+        default="ideal",
+        description="`ideal`: the paper's parallelogram (3/5 arc-length law, rotation held); "
+        "`beams`: two real beams (flexnet.model.elements.beam) at `separation`.",
+    )
+    stiffness: Number | None = Field(
+        default=None, description="Transverse stiffness of the whole parallelogram [N/m] (ideal)."
+    )
+    beam: BeamSpec | None = Field(default=None, description="Beam geometry, instead of stiffness (ideal).")
+    beam_mass: Number = Field(
+        default=0.0, description="Mass of one parallelogram's beams [kg] (ideal; 0: massless)."
+    )
+    separation: Number | None = Field(default=None, description="Distance between the two beams [m] (beams).")
+    at: tuple[Number, Number] | None = Field(
+        default=None,
+        description="Centre of the beams' `to` ends at rest [m] (beams; parallelogram only); default: the "
+        "`to` stage's position, or with `to` ground the `from` ends centred on the `from` stage's position.",
+    )
+    segments: int = Field(default=8, ge=1, le=64, description="Sub-elements per beam (beams).")
+
+    @model_validator(mode="after")
+    def _fields_of_the_model(self):
+        given = self.model_fields_set
+        if self.model == "ideal":
+            wrong = [f for f in _BEAMS_ONLY if f in given]
+            if wrong:
+                raise ValueError(
+                    f"`{wrong[0]}` belongs to `model: beams`; an ideal parallelogram takes "
+                    "`stiffness` or `beam` (and `beam_mass`)"
+                )
+            if (self.stiffness is None) == (self.beam is None):
+                raise ValueError("give exactly one of `stiffness` or `beam`")
+        else:
+            wrong = [f for f in _IDEAL_ONLY if f in given]
+            if wrong:
+                raise ValueError(
+                    f"`{wrong[0]}` belongs to `model: ideal`; `model: beams` takes "
+                    "`separation`, `thickness`, `height`, `modulus` and optional `density`"
+                )
+            missing = [
+                f for f in ("separation", "thickness", "height", "modulus") if getattr(self, f) is None
+            ]
+            if missing:
+                raise ValueError(f"`model: beams` needs `{missing[0]}`")
+        return self
+
+
+class ParallelogramSpec(FlexureSpec):
+    """A parallelogram flexure joining stage ``from`` to stage ``to``."""
+
+    type: Literal["parallelogram"] = Field(description="Element type tag.")
+    name: Name | None = Field(default=None, description="Element name (default: generated, `p1`, `p2`, ...).")
+    from_: Name = Field(alias="from", description="Stage at the near end of the beams.")
+    to: Name = Field(description="Stage at the far end of the beams.")
+    direction: Direction = Field(description="Unit direction of the beams from `from` to `to`.")
+
+
+class DPFMSpec(FlexureSpec):
+    """A double parallelogram flexure module primary → secondary → reference (``at``
+    is for single parallelograms).
+
+    Expands to parallelograms ``NAME.ps`` (primary→secondary along
+    ``direction``) and ``NAME.sr`` (secondary→reference along its opposite).
+    """
+
+    type: Literal["dpfm"] = Field(description="Element type tag.")
+    name: Name | None = Field(
+        default=None, description="Module name; its parallelograms are `NAME.ps` and `NAME.sr`."
+    )
+
+    @model_validator(mode="after")
+    def _no_at(self):
+        if self.at is not None:
+            raise ValueError(
+                "`at` places one parallelogram's beams; write the DPFM as two parallelograms to use it"
+            )
+        return self
+
+    primary: Name = Field(description="The stage the module guides.")
+    secondary: Name = Field(description="The secondary stage (declared under `stages`).")
+    reference: Name = Field(description="The stage (or `ground`) the module is mounted on.")
+    direction: Direction = Field(description="Unit direction of the primary→secondary beams.")
 
 
 def normal_of(direction: np.ndarray) -> np.ndarray:
@@ -140,6 +252,7 @@ class Parallelogram(Element):
     n_constraints: ClassVar[int] = 1
     supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
     kind: ClassVar[str] = "parallelogram"
+    noun: ClassVar[str] = "flexures"
     mass_field: ClassVar[str] = "beam_mass"
     mass_unit: ClassVar[str] = "kg"
     #: |t|/L up to which the model is accurate, and beyond which it is refused.
@@ -161,6 +274,10 @@ class Parallelogram(Element):
         if self.holds_rotation:
             out["holds_rotation"] = True
         return out
+
+    @property
+    def beam_direction(self) -> np.ndarray:
+        return self.direction
 
     @property
     def ties_rotation(self) -> bool:
@@ -513,3 +630,40 @@ def build_dpfm(spec, name: str, path: str, ctx) -> list[Element]:
         _ideal(f"{name}.ps", p, s, d, length, k, section, beam_mass, ctx),
         _ideal(f"{name}.sr", s, r, -d, length, k, section, beam_mass, ctx),
     ]
+
+
+# ------------------------------------------------------------- random entries
+def _draw_parallelogram(g, name: str, a: str, b: str, direction: str):
+    """A parallelogram between a and b, either way round (ties a and b along its axis)."""
+    ends = {"from": a, "to": b} if g.choose.chance(0.5) else {"from": b, "to": a}
+    return {"type": "parallelogram", "name": name, **ends, "direction": direction, **g.flexure_fields()}, [
+        (a, b)
+    ]
+
+
+def _draw_dpfm(g, name: str, a: str, b: str, direction: str):
+    """A DPFM guiding b from a through a new light secondary stage (ties b, it and a)."""
+    secondary = g.new_stage((0.01, 0.05))
+    entry = {
+        "type": "dpfm",
+        "name": name,
+        "primary": b,
+        "secondary": secondary,
+        "reference": a,
+        "direction": direction,
+        **g.flexure_fields(),
+    }
+    return entry, [(b, secondary), (secondary, a)]
+
+
+#: The ``parallelogram`` and ``dpfm`` entries (registered in :mod:`flexnet.model.elements`).
+PARALLELOGRAM = ElementType(
+    ParallelogramSpec,
+    build_parallelogram,
+    prefix="p",
+    classes=(Parallelogram,),
+    sampler=Sampler("module", _draw_parallelogram),
+)
+DPFM = ElementType(
+    DPFMSpec, build_dpfm, prefix="dpfm", classes=(Parallelogram,), sampler=Sampler("module", _draw_dpfm)
+)

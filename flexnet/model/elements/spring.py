@@ -4,13 +4,28 @@ axis (translational, [N/m]) or about their rotations (torsional, [N m/rad])."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
+from flexnet.format.schema import GROUND, Name, Number, PoseDirection, Spec
 from flexnet.model.elements.base import ENDS, POSE, Element
+from flexnet.model.elements.registry import ElementType, Sampler
 
 __all__ = ["Spring", "build_spring"]
+
+
+class SpringSpec(Spec):
+    """A linear spring along ``axis`` between stage ``from`` and stage ``to`` (default ground);
+    ``axis: theta`` makes it torsional, between the stages' rotations."""
+
+    type: Literal["spring"] = Field(description="Element type tag.")
+    name: Name | None = Field(default=None, description="Element name (default: generated, `k1`, `k2`, ...).")
+    from_: Name = Field(alias="from", description="Stage the spring acts on.")
+    to: Name = Field(default=GROUND, description="Other end of the spring.")
+    axis: PoseDirection = Field(description="Direction along which the spring acts, or `theta`.")
+    stiffness: Number = Field(description="Stiffness [N/m], or [N m/rad] with `axis: theta`.")
 
 
 @dataclass(frozen=True)
@@ -32,9 +47,16 @@ class Spring(Element):
             return {"axis": "theta", "stiffness_n_m_per_rad": float(self.stiffness)}
         return {"axis": [float(v) for v in self.axis], "stiffness_n_per_m": float(self.stiffness)}
 
+    noun: ClassVar[str] = "springs"
+
     @property
     def torsional(self) -> bool:
         return self.axis is None
+
+    @property
+    def capabilities(self) -> frozenset[str]:
+        """A torsional spring has no closed form (the closed form covers translations)."""
+        return self.supports - {"symbolic"} if self.torsional else self.supports
 
     @property
     def pose_axis(self) -> np.ndarray:
@@ -103,5 +125,16 @@ def build_spring(spec, name: str, path: str, ctx) -> list[Element]:
         ctx.problem(f"{path}.axis", f"spring `{name}` acts only along fixed coordinates; it would do nothing")
     return [Spring(name, a, b, axis=axis, stiffness=k)]
 
+
+def _draw_spring(g, name: str, a: str, b: str, axis: str):
+    """A spring between a and b along ``axis`` (x or y), of 0.1-1 times the base stiffness."""
+    stiffness = g.number(g.stiffness0 * g.choose.real(0.1, 1.0), "N/m")
+    return {"type": "spring", "name": name, "from": a, "to": b, "axis": axis, "stiffness": stiffness}, []
+
+
+#: The ``spring`` entry (registered in :mod:`flexnet.model.elements`).
+SPRING = ElementType(
+    SpringSpec, build_spring, prefix="k", classes=(Spring,), sampler=Sampler("coupling", _draw_spring)
+)
 
 assert ENDS == 2 * POSE

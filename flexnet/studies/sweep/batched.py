@@ -153,17 +153,17 @@ def _group(
     element_fields, element_units, basis = _element_terms(mech, model, set(mass_parameters or ()))
     Q, c = channel_vectors(model, input, output)
     return ChannelGroup(
-        model.K,
-        model.C,
-        Q,
-        c,
-        coordinate_field,
-        list(mech.stages),
-        fields,
-        units,
-        element_fields,
-        element_units,
-        basis,
+        K=model.K,
+        C=model.C,
+        Q=Q,
+        c=c,
+        coordinate_field=coordinate_field,
+        stage_names=list(mech.stages),
+        mass_fields=fields,
+        field_units=units,
+        element_fields=element_fields,
+        element_units=element_units,
+        element_basis=basis,
     )
 
 
@@ -390,7 +390,15 @@ def _classify_singular_point(out: dict, k: int, K, M, Q, c) -> None:
     n, p = K.shape[0], Q.shape[1]
     inputs = {f"in{j}": Q[:, j] for j in range(p)}
     outputs = {f"out{j}": c[j] for j in range(p)}
-    model = LinearModel(M, K, np.eye(n), [], [f"z{i}" for i in range(n)], inputs, outputs)
+    model = LinearModel(
+        M=M,
+        K=K,
+        C=np.eye(n),
+        coordinates=[],
+        independent=[f"z{i}" for i in range(n)],
+        inputs=inputs,
+        outputs=outputs,
+    )
     try:
         z = zeros(model, "in0", "out0") if p == 1 else transmission_zeros(model, list(inputs), list(outputs))
     except ModelError:

@@ -392,13 +392,13 @@ def _result(
     if partial:
         data["done"] = store.done.reshape(shape)
     result = SweepResult(
-        name,
-        inputs,
-        outputs,
-        plan.axes,
-        data,
-        plan.points if plan.sampled else {},
-        elapsed,
+        mechanism=name,
+        input=inputs,
+        output=outputs,
+        axes=plan.axes,
+        data=data,
+        samples=plan.points if plan.sampled else {},
+        elapsed_s=elapsed,
         fingerprint=fingerprint,
     )
     if partial:
