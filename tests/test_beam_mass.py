@@ -1,5 +1,5 @@
 """The beams' own mass in the lumped model (issue 10): the consistent mass of
-the guided-beam velocity field (flexnet/elements/parallelogram.py,
+the guided-beam velocity field (flexnet/model/elements/parallelogram.py,
 docs/theory.md "The beams' own mass").
 
 Reference figures: an independent lumped model with the same consistent beam

@@ -27,7 +27,7 @@ SPARSE_FROM = 120
 
 def _group_key(element: Element) -> tuple:
     """Elements batched together: same class and, by default, same constraint count."""
-    return getattr(element, "group_key", None) or (type(element), element.constraint_count)
+    return element.group_key
 
 
 @dataclass(frozen=True)

@@ -183,6 +183,12 @@ class Element:
         return type(self).supports
 
     @property
+    def group_key(self) -> tuple:
+        """Elements with equal keys are evaluated together in one bank (same class,
+        same number of constraints; a class may split further)."""
+        return (type(self), self.constraint_count)
+
+    @property
     def beam_direction(self) -> np.ndarray | None:
         """Unit vector along which the element's beams run at rest, or None (no beams)."""
         return None
