@@ -95,8 +95,11 @@ def _check(model, i, o) -> int:
     adjudicated = 0
     for a, b, d in zip(mine, slicot, distance):
         if d > RELATIVE:
-            # apart by more than 1e-6: the one with the smaller backward error is the better root
-            assert _backward_error(model, i, o, a) <= _backward_error(model, i, o, b), (a, b, d)
+            # apart by more than 1e-6: the one with the smaller backward error is the better
+            # root; below machine epsilon both are exact to working precision, and the
+            # two apart are an ill-conditioned (near-double) zero, not an error of either
+            ours_error, theirs_error = _backward_error(model, i, o, a), _backward_error(model, i, o, b)
+            assert ours_error <= max(theirs_error, np.finfo(float).eps), (a, b, d)
             adjudicated += 1
     assert _cnmp_count(ours) == _cnmp_count(theirs)
     undamped = zeros(model, i, o)

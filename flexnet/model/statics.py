@@ -11,21 +11,29 @@ V(q) - fᵀq + λᵀg(q) with the prescriptions enforced):
     g(q) = 0                                         (arc-length relations)
     q_p - value_p = 0                                (prescribed displacements)
 
-with h_p the unit force pattern holding prescription p.  Solved by
-:func:`scipy.optimize.root` with the analytic Jacobian
+with h_p the unit force pattern holding prescription p.  Solved by Newton's
+method with the analytic Jacobian
 
     [[∇²V + Σλᵢ∇²gᵢ,  Gᵀ,  -H],
      [G,              0,    0],
-     [E_pᵀ,           0,    0]],
+     [E_pᵀ,           0,    0]]
 
-stepping the prescriptions and loads up from zero when a direct solve fails.
-Mechanisms above :data:`~flexnet.model.kinematics.SPARSE_FROM` coordinates first
-try Newton's method from rest with the Jacobian sparse (factored by sparse
-LU), which keeps the solve about linear in the size of a chain.
+and a backtracking line search on the scaled residual (:func:`newton`): from
+rest at the full load, and where that fails, by continuation in the load
+factor s ∈ (0, 1] with adaptive steps, each step starting from the secant
+extrapolation of the last two equilibria (:func:`continuation`).  MINPACK's
+hybrid method (:func:`scipy.optimize.root`) on load steps is the last resort.
+Mechanisms above :data:`~flexnet.model.kinematics.SPARSE_FROM` coordinates use
+the Jacobian sparse (factored by sparse LU), which keeps the solve about
+linear in the size of a chain.
+
+Each call of the residual (with its Jacobian) is one *evaluation*; an
+:class:`OperatingPoint` records how many it took and by which method.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +42,15 @@ from scipy import sparse
 from flexnet.errors import ConvergenceError
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 
-__all__ = ["OperatingPoint", "solve_operating_point", "VALIDITY_LIMIT", "REACH_LIMIT", "RESIDUAL_TOLERANCE"]
+__all__ = [
+    "OperatingPoint",
+    "solve_operating_point",
+    "newton",
+    "continuation",
+    "VALIDITY_LIMIT",
+    "REACH_LIMIT",
+    "RESIDUAL_TOLERANCE",
+]
 
 #: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned);
 #: each element class states its own (``accurate_deflection``).
@@ -51,6 +67,18 @@ RESIDUAL_TOLERANCE = 1e-9
 #: of real beams), above RESIDUAL_TOLERANCE N, where the Newton correction stalls at
 #: 1e-13 to 1e-12 L.
 STEP_TOLERANCE = 1e-10
+#: ... but only for force residuals below this (relative to the force scale): a larger
+#: one is no roundoff floor, even where the correction it asks for is in the
+#: constraint forces alone (an axial load at rest moves no coordinate).
+FORCE_FLOOR = 1e-6
+#: Newton iterations before a solve is given up (quadratic convergence from a
+#: good start needs 3 to 6; more means the start is too far: continue instead).
+MAX_NEWTON = 25
+#: The smallest damping factor of a Newton step.
+SMALLEST_STEP = 1.0 / 64
+#: Continuation: the first load step, the smallest before giving up, and the
+#: Newton iterations a step may take before it is halved.
+FIRST_STEP, SMALLEST_LOAD_STEP, STEP_ITERATIONS = 1.0, 1.0 / 1024, 10
 
 
 @dataclass
@@ -74,6 +102,10 @@ class OperatingPoint:
         parallelogram's arc-length constraint, the mean force of a beam.
     residual
         Largest scaled residual of the solved equations.
+    iterations, evaluations, method
+        Newton iterations (or MINPACK's evaluations), residual evaluations in
+        all, and how it was found: ``newton`` (from rest or from ``initial``),
+        ``continuation`` (load stepping) or ``minpack`` (the fallback).
     warnings
         Remarks such as deflections beyond the model's validity.
     """
@@ -87,6 +119,8 @@ class OperatingPoint:
     residual: float
     iterations: int
     warnings: list[str] = field(default_factory=list)
+    evaluations: int = 0
+    method: str = "newton"
 
     @property
     def displacements(self) -> dict[str, float]:
@@ -135,33 +169,139 @@ def _sparse_system(assembly: Assembly, targets, patterns, loads, selector):
     return fun
 
 
-def _sparse_solve(J, r: np.ndarray) -> np.ndarray:
+def _dense_factor(J: np.ndarray):
+    """J x = b solved by LU factors kept for several right-hand sides."""
+    from scipy.linalg import lu_factor, lu_solve
+
+    if not np.all(np.isfinite(J)):
+        raise np.linalg.LinAlgError("Jacobian not finite")
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # an exactly singular J shows as an infinite solution
+        factors = lu_factor(J, check_finite=False)
+    if not np.all(np.isfinite(factors[0])) or np.any(np.diag(factors[0]) == 0):
+        raise np.linalg.LinAlgError("singular Jacobian")
+    return lambda b: lu_solve(factors, b, check_finite=False)
+
+
+def _sparse_factor(J):
+    """:func:`_dense_factor` for a sparse J (sparse LU)."""
     from scipy.sparse.linalg import splu
 
     try:
-        return splu(sparse.csc_matrix(J)).solve(r)
+        lu = splu(sparse.csc_matrix(J))
     except RuntimeError:  # exactly singular
         raise np.linalg.LinAlgError("singular Jacobian") from None
+    return lu.solve
 
 
-def _newton(fun, scaled, z: np.ndarray, max_iterations: int = 8, solve=np.linalg.solve, load: float = 1.0):
-    """Plain Newton steps with the analytic Jacobian from a nearby solution
-    (continuation) at load factor ``load``; returns (z, scaled residual at z, iterations)."""
-    for k in range(max_iterations + 1):
+@dataclass
+class _Solve:
+    """The equations of one operating point and how they are judged."""
+
+    fun: object  # (z, load factor) → (residual, Jacobian)
+    scaled: object  # (residual, Jacobian) → scaled residual (converged below RESIDUAL_TOLERANCE)
+    step_scale: np.ndarray  # coordinates' scale: the shortest flexure L [m], or 1 rad
+    factor: object  # Jacobian → a solver of J x = b (LU factors kept)
+    evaluations: int = 0
+
+    def evaluate(self, z: np.ndarray, load: float):
+        """(residual, Jacobian) at z, or None where an element cannot follow z (a beam's interior)."""
+        self.evaluations += 1
         try:
-            r, J = fun(z, load)
-        except ConvergenceError:  # an element cannot follow this trial state (a beam's interior)
-            return z, np.inf, k
-        residual = scaled(r, J)
+            r, J = self.fun(z, load)
+        except ConvergenceError:
+            return None
+        return (r, J) if np.all(np.isfinite(r)) else None
+
+    def size(self, correction: np.ndarray) -> float:
+        """RMS of the coordinates of a Newton correction, each in units of its scale."""
+        q = correction[: self.step_scale.size] / self.step_scale
+        return float(np.sqrt(np.mean(q**2))) if q.size else 0.0
+
+
+def newton(
+    problem: _Solve,
+    z: np.ndarray,
+    load: float = 1.0,
+    max_iterations: int = MAX_NEWTON,
+    full_first: bool = False,
+):
+    """Newton's method with an affine-invariant damping at load factor ``load``.
+
+    The step z → z - α Δz, Δz = J(z)⁻¹ r(z), takes the largest α ∈ {1, ½, …,
+    1/64} whose simplified correction J(z)⁻¹ r(z - α Δz) is smaller than
+    (1 - α/4) Δz (Deuflhard's natural monotonicity test, in the coordinates
+    scaled by the shortest flexure): the test does not depend on how forces
+    and constraints are scaled against each other, where a residual norm
+    would (a beam's axial force grows with EA/L ≈ 10⁷ N/m on a micrometre).
+    With ``full_first`` the first step is taken whole wherever the elements
+    can follow it: from rest it is the linear solution, a better start than any
+    damped fraction of it (measured: 5-13 evaluations instead of 8-17 on a
+    parallelogram of real beams deflected up to 30 % of L).  Returns (z,
+    scaled residual, iterations); an infinite residual on failure.
+    """
+    state = problem.evaluate(z, load)
+    if state is None:
+        return z, np.inf, 0
+    r, J = state
+    for k in range(max_iterations + 1):
+        residual = problem.scaled(r, J)
         if residual < RESIDUAL_TOLERANCE or k == max_iterations:
             return z, residual, k
         try:
-            z = z - solve(J, r)
+            solve = problem.factor(J)
+            step = solve(r)
         except np.linalg.LinAlgError:
             return z, np.inf, k
-        if not np.all(np.isfinite(z)):
+        found = _whole_step(problem, z, step, load) if full_first and k == 0 else None
+        found = found or _damped_step(problem, solve, z, step, load)
+        if found is None:
             return z, np.inf, k
+        z, (r, J) = found
     return z, residual, max_iterations
+
+
+def _whole_step(problem: _Solve, z, step, load: float):
+    """The undamped step, if the elements can follow it."""
+    state = problem.evaluate(z - step, load)
+    return None if state is None else (z - step, state)
+
+
+def _damped_step(problem: _Solve, solve, z, step, load: float):
+    """The largest step of the monotonicity test (see :func:`newton`), or None."""
+    size = problem.size(step)
+    alpha = 1.0
+    while alpha >= SMALLEST_STEP:
+        trial = z - alpha * step
+        state = problem.evaluate(trial, load)
+        if state is not None and (
+            size < STEP_TOLERANCE or problem.size(solve(state[0])) <= (1 - alpha / 4) * size
+        ):
+            return trial, state
+        alpha /= 2
+    return None
+
+
+def continuation(problem: _Solve, z: np.ndarray):
+    """The load factor raised from 0 to 1 in adaptive steps, each solved by
+    :func:`newton` from the secant extrapolation of the last two equilibria; a
+    step that fails is halved (down to 1/1024), one that succeeds quickly is
+    doubled.  Returns (z, converged, iterations)."""
+    previous, s, ds, used = None, 0.0, FIRST_STEP, 0
+    while s < 1.0:
+        ds = min(ds, 1.0 - s)
+        guess = z if previous is None else z + (z - previous[0]) * ds / (s - previous[1])
+        trial, residual, k = newton(problem, guess, s + ds, STEP_ITERATIONS)
+        used += k
+        if not residual < RESIDUAL_TOLERANCE:
+            ds /= 2
+            if ds < SMALLEST_LOAD_STEP:
+                return z, False, used
+            continue
+        previous, z, s = (z, s), trial, s + ds
+        if k <= 4:
+            ds *= 2
+    return z, True, used
 
 
 def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[np.ndarray, bool, int]:
@@ -189,26 +329,12 @@ def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[
     return z, False, used
 
 
-def _stepped_newton(fun, scaled, z: np.ndarray, solve):
-    """Newton on 1, 4, 16, 64 load steps from rest until one sequence converges."""
-    used = 0
-    for steps in (1, 4, 16, 64):
-        trial = z
-        for s in np.linspace(0, 1, steps + 1)[1:]:
-            trial, residual, k = _newton(fun, scaled, trial, 12, solve, load=float(s))
-            used += k
-            if not residual < RESIDUAL_TOLERANCE:
-                break
-        else:
-            return trial, used
-    return trial, used
-
-
 def solve_operating_point(
     assembly: Assembly,
     targets: np.ndarray | None = None,
     loads: list | None = None,
     initial: OperatingPoint | None = None,
+    method: str = "newton",
 ) -> OperatingPoint:
     """Solve the static equilibrium of the mechanism's operating point.
 
@@ -222,6 +348,10 @@ def solve_operating_point(
     initial
         A nearby equilibrium to start Newton from (continuation along a
         path); the solve falls back to load stepping from zero.
+    method
+        ``"newton"`` (Newton, then continuation, then MINPACK) or ``"minpack"``
+        (MINPACK's hybrid method on load steps alone, the solver of earlier
+        versions; for comparison, benchmarks/bench_statics.py).
 
     Raises
     ------
@@ -239,13 +369,36 @@ def solve_operating_point(
         targets = np.array([p.value for p in data.prescribed])
     patterns = np.array([assembly.force_vector(p.holder) for p in data.prescribed]).reshape(-1, n)
     loads = sum((assembly.force_vector(c) for c in (data.loads if loads is None else loads)), np.zeros(n))
-    fun = _system(assembly, targets, patterns, loads, selector)
+    problem = _problem(assembly, _system(assembly, targets, patterns, loads, selector), loads, len(targets))
+    z = np.zeros(n + m + len(targets))
+    if method == "minpack":
+        return _minpack(assembly, problem, z)
+    if method != "newton":
+        raise ValueError(f"method must be newton or minpack, got {method!r}")
+    if initial is not None:  # continuation along a path: Newton from the nearby equilibrium
+        start = np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
+        found, residual, k = newton(problem, start)
+        if residual < RESIDUAL_TOLERANCE:
+            return _operating_point(assembly, found, residual, k, problem.evaluations, "newton")
+    found, residual, k = newton(problem, z, full_first=True)
+    if residual < RESIDUAL_TOLERANCE:
+        return _operating_point(assembly, found, residual, k, problem.evaluations, "newton")
+    found, converged, k = continuation(problem, z)
+    if converged:
+        residual = problem.scaled(*problem.fun(found, 1.0))
+        return _operating_point(assembly, found, residual, k, problem.evaluations, "continuation")
+    return _minpack(assembly, problem, z)
+
+
+def _problem(assembly: Assembly, fun, loads: np.ndarray, prescriptions: int) -> _Solve:
+    """The equations with their scaling: forces against the largest load (at least
+    1 N), constraints and prescriptions against the shortest flexure L."""
+    n = assembly.n
     lengths = [e.length_scale for e in assembly.elements if e.length_scale] or [1.0]
     force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
-
     length = min(lengths)
     step_scale = np.array([1.0 if c.endswith(".theta") else length for c in assembly.coordinates])
-    solve = _sparse_solve if assembly.n > SPARSE_FROM else np.linalg.solve
+    factor = _sparse_factor if assembly.n > SPARSE_FROM else _dense_factor
 
     def scaled(r, J):
         """Forces against the force scale and constraints against L; where the forces
@@ -253,60 +406,49 @@ def solve_operating_point(
         so that STEP_TOLERANCE maps onto RESIDUAL_TOLERANCE)."""
         force = np.abs(r[:n]).max(initial=0) / force_scale
         geometric = np.abs(r[n:]).max(initial=0) / length
-        if max(force, geometric) < RESIDUAL_TOLERANCE or geometric >= RESIDUAL_TOLERANCE:
+        if (
+            max(force, geometric) < RESIDUAL_TOLERANCE
+            or geometric >= RESIDUAL_TOLERANCE
+            or force >= FORCE_FLOOR
+        ):
             return max(force, geometric)
         try:
-            step = np.abs(solve(J, r)[:n] / step_scale).max(initial=0)
+            step = np.abs(factor(J)(r)[:n] / step_scale).max(initial=0)
         except np.linalg.LinAlgError:
             return max(force, geometric)
         return min(max(force, geometric), step * RESIDUAL_TOLERANCE / STEP_TOLERANCE)
 
-    def scaled_residual(z):
-        return scaled(*fun(z, 1.0))
+    return _Solve(fun, scaled, step_scale, factor)
 
-    z = np.zeros(n + m + len(targets))
-    iterations = 0
-    large = assembly.n > SPARSE_FROM
-    if initial is not None or large:
-        # continuation from a nearby point; for large mechanisms Newton from
-        # rest with sparse LU first (MINPACK's dense QR costs (n+m+p)³ per step)
-        start = (
-            z
-            if initial is None
-            else np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
-        )
-        z, residual, used = _newton(fun, scaled, start, 8 if initial is not None else 20, solve)
-        iterations += used
-        if residual < RESIDUAL_TOLERANCE:
-            return _operating_point(assembly, z, residual, iterations)
+
+def _minpack(assembly: Assembly, problem: _Solve, z: np.ndarray) -> OperatingPoint:
+    """The fallback: MINPACK's hybrid method on 1, 4, 16, 64 load steps; the
+    operating point, or a ConvergenceError saying why there is none."""
 
     def dense(v, s):
-        r, J = fun(v, s)
+        problem.evaluations += 1
+        r, J = problem.fun(v, s)
         return r, (J.toarray() if sparse.issparse(J) else J)
 
-    z, converged, used = _hybrid_stepping(dense, scaled_residual, z, (1,))
-    iterations += used
-    if not converged:
-        # MINPACK's trust region scales steps by the Jacobian's columns and can
-        # stall when stiffnesses span many decades (beams: EA/L against their
-        # bending): Newton on load steps, each from the last, then more hybrid steps
-        z, used = _stepped_newton(fun, scaled, np.zeros_like(z), solve)
-        iterations += used
-        if not scaled_residual(z) < RESIDUAL_TOLERANCE:
-            z, converged, used = _hybrid_stepping(dense, scaled_residual, z, (4, 16, 64))
-            iterations += used
+    def scaled_residual(v):
+        return problem.scaled(*problem.fun(v, 1.0))
+
+    z, converged, used = _hybrid_stepping(dense, scaled_residual, z, (1, 4, 16, 64))
     residual = scaled_residual(z)
     if not residual < RESIDUAL_TOLERANCE:
         raise ConvergenceError(
-            "field `operating_point`: no static equilibrium found "
+            "no static equilibrium found "
             f"(scaled residual {residual:.2g} after load stepping); the prescribed displacement may be "
             "unreachable, or a coordinate is not held by any stiffness",
-            file=data.file,
+            file=assembly.data.file,
+            path="operating_point",
         )
-    return _operating_point(assembly, z, residual, iterations)
+    return _operating_point(assembly, z, residual, used, problem.evaluations, "minpack")
 
 
-def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterations: int) -> OperatingPoint:
+def _operating_point(
+    assembly: Assembly, z: np.ndarray, residual: float, iterations: int, evaluations: int, method: str
+) -> OperatingPoint:
     """Package a solved z = [q, λ, F]: deflections, axial forces, validity checks."""
     data = assembly.data
     n, m = assembly.n, assembly.n_constraints
@@ -325,6 +467,8 @@ def _operating_point(assembly: Assembly, z: np.ndarray, residual: float, iterati
         residual=residual,
         iterations=iterations,
         warnings=warnings,
+        evaluations=evaluations,
+        method=method,
     )
 
 
@@ -361,9 +505,10 @@ def _check_deflections(assembly: Assembly, deflections: dict[str, float]) -> lis
             else f"{worst.valid_deflection:.0%}, the validity of the {worst.kind} model (docs/theory.md)"
         )
         raise ConvergenceError(
-            f"field `operating_point`: {worst.kind} {data.where(worst.name)} would deflect {worst_ratio:.0%} "
+            f"{worst.kind} {data.where(worst.name)} would deflect {worst_ratio:.0%} "
             f"of its length, beyond {limit}; the operating point is beyond the model (are fractions of L "
             "written as fractions, e.g. 0.05 for 5 %?)",
             file=data.file,
+            path="operating_point",
         )
     return warnings
