@@ -4,6 +4,17 @@ from __future__ import annotations
 
 import pytest
 
+try:
+    from hypothesis import settings
+except ImportError:  # the test extra installs it; without it the property tests do not run
+    pass
+else:
+    # Property tests must not depend on wall-clock time: a busy machine is slow,
+    # not wrong.  Every hypothesis test, and every settings() a test makes,
+    # starts from this profile.
+    settings.register_profile("flexnet", deadline=None)
+    settings.load_profile("flexnet")
+
 
 @pytest.fixture(scope="session", autouse=True)
 def unit_cache(tmp_path_factory):

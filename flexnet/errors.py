@@ -54,16 +54,26 @@ class Problem:
 
 
 class FlexnetError(Exception):
-    """Base class of every user-facing error (exit status 2 on the CLI)."""
+    """Base class of every user-facing error (exit status 2 on the CLI).
 
-    def __init__(self, message: str, *, file: str | None = None):
+    ``file`` names the mechanism file and ``path`` the field of it the error is
+    about (``operating_point``), where there is one.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, path: str = ""):
         super().__init__(message)
         self.file = file
+        self.path = path
 
     def describe(self) -> str:
-        """One-paragraph message for a person."""
+        """One-paragraph message for a person: ``file: field `path`: message``."""
         prefix = f"{self.file}: " if self.file else ""
-        return prefix + str(self)
+        field = f"field `{self.path}`: " if self.path else ""
+        return prefix + field + str(self)
+
+    def problem(self) -> Problem:
+        """The error as one :class:`Problem` (for ``flexnet check``'s list)."""
+        return Problem(self.path, str(self))
 
 
 class SchemaError(FlexnetError):

@@ -9,6 +9,7 @@ are looked up in the mutated text, not written down.
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
@@ -381,6 +382,37 @@ def test_check_goes_past_unknown_keys_to_the_value_problems(tmp_path, run_cli):
     assert f"{path}:{target_line}: field `elements.0.to`" in listed[2]
 
 
+@pytest.mark.parametrize(
+    "setting, field, says",
+    [
+        ("Y1o=0.97", "operating_point", "would deflect 48% of its length"),  # beyond the model
+        ("Y1o=3", "operating_point", "would deflect 150% of its length"),  # meant 3 %
+    ],
+)
+def test_check_lists_a_mechanism_it_cannot_analyse_like_any_other_problem(run_cli, setting, field, says):
+    # one output format: the list of problems and its count, never `flexnet: error:`
+    code, out, err = run_cli("check", SR4DOF, "--set", setting)
+    listed = err.strip().splitlines()
+    assert code == 2 and out == "" and "flexnet: error" not in err
+    assert listed[-1] == f"flexnet: 1 problem in {SR4DOF}"
+    assert f"field `{field}`:" in listed[0] and says in listed[0]
+    code, out, _ = run_cli("check", SR4DOF, "--set", setting, "--json")
+    (problem,) = json.loads(out)["problems"]
+    assert code == 2 and problem["path"] == field and says in problem["message"]
+
+
+def test_check_lists_redundant_constraints_like_any_other_problem(tmp_path, run_cli):
+    path = tmp_path / "redundant.yaml"
+    path.write_text(
+        "stages:\n  s: {mass: 0.1}\nelements:\n"
+        "  - {type: parallelogram, from: ground, to: s, direction: +x, length: 0.05, stiffness: 1000}\n"
+        "  - {type: parallelogram, from: ground, to: s, direction: +x, length: 0.05, stiffness: 1000}\n"
+    )
+    code, out, err = run_cli("check", path)
+    assert code == 2 and "flexnet: error" not in err and "redundant" in err
+    assert err.strip().splitlines()[-1] == f"flexnet: 1 problem in {path}"
+
+
 def test_a_negative_parameter_is_reported_where_it_is_used(tmp_path, run_cli):
     path = tmp_path / "bad.yaml"
     path.write_text(_replace('  k: "24*E/(1-nu**2)*I/L**3"', '  k: "-24*E/(1-nu**2)*I/L**3"'))
@@ -446,10 +478,14 @@ def test_unreachable_operating_point(tmp_path, run_cli):
         PRESCRIBED + '\n    - {coordinate: 1.x, value: 0}\n    - {coordinate: 2.x, value: "-0.01*L"}',
     )
     path = _write(tmp_path, text)
-    for command in ("matrices", "check"):
-        _assert_one_clear_error(
-            *run_cli(command, path), path, field="operating_point", says=[r"no static equilibrium"]
-        )
+    _assert_one_clear_error(
+        *run_cli("matrices", path), path, field="operating_point", says=[r"no static equilibrium"]
+    )
+    # check lists it as its one problem, in its own format
+    code, out, err = run_cli("check", path)
+    first, count = err.strip().splitlines()
+    assert code == 2 and "field `operating_point`: no static equilibrium" in first
+    assert count == f"flexnet: 1 problem in {path}"
 
 
 def test_operating_point_beyond_what_a_beam_can_reach(run_cli):
@@ -609,3 +645,31 @@ def test_alias_bomb_inside_a_valid_file(tmp_path, run_cli):
     _assert_one_clear_error(
         *run_cli("info", path), path, line=_line(path.read_text(), "&l0"), says=[r"anchors and aliases"]
     )
+
+
+@pytest.mark.parametrize(
+    "fixed, free",
+    [("[y]", "x"), ("[x]", "y"), ("[theta]", "x or y")],
+)
+def test_a_bearing_that_leaves_a_direction_free_is_no_path_to_ground(tmp_path, run_cli, fixed, free):
+    # stages joined only to each other, one of them on a bearing that holds one
+    # coordinate: the pair still translates (or turns) freely, a 0 Hz mode
+    path = tmp_path / "partial.yaml"
+    path.write_text(
+        f"stages:\n  s: {{mass: 0.1, inertia: 1.0e-6, position: [0, 0], fixed: {fixed}}}\n  t: {{mass: 0.1}}\n"
+        "elements:\n  - {type: spring, from: s, to: t, axis: +x, stiffness: 100}\n"
+        "  - {type: spring, from: s, to: t, axis: +y, stiffness: 100}\n"
+    )
+    code, out, err = run_cli("check", path)
+    assert code == 2 and f"no bearing holds {free}" in err and "field `stages.s`" in err
+
+
+def test_bearings_holding_both_directions_ground_a_group(tmp_path, run_cli):
+    path = tmp_path / "held.yaml"
+    path.write_text(
+        "stages:\n  s: {mass: 0.1, fixed: [x]}\n  t: {mass: 0.1, fixed: [y]}\n"
+        "elements:\n  - {type: spring, from: s, to: t, axis: +x, stiffness: 100}\n"
+        "  - {type: spring, from: s, to: t, axis: +y, stiffness: 100}\n"
+    )
+    code, out, err = run_cli("check", path)
+    assert code == 0, err

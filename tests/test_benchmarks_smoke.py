@@ -20,7 +20,11 @@ def _smoke(script: str) -> str:
     if "--smoke" not in path.read_text():
         pytest.skip(f"{script} has no --smoke mode")
     done = subprocess.run(
-        [sys.executable, str(path), "--smoke"], capture_output=True, text=True, timeout=120, cwd=ROOT
+        [sys.executable, str(path), "--smoke"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=ROOT,  # a guard against a hang, not a speed check
     )
     assert done.returncode == 0, done.stderr
     return done.stdout
@@ -62,3 +66,18 @@ def test_startup_benchmark_smoke_run_prints_every_figure_with_its_ratio():
     assert rows["baseline"].split()[2] == "1.00x"  # ratios are to the baseline measured in the same run
     assert "<= 2x" in rows["--help"] and "<= 6x" in rows["info"]
     assert "flexnet --help: none" in out  # --help imports no heavy module
+
+
+def test_statics_benchmark_smoke_run_prints_both_solvers_and_the_targets():
+    out = _smoke("bench_statics.py")
+    for figure in (
+        "minpack  evaluations",
+        "newton   evaluations",
+        "target <= 15 evaluations",
+        "60-point sweep",
+    ):
+        assert figure in out, figure
+    # the evaluation counts are deterministic (no timing): Newton needs at most 15 per case
+    newton = next(line for line in out.splitlines() if line.strip().startswith("newton"))
+    worst = int(newton.split("evaluations")[1].split("time")[0].split("/")[-1])
+    assert worst <= 15

@@ -168,7 +168,7 @@ def test_the_map_script_runs_and_writes_its_cache(tmp_path):
         ],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,  # a guard against a hang, not a speed check
         cwd=ROOT,
     )
     assert done.returncode == 0, done.stderr

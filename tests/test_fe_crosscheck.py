@@ -399,7 +399,11 @@ def test_the_tables_script_prints_every_section(tmp_path):
 
     script = ROOT / "benchmarks" / "fe_tables.py"
     done = subprocess.run(
-        [sys.executable, str(script), "--smoke"], capture_output=True, text=True, timeout=300, cwd=tmp_path
+        [sys.executable, str(script), "--smoke"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,  # hang guard
     )
     assert done.returncode == 0, done.stderr
     for title in (

@@ -251,3 +251,9 @@ def _loads(text: str) -> bool:
     except flexnet.FlexnetError:
         return False
     return True
+
+
+def test_property_tests_do_not_depend_on_wall_clock_time():
+    # the profile of conftest.py: no deadline for any hypothesis test or settings()
+    assert settings().deadline is None
+    assert settings(max_examples=5).deadline is None

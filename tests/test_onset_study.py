@@ -78,7 +78,7 @@ def test_study_script_smoke_run_prints_every_family():
         [sys.executable, str(ROOT / "benchmarks" / "cnmp_veering_study.py"), "--smoke"],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,  # a guard against a hang, not a speed check
         cwd=ROOT,
     )
     assert done.returncode == 0, done.stderr

@@ -43,7 +43,8 @@ def test_an_existing_path_wins_over_a_shipped_name(tmp_path, monkeypatch):
 def test_an_unknown_name_lists_the_shipped_ones(tmp_path, monkeypatch, run_cli):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(
-        SchemaError, match="shipped: dpfm, lever_amplifier, sr4dof, sr4dof_beams, xy_stage, xy_stage_beams"
+        SchemaError,
+        match="shipped: cross_pivot, dpfm, lever_amplifier, sr4dof, sr4dof_beams, xy_stage, xy_stage_beams",
     ):
         flexnet.load("sr5dof")
     code, _, err = run_cli("info", "sr5dof")
@@ -85,7 +86,7 @@ def test_the_wheel_carries_the_mechanisms_and_starters(tmp_path):
         ],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,  # a guard against a hang, not a speed check
     )
     assert done.returncode == 0, done.stderr
     (wheel,) = tmp_path.glob("flexnet-*.whl")

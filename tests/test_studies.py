@@ -15,7 +15,7 @@ import pytest
 import flexnet
 from flexnet import analysis, studies
 
-from .conftest import SR4DOF
+from .conftest import SR4DOF, XY_STAGE
 
 Y1O = np.linspace(0.0, 0.10, 50)
 DM23 = np.linspace(-0.05, 0.05, 50)
@@ -315,8 +315,12 @@ def test_cnmp_map_figure_draws_coarse_grids_and_maps_without_cnmp(tmp_path, grid
     ax = fig.axes[0]
     assert ax.get_xlabel() == "operating point Y1o [% of L]"
     assert ax.get_ylabel() == "mass asymmetry Δm23 = m2/m3 − 1 [%]"
-    legend = ax.get_legend().get_texts()[0].get_text()
-    assert legend == ("CNMP zeros (D < 0)" if cnmp else "no CNMP zeros on this grid")
+    texts = [t.get_text() for t in ax.texts]
+    if cnmp:
+        assert ax.get_legend().get_texts()[0].get_text() == "CNMP zeros (D < 0)" and not texts
+    else:  # said across the map, not as a legend entry of nothing
+        assert ax.get_legend() is None
+        assert texts == [f"no CNMP zeros at any of the {study.cnmp.size} points"]
     if min(len(v) for v in grid.values()) < 3:  # drawn as cells: every cell has an area
         from matplotlib.collections import QuadMesh
 
@@ -343,3 +347,36 @@ def test_cnmp_line_figure_labels_its_axis_and_shades_the_cnmp_points(tmp_path):
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["scaled D (eq. 8)", "CNMP zeros"]
     save(ax.figure, tmp_path / "line.png")
     assert (tmp_path / "line.png").stat().st_size > 5_000
+
+
+def test_a_map_without_d_or_cnmp_says_so_instead_of_a_flat_colour_bar():
+    # the XY stage (10 DOF) has no D; with dma < 0 nowhere CNMP: no count field, no colour bar
+    from flexnet.viz.figures import cnmp_map_figure
+
+    xy_stage = flexnet.load(XY_STAGE)
+    grid = {"Ymso": np.linspace(0.01, 0.05, 3), "dma": [-0.02, -0.01]}
+    study = studies.cnmp_map(xy_stage, "Fx", "Xms", grid)
+    assert study.discriminant is None and not study.region.any()
+    fig = cnmp_map_figure(study, units={n: xy_stage.units.parameter(n) for n in grid})
+    assert len(fig.axes) == 1  # no colour bar
+    assert [t.get_text() for t in fig.axes[0].texts] == ["no CNMP zeros at any of the 6 points"]
+
+
+@pytest.mark.parametrize(
+    "path, name, label",
+    [
+        (SR4DOF, "m_secondary", "m_secondary [kg]"),
+        (SR4DOF, "L", "L [mm]"),
+        (SR4DOF, "k", "k [N/m]"),
+        (SR4DOF, "E", "E [Pa]"),
+        (SR4DOF, "rho", "rho [kg/m^3]"),
+        (SR4DOF, "nu", "nu [-]"),
+        (SR4DOF, "Y1o", "operating point Y1o [% of L]"),
+    ],
+)
+def test_sweep_axes_say_each_parameters_unit(path, name, label):
+    # the unit of a parameter's dimension, from the file's dimensional analysis
+    from flexnet.viz.figures import parameter_label
+
+    mech = flexnet.load(path)
+    assert parameter_label(name, mech.units.parameter(name))[0] == label

@@ -68,7 +68,8 @@ __all__ = [
 
 
 def modal_residues(model: LinearModel, input: str, output: str) -> list[dict]:
-    """Every mode's residue rᵢ = (c·φᵢ)(φᵢ·Q) [m/(N·s²)], so that
+    """Every mode's residue rᵢ = (c·φᵢ)(φᵢ·Q) [m/(N·s²); the channel's unit over s²,
+    :meth:`flexnet.model.quantities.Units.residue`], so that
     G(s) = Σ rᵢ/(s² + ωᵢ²): ``[{"mode", "frequency_hz", "residue"}]`` (1-based modes)."""
     m = modes(model)
     r = (model.output_row(output) @ m.shapes) * (m.shapes.T @ model.input_vector(input))

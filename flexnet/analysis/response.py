@@ -2,7 +2,8 @@
 (the measured counterpart of the drop predicted from the zeros).
 
 Frequencies in Hz, responses in the channel's units (m/N for a force to a
-displacement).
+displacement, rad/(N m) for a moment to a rotation, …:
+:meth:`flexnet.model.quantities.Units.channel`).
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ class FrequencyResponse:
     f_hz
         Frequencies [Hz].
     response
-        Complex G [m/N].
+        Complex G in the channel's unit (m/N, rad/(N m), rad/N or m/(N m)).
     magnitude
-        |G| [m/N].
+        |G| in the channel's unit.
     phase_deg
         Unwrapped phase [deg], starting within (-180°, 180°].
     """

@@ -303,7 +303,8 @@ class FrequencyResponseMatrix:
     f_hz
         Frequencies [Hz].
     response
-        Complex G [m/N], (frequencies × p outputs × p inputs).
+        Complex G, each entry in its channel's unit (m/N, rad/(N m), …:
+        :meth:`flexnet.model.quantities.Units.channels`), (frequencies × p outputs × p inputs).
     inputs, outputs
         Channel names (columns and rows of G).
     """
@@ -315,7 +316,7 @@ class FrequencyResponseMatrix:
 
     @property
     def singular_values(self) -> np.ndarray:
-        """Singular values of G at each frequency [m/N], (frequencies × p), descending."""
+        """Singular values of G at each frequency [m/N when every entry is], (frequencies × p), descending."""
         return np.linalg.svd(self.response, compute_uv=False)
 
     def channel(self, output: int, input: int):

@@ -194,6 +194,7 @@ class SymbolicModel:
             damping=dict(mech.data.damping),
             operating_point=mech.operating_point(),
             name=self.name,
+            units=mech.units,
         )
 
     def _compiled(self):

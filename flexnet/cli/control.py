@@ -46,10 +46,19 @@ def mimo_zeros_record(z, band_hz: float | None = None) -> dict:
     }
 
 
-def mimo_zeros_text(name: str, z, band_hz: float | None = None) -> str:
+def set_unit(units) -> str:
+    """One label for the entries' ``units`` (``[output][input]``) of a channel set: their
+    unit when they share one, else each distinct unit (``by entry: m/N, rad/(N m)``)."""
+    distinct = list(dict.fromkeys(u for row in units for u in row))
+    return distinct[0] if len(distinct) == 1 else "by entry: " + ", ".join(distinct)
+
+
+def mimo_zeros_text(name: str, z, band_hz: float | None = None, unit: str = "m/N") -> str:
+    """The text of ``flexnet zeros`` for a square set; ``unit`` labels the set (:func:`set_unit`)."""
     from flexnet.viz.display import zero_notes, zero_table
 
-    lines = [f"{name}: transmission zeros of {','.join(z.inputs)} -> {','.join(z.outputs)} (undamped)"]
+    channels = f"{','.join(z.inputs)} -> {','.join(z.outputs)}"
+    lines = [f"{name}: transmission zeros of {channels} [{unit}] (undamped)"]
     lines += zero_table(z) + zero_notes(z, band_hz)
     lines.append(f"right-half-plane transmission zeros: {z.rhp_zeros}")
     return "\n".join(lines)
@@ -63,7 +72,12 @@ def run_mimo_zeros(args) -> None:
     for w in model.operating_point.warnings:
         note(args, f"warning: {w}")
     z = transmission_zeros(model, inputs, outputs)
-    emit(args, mimo_zeros_record(z, model.band_hz), lambda: mimo_zeros_text(model.name, z, model.band_hz))
+    unit = set_unit(model.units.channels(inputs, outputs))
+    emit(
+        args,
+        mimo_zeros_record(z, model.band_hz),
+        lambda: mimo_zeros_text(model.name, z, model.band_hz, unit),
+    )
 
 
 def run_mimo_bode(args) -> None:
@@ -81,28 +95,58 @@ def run_mimo_bode(args) -> None:
     keep = (fr.f_hz >= (args.fmin or fr.f_hz[0])) & (fr.f_hz <= (args.fmax or fr.f_hz[-1]))
     fr = type(fr)(fr.f_hz[keep], fr.response[keep], fr.inputs, fr.outputs)
     title = f"{mech.name}: {','.join(inputs)} → {','.join(outputs)}"
-    save(bode_matrix_figure(fr, title=title), args.out)
+    units = model.units.channels(inputs, outputs)
+    save(bode_matrix_figure(fr, title=title, units=units), args.out)
     z = transmission_zeros(model, inputs, outputs)
     if args.pzmap:
         poles = 1j * analysis.modes(model).frequencies_hz
         save(pole_zero_figure(np.concatenate([poles, -poles]), z.zeros_hz, title=title), args.pzmap)
+    magnitude, singular, unit_map = _matrix_keys(units)
     data = {
         "plot": args.out,
         "pzmap": args.pzmap,
         "inputs": inputs,
         "outputs": outputs,
         "f_hz": fr.f_hz,
-        "magnitude_m_per_n": np.abs(fr.response),
+        magnitude: np.abs(fr.response),
         "phase_deg": np.degrees(np.unwrap(np.angle(fr.response), axis=0)),
-        "singular_values_m_per_n": fr.singular_values,
+        singular: fr.singular_values,
         "rhp_zeros": z.rhp_zeros,
-        "units": {
-            "magnitude_m_per_n": "m/N, [frequency][output][input]",
-            "phase_deg": "deg, [frequency][output][input]",
-            "singular_values_m_per_n": "m/N, [frequency][k], descending",
-        },
+        "units": unit_map,
     }
     emit(args, data, lambda: f"wrote {args.out}" + (f" and {args.pzmap}" if args.pzmap else ""))
+
+
+def _matrix_keys(units) -> tuple[str, str, dict]:
+    """The keys of the magnitudes and singular values of ``flexnet bode --json`` for a
+    square set, and its ``units``: ``magnitude_m_per_n`` (the unit the entries share
+    as the key's suffix), or, for entries of different units, the neutral
+    ``magnitude`` and ``singular_values`` with the unit of each entry under
+    ``units.entries``."""
+    from flexnet.model.quantities import key_suffix
+
+    unit = set_unit(units)
+    if not unit.startswith("by entry"):
+        magnitude, singular = f"magnitude_{key_suffix(unit)}", f"singular_values_{key_suffix(unit)}"
+        return (
+            magnitude,
+            singular,
+            {
+                magnitude: f"{unit}, [frequency][output][input]",
+                "phase_deg": "deg, [frequency][output][input]",
+                singular: f"{unit}, [frequency][k], descending",
+            },
+        )
+    return (
+        "magnitude",
+        "singular_values",
+        {
+            "magnitude": "the unit of each entry (`entries`), [frequency][output][input]",
+            "phase_deg": "deg, [frequency][output][input]",
+            "singular_values": "of a matrix of mixed units (`entries`), [frequency][k], descending",
+            "entries": units,
+        },
+    )
 
 
 # ------------------------------------------------------------- limits
@@ -188,7 +232,7 @@ def _limits(parser):
         else:
             z = transmission_zeros(model, inputs, outputs)
         result = channel_limits(z.zeros, z.labels, z.u, args.band, args.peak, args.epsilon)
-        label = f"{args.input} -> {args.output}"
+        label = f"{args.input} -> {args.output} [{set_unit(model.units.channels(inputs, outputs))}]"
         emit(args, limits_record(result), lambda: _limits_text(model.name, label, result))
 
     return run
@@ -219,9 +263,10 @@ def residue_record(model, z) -> dict:
     }
 
 
-def residue_text(record: dict) -> str:
-    """The residue block printed below the zeros table of ``flexnet zeros``."""
-    lines = ["modal residues r_i = (c.phi_i)(phi_i.Q), G(s) = sum r_i/(s^2 + w_i^2) [m/(N s^2)]:"]
+def residue_text(record: dict, unit: str) -> str:
+    """The residue block printed below the zeros table of ``flexnet zeros``; ``unit``
+    is the residues' (:meth:`flexnet.model.quantities.Units.residue` of the channel)."""
+    lines = [f"modal residues r_i = (c.phi_i)(phi_i.Q), G(s) = sum r_i/(s^2 + w_i^2) [{unit}]:"]
     for r in record["modal_residues"]:
         lines.append(f"  mode {r['mode']:>3}  {r['frequency_hz']:>12.4f} Hz  {r['residue']:+.6e}")
     for q in record["quartets"]:

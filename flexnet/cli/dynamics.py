@@ -22,10 +22,10 @@ def _warn_operating_point(args, model) -> None:
 
 
 def _modes_text(model, m) -> str:
-    from flexnet.viz.display import band_line
+    from flexnet.viz.display import band_line, shape_label
 
     head = f"{model.name}: {model.dof} modes"
-    lines = [head, "mode  frequency [Hz]   unit-norm shape over " + ", ".join(m.independent)]
+    lines = [head, f"mode  frequency [Hz]   {shape_label(m.independent)}"]
     for i, f in enumerate(m.frequencies_hz):
         shape = "  ".join(f"{v:+.4f}" for v in m.shapes_unit[:, i])
         lines.append(f"{i + 1:>4}  {f:>14.4f}   {shape}")
@@ -52,17 +52,32 @@ def _modes(parser):
             "coordinates": m.coordinates,
             "shapes_physical": m.shapes_physical.T,
             "band_hz": model.band_hz,
-            "units": {
-                "frequencies_hz": "Hz",
-                "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
-                "shapes": "unit-norm, one row per mode over `independent`",
-                "shapes_mass_normalized": "1/sqrt(kg), one row per mode",
-                "shapes_physical": "one row per mode over `coordinates`",
-            },
+            "units": _modes_units(m),
         }
         emit(args, data, lambda: _modes_text(model, m))
 
     return run
+
+
+def _modes_units(m) -> dict:
+    """The ``units`` of ``flexnet modes --json``; with rotations among the coordinates,
+    the shapes name the unit of each coordinate's entry."""
+    from flexnet.model.quantities import coordinate_unit, is_rotation, mass_normalized_unit
+
+    units = {
+        "frequencies_hz": "Hz",
+        "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
+        "shapes": "unit-norm, one row per mode over `independent`",
+        "shapes_mass_normalized": "1/sqrt(kg), one row per mode",
+        "shapes_physical": "one row per mode over `coordinates`",
+    }
+    if any(map(is_rotation, m.coordinates)):
+        units["shapes"] += " (entries in m and rad as they are, by coordinate in `coordinate_units`)"
+        units["shapes_mass_normalized"] = "one row per mode, units by coordinate in `mass_normalized_units`"
+        units["shapes_physical"] += ", units by coordinate in `mass_normalized_units`"
+        units["coordinate_units"] = {c: coordinate_unit(c) for c in m.coordinates}
+        units["mass_normalized_units"] = {c: mass_normalized_unit(c) for c in m.coordinates}
+    return units
 
 
 def damped_rhp_zeros(model, z: analysis.ChannelZeros) -> dict:
@@ -127,7 +142,7 @@ def zeros_record(
             "poles_hz": "Hz",
             "out_of_band_hz": f"Hz, zeros beyond {BAND_FACTOR:g} x the highest mode, not classified",
             "band_hz": "Hz, edge of the band the model describes (null: massless elements, no edge)",
-            "residues": "m/(N s^2)",
+            "residues": model.units.residue(z.input, z.output),
             "phase_drop_deg": "deg",
             "damped": "zeros_hz and band_hz in Hz; rhp counts right-half-plane zeros in the band",
         },
@@ -168,7 +183,8 @@ def _phase_lines(z: analysis.ChannelZeros, measured: float, damped: dict | None)
 def _zeros_text(model, z: analysis.ChannelZeros, measured: float, damped: dict | None = None) -> str:
     from flexnet.viz.display import zero_notes, zero_table
 
-    lines = [f"{model.name}: zeros of {z.input} -> {z.output} (undamped model)"]
+    unit = model.units.channel(z.input, z.output)
+    lines = [f"{model.name}: zeros of {z.input} -> {z.output} [{unit}] (undamped model)"]
     lines += zero_table(z) + zero_notes(z, model.band_hz)
     lines.append(_discriminant_line(z))
     lines += _phase_lines(z, measured, damped)
@@ -197,13 +213,17 @@ def _zeros(parser):
         emit(
             args,
             {**zeros_record(model, z, measured, damped), **residues},
-            lambda: _zeros_text(model, z, measured, damped) + "\n" + control.residue_text(residues),
+            lambda: (
+                _zeros_text(model, z, measured, damped)
+                + "\n"
+                + control.residue_text(residues, model.units.residue(z.input, z.output))
+            ),
         )
 
     return run
 
 
-@command("bode", "Bode plot [m/N, deg] and pole-zero map of a channel")
+@command("bode", "Bode plot [output unit/input unit, deg] and pole-zero map of a channel")
 def _bode(parser):
     add_common(parser)
     add_channel(parser)
@@ -216,6 +236,7 @@ def _bode(parser):
         import numpy as np
 
         from flexnet import analysis
+        from flexnet.model.quantities import key_suffix
         from flexnet.viz.figures import bode_figure, pole_zero_figure, save
 
         if is_set(args):
@@ -227,7 +248,9 @@ def _bode(parser):
         z = analysis.zeros(model, args.input, args.output)
         window = (args.fmin or fr.f_hz[0], args.fmax or fr.f_hz[-1])
         title = f"{mech.name}: {args.input} → {args.output}"
-        save(bode_figure([(f"{args.input}→{args.output}", fr)], title=title, f_range=window), args.out)
+        unit = model.units.channel(args.input, args.output)
+        curves = [(f"{args.input}→{args.output}", fr)]
+        save(bode_figure(curves, title=title, f_range=window, unit=unit), args.out)
         if args.pzmap:
             poles = 1j * analysis.modes(model).frequencies_hz
             save(pole_zero_figure(np.concatenate([poles, -poles]), z.zeros_hz, title=title), args.pzmap)
@@ -235,7 +258,7 @@ def _bode(parser):
             "plot": args.out,
             "pzmap": args.pzmap,
             "f_hz": fr.f_hz,
-            "magnitude_m_per_n": fr.magnitude,
+            f"magnitude_{key_suffix(unit)}": fr.magnitude,
             "phase_deg": fr.phase_deg,
             "phase_drop_deg": z.phase_drop_deg,
             "phase_drop_measured_deg": analysis.measured_phase_drop(fr),

@@ -31,6 +31,8 @@ _BANNER = {"silenced": False}
 
 
 def _text(result, overrides) -> str:
+    from flexnet.model.quantities import MOMENT
+
     settings = ", ".join(f"{k}={v}" for k, v in overrides.items())
     lines = [
         f"{result.mechanism}{f' ({settings})' if settings else ''}: lumped model vs corotational beam finite elements",
@@ -57,7 +59,11 @@ def _text(result, overrides) -> str:
         + (f", rotation {result.rotation_difference:.3g} rad" if _rotates(result) else "")
     )
     for c, force in result.lumped_holding.items():
-        lines.append(f"holding force on {c}: lumped {force:.6g} N, FE {result.fe_holding[c]:.6g} N")
+        unit = result.units.holding(c)
+        what = "moment" if unit == MOMENT else "force"
+        lines.append(
+            f"holding {what} on {c}: lumped {force:.6g} {unit}, FE {result.fe_holding[c]:.6g} {unit}"
+        )
     if not math.isnan(result.next_fe_hz):
         lines.append(
             f"next FE mode: {result.next_fe_hz:.6g} Hz (axial or beam-internal; outside the lumped model)"
@@ -73,7 +79,9 @@ def _text(result, overrides) -> str:
 
 def _rotates(result) -> bool:
     """Whether any stage of the compared mechanism rotates (has a ``.theta`` coordinate)."""
-    return any(c.endswith(".theta") for c in result.lumped_state)
+    from flexnet.model.quantities import is_rotation
+
+    return any(map(is_rotation, result.lumped_state))
 
 
 def _hz(z: complex) -> str:

@@ -80,12 +80,33 @@ def _info_text(mech) -> str:
         lines.append(f"  {name:<8} {s.mass:.6g}{inertia}{fixed}")
     lines.append("elements:")
     lines.extend(_element_text(row) for row in _element_rows(mech))
-    lines.append(f"coordinates ({len(mech.coordinates)}): {' '.join(mech.coordinates)}")
+    lines.append(
+        f"coordinates ({len(mech.coordinates)}{_coordinate_units(mech.coordinates)}): {' '.join(mech.coordinates)}"
+    )
     lines.append(f"constraints: {mech.n_constraints} (rank {mech.elimination.rank})")
     lines.append(f"DOF: {mech.dof}")
     lines.append(f"independent: {' '.join(mech.independent)}")
+    lines += _channel_lines(mech)
     lines.extend(f"note: {n}" for n in mech.notes)
     return "\n".join(lines)
+
+
+def _coordinate_units(coordinates) -> str:
+    """``; x, y [m], theta [rad]`` when rotations are among ``coordinates`` (else nothing)."""
+    from flexnet.model.quantities import ROTATION, TRANSLATION, is_rotation
+
+    return f"; x, y [{TRANSLATION}], theta [{ROTATION}]" if any(map(is_rotation, coordinates)) else ""
+
+
+def _channel_lines(mech) -> list[str]:
+    """The inputs and outputs, each with its unit (``M [N m]``, ``theta [rad]``)."""
+    units = mech.units
+    lines = []
+    if mech.data.inputs:
+        lines.append("inputs: " + ", ".join(f"{n} [{units.input(n)}]" for n in mech.data.inputs))
+    if mech.data.outputs:
+        lines.append("outputs: " + ", ".join(f"{n} [{units.output(n)}]" for n in mech.data.outputs))
+    return lines
 
 
 @command("info", "stages, elements, coordinates, constraints, DOF and independent coordinates")
@@ -131,21 +152,48 @@ def _vector_text(values) -> str:
     return " ".join(_number(v) for v in without_roundoff(values))
 
 
-def _operating_point_lines(op) -> list[str]:
+def _coordinate_lines(op) -> list[str]:
+    """The operating point by coordinate: displacements [mm]; with rotations among
+    them, rotations [mrad], each value followed by its unit."""
+    from flexnet.model.quantities import is_rotation
+    from flexnet.viz.display import coordinate_scale, without_roundoff
+
+    values = without_roundoff(list(op.displacements.values()))
+    if not any(map(is_rotation, op.displacements)):
+        return ["operating point (displacement [mm]):"] + [
+            f"  {c:<8} {v * 1e3:+.6f}" for c, v in zip(op.displacements, values)
+        ]
+    lines = ["operating point (displacement [mm], rotation [mrad]):"]
+    for c, v in zip(op.displacements, values):
+        factor, unit = coordinate_scale(c)
+        lines.append(f"  {c:<8} {v * factor:+.6f} {unit}")
+    return lines
+
+
+def _holding_line(op, units, force_scale: float) -> str:
+    """The holding forces [N] (and moments [N m], each with its unit, when a moment holds one)."""
+    from flexnet.viz.display import without_roundoff
+
+    held = without_roundoff(list(op.holding_forces.values()), force_scale)
+    if not units.held_by_moments & set(op.holding_forces):
+        return "holding forces [N]: " + ", ".join(
+            f"{c} {_number(f)}" for c, f in zip(op.holding_forces, held)
+        )
+    return "holding forces [N] and moments [N m]: " + ", ".join(
+        f"{c} {_number(f)} {units.holding(c)}" for c, f in zip(op.holding_forces, held)
+    )
+
+
+def _operating_point_lines(op, units) -> list[str]:
     from flexnet.viz.display import without_roundoff
 
     forces = [*op.holding_forces.values(), *op.axial_forces.values()]
     force_scale = max((abs(f) for f in forces), default=0.0)
-    displacements = without_roundoff(list(op.displacements.values()))
     deflections = without_roundoff(list(op.deflections.values()))
     axial = without_roundoff(list(op.axial_forces.values()), force_scale)
-    lines = ["operating point (displacement [mm]):"]
-    lines += [f"  {c:<8} {v * 1e3:+.6f}" for c, v in zip(op.displacements, displacements)]
+    lines = _coordinate_lines(op)
     if op.holding_forces:
-        held = without_roundoff(list(op.holding_forces.values()), force_scale)
-        lines.append(
-            "holding forces [N]: " + ", ".join(f"{c} {_number(f)}" for c, f in zip(op.holding_forces, held))
-        )
+        lines.append(_holding_line(op, units, force_scale))
     lines.append("flexures (transverse deflection [mm], axial force [N]):")
     lines += [
         f"  {n:<8} {t * 1e3:+.6f}  {_number(f):>12}" for n, t, f in zip(op.deflections, deflections, axial)
@@ -154,31 +202,47 @@ def _operating_point_lines(op) -> list[str]:
 
 
 def _matrices_text(mech, model) -> str:
-    from flexnet.viz.display import ROUNDOFF
+    from flexnet.viz.display import ROUNDOFF, matrix_unit
 
-    op = model.operating_point
+    op, units, over = model.operating_point, model.units, ", ".join(model.independent)
     lines = [f"{mech.name}: {model.dof} DOF about the operating point"]
-    lines += _operating_point_lines(op)
+    lines += _operating_point_lines(op, units)
     lines.extend(f"warning: {w}" for w in op.warnings)
     lines.append(
         f"(entries below {ROUNDOFF:g} of the largest in their matrix, vector or list are shown as 0)"
     )
-    turning = any(c.endswith(".theta") for c in model.independent)
-    mass_unit = "kg; kg m between x or y and theta; kg m^2 between thetas" if turning else "kg"
-    stiffness_unit = "N/m; N between x or y and theta; N m/rad between thetas" if turning else "N/m"
-    lines.append(matrix_text("M", model.M, model.independent, mass_unit))
-    lines.append(matrix_text("K", model.K, model.independent, stiffness_unit))
-    rotations = {n for n, ch in mech.data.outputs.items() if ch.direction[2]}
-    moments = {n for n, ch in mech.data.inputs.items() if ch.direction[2]}
+    lines.append(matrix_text("M", model.M, model.independent, matrix_unit("M", model.independent)))
+    lines.append(matrix_text("K", model.K, model.independent, matrix_unit("K", model.independent)))
     for name, q in model.inputs.items():
-        per = "N m" if name in moments else "N"
         lines.append(
-            f"input {name} (generalized force per {per} over {', '.join(model.independent)}): {_vector_text(q)}"
+            f"input {name} (generalized force per {units.input(name)} over {over}): {_vector_text(q)}"
         )
     for name, c in model.outputs.items():
-        unit = "rad" if name in rotations else "m"
-        lines.append(f"output {name} ({unit} per unit of {', '.join(model.independent)}): {_vector_text(c)}")
+        lines.append(f"output {name} ({units.output(name)} per unit of {over}): {_vector_text(c)}")
     return "\n".join(lines)
+
+
+def _matrices_units(model) -> dict:
+    """The ``units`` of ``flexnet matrices --json``: one unit per key, or, where
+    translations and rotations mix, one per entry (a coordinate → unit map for
+    the operating point and the holding forces, a matrix of units for M and K)."""
+    from flexnet.model.quantities import coordinate_unit, is_rotation, mass_unit, stiffness_unit
+
+    op, units, independent = model.operating_point, model.units, model.independent
+    mixed = any(map(is_rotation, op.displacements))
+
+    def entries(unit):
+        return [[unit(a, b) for b in independent] for a in independent]
+
+    moments = bool(units.held_by_moments & set(op.holding_forces))
+    turning = any(map(is_rotation, independent))
+    return {
+        "M": entries(mass_unit) if turning else "kg",
+        "K": entries(stiffness_unit) if turning else "N/m",
+        "operating_point": {c: coordinate_unit(c) for c in op.displacements} if mixed else "m",
+        "holding_forces": {c: units.holding(c) for c in op.holding_forces} if moments else "N",
+        "axial_forces": "N",
+    }
 
 
 @command("matrices", "operating point and the linearized M, K, inputs and outputs")
@@ -208,13 +272,7 @@ def _matrices(parser):
             "holding_forces": op.holding_forces,
             "deflections": op.deflections,
             "axial_forces": op.axial_forces,
-            "units": {
-                "M": "kg",
-                "K": "N/m",
-                "operating_point": "m",
-                "holding_forces": "N",
-                "axial_forces": "N",
-            },
+            "units": _matrices_units(model),
         }
         emit(args, data, lambda: _matrices_text(mech, model))
 

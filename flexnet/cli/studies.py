@@ -131,14 +131,26 @@ def _swept(args, mech, inputs, outputs, grid, randoms, options):
         raise
 
 
-def _sweep_figures(args, result, cmap, limit) -> None:
+def _parameter_units(mech, names) -> dict[str, str]:
+    """The SI unit of each parameter of ``names`` whose dimension the file fixes
+    (``rad`` for one that prescribes a rotation, ``""`` for a dimensionless one)."""
+    return {n: unit for n in names if (unit := mech.units.parameter(n)) is not None}
+
+
+def _bracketed(units: dict[str, str], name: str) -> str:
+    """`` [rad]``, `` [kg*m^2]`` or `` [-]`` after a parameter of known unit, else nothing."""
+    return f" [{units[name] or '-'}]" if name in units else ""
+
+
+def _sweep_figures(args, result, cmap, limit, units) -> None:
     if args.plot:
-        _sweep_plot(cmap, args.plot)
+        _sweep_plot(cmap, args.plot, units)
     if args.limit_plot:
         from flexnet.viz.control_figures import band_limit_map_figure
         from flexnet.viz.figures import save
 
-        save(band_limit_map_figure(result.axes, result.data["band_limit_hz"], *limit), args.limit_plot)
+        band = result.data["band_limit_hz"]
+        save(band_limit_map_figure(result.axes, band, *limit, units=units), args.limit_plot)
 
 
 def _run_sweep(args) -> None:
@@ -165,11 +177,14 @@ def _run_sweep(args) -> None:
         note(args, remark)
     if args.out:
         result.save(args.out)
-    _sweep_figures(args, result, cmap, limit)
+    units = _parameter_units(mech, [*grid, *(r.name for r in randoms)])
+    _sweep_figures(args, result, cmap, limit, units)
     data = result.to_json()
     data["cnmp_points"] = int(np.count_nonzero(result.data["cnmp"]))
     data["out"], data["plot"] = args.out, args.plot
-    emit(args, data, lambda: _sweep_text(result, args))
+    if units:  # SI units of the swept parameters ("" dimensionless)
+        data["axis_units"] = units
+    emit(args, data, lambda: _sweep_text(result, args, units))
 
 
 def _limit_option(args, grid) -> tuple[float, float] | None:
@@ -194,13 +209,14 @@ def _require_extras(args) -> None:
         require("dask.distributed", "--backend dask")
 
 
-def _sweep_plot(cmap, path) -> None:
+def _sweep_plot(cmap, path, units) -> None:
     from flexnet.viz.figures import cnmp_line_figure, cnmp_map_figure, save
 
-    save(cnmp_map_figure(cmap) if len(cmap.axes) == 2 else cnmp_line_figure(cmap), path)
+    figure = cnmp_map_figure if len(cmap.axes) == 2 else cnmp_line_figure
+    save(figure(cmap, units=units), path)
 
 
-def _sweep_text(result, args) -> str:
+def _sweep_text(result, args, units) -> str:
     import numpy as np
 
     cnmp = int(np.count_nonzero(result.data["cnmp"]))
@@ -210,7 +226,9 @@ def _sweep_text(result, args) -> str:
     ]
     for name, values in result.axes.items():
         if name != "sample":
-            lines.append(f"  {name}: {values[0]:g} .. {values[-1]:g} ({values.size} values)")
+            lines.append(
+                f"  {name}{_bracketed(units, name)}: {values[0]:g} .. {values[-1]:g} ({values.size} values)"
+            )
     band = result.data.get("band_limit_hz")
     if band is not None:
         limited = np.isfinite(band)
@@ -264,10 +282,11 @@ def _veering(parser):
         v = studies.veering(mech, name, values, pair)
         for remark in v.notes:
             note(args, remark)
+        unit = mech.units.parameter(name)
         if args.plot:
             from flexnet.viz.figures import save, veering_figure
 
-            save(veering_figure(v), args.plot)
+            save(veering_figure(v, unit=unit), args.plot)
         data = {
             "parameter": v.parameter,
             "values": v.values,
@@ -288,23 +307,38 @@ def _veering(parser):
             },
             "plot": args.plot,
             "notes": v.notes,
-            "units": {
-                "frequencies_hz": "Hz, one row per path value, columns follow the tracked modes",
-                "sorted_index": "1-based sorted position of each tracked mode",
-                "components": "unit-norm shapes: [mode][path value][independent coordinate]",
-            },
+            "units": _veering_units(v, unit),
         }
-        emit(args, data, lambda: _veering_text(v))
+        emit(args, data, lambda: _veering_text(v, unit))
 
     return run
 
 
-def _veering_text(v) -> str:
+def _veering_units(v, unit: str | None) -> dict:
+    """The ``units`` of ``flexnet veering --json``: the path's unit when it prescribes a
+    rotation, each coordinate's when rotations are among them."""
+    from flexnet.model.quantities import coordinate_unit, is_rotation
+
+    units = {
+        "frequencies_hz": "Hz, one row per path value, columns follow the tracked modes",
+        "sorted_index": "1-based sorted position of each tracked mode",
+        "components": "unit-norm shapes: [mode][path value][independent coordinate]",
+    }
+    if unit is not None:
+        units["values"] = unit
+    if any(map(is_rotation, v.independent)):
+        units["components"] += " (entries in m and rad as they are, by coordinate in `coordinate_units`)"
+        units["coordinate_units"] = {c: coordinate_unit(c) for c in v.independent}
+    return units
+
+
+def _veering_text(v, unit: str | None = None) -> str:
     i, j = v.modes
+    named = v.parameter if unit is None else f"{v.parameter} [{unit}]"
     return "\n".join(
         [
-            f"modes {i} and {j} along {v.parameter} = {v.values[0]:g} .. {v.values[-1]:g} ({v.values.size} values)",
-            f"{v.kind}: closest approach at {v.parameter} = {v.minimum_parameter:.6g} (±{v.xatol:g}), "
+            f"modes {i} and {j} along {named} = {v.values[0]:g} .. {v.values[-1]:g} ({v.values.size} values)",
+            f"{v.kind}: closest approach at {named} = {v.minimum_parameter:.6g} (±{v.xatol:g}), "
             f"{v.minimum_frequency_hz:.3f} Hz, gap {v.minimum_gap_hz:.4g} Hz",
             f"tracked modes swap sorted order: {'yes' if v.swapped else 'no'}",
         ]
@@ -370,7 +404,10 @@ def _check_tolerance(args) -> Range:
     return operating
 
 
-def tolerance_record(t: studies.Tolerance) -> dict:
+def tolerance_record(t: studies.Tolerance, unit: str | None = None) -> dict:
+    """The JSON of ``flexnet tolerance``; ``units`` only for an operating parameter of
+    known ``unit`` (one that prescribes a rotation: rad)."""
+    units = {} if unit is None else {"units": {"operating_values": unit}}
     return {
         "operating_param": t.operating_param,
         "operating_values": t.operating_values,
@@ -386,6 +423,7 @@ def tolerance_record(t: studies.Tolerance) -> dict:
         "seed": t.seed,
         "elapsed_s": t.elapsed_s,
         "notes": t.notes,
+        **units,
     }
 
 
@@ -403,22 +441,24 @@ def _tolerance(parser):
         mech = load_from_args(args)
         check_given(args, mech, [operating], "--operating")
         t = studies.tolerance(mech, args.input, args.output, name, values, _tolerance_options(args))
+        unit = mech.units.parameter(name)
         if args.plot:
             from flexnet.viz.figures import save, tolerance_figure
 
             label = f"σ_m = {100 * args.mass_sigma:g} %" + (
                 f", σ_k = {100 * args.stiffness_sigma:g} %" if args.stiffness_sigma else ""
             )
-            save(tolerance_figure([(label, t)]), args.plot)
-        emit(args, {**tolerance_record(t), "plot": args.plot}, lambda: _tolerance_text(t))
+            save(tolerance_figure([(label, t)], unit=unit), args.plot)
+        emit(args, {**tolerance_record(t, unit), "plot": args.plot}, lambda: _tolerance_text(t, unit))
 
     return run
 
 
-def _tolerance_text(t) -> str:
+def _tolerance_text(t, unit: str | None = None) -> str:
+    named = t.operating_param if unit is None else f"{t.operating_param} [{unit}]"
     lines = [
         f"P(CNMP) with {100 * t.confidence:.0f} % Wilson interval, {t.samples} samples per point",
-        f"{t.operating_param:>12}  {'P':>8}  {'lower':>8}  {'upper':>8}",
+        f"{named:>12}  {'P':>8}  {'lower':>8}  {'upper':>8}",
     ]
     for x, p, lo, hi in zip(t.operating_values, t.probability, t.lower, t.upper):
         lines.append(f"{x:>12.6g}  {p:>8.4f}  {lo:>8.4f}  {hi:>8.4f}")
@@ -471,16 +511,16 @@ def _design(parser):
             "chosen": d.chosen,
             "boundary": d.boundary,
             "margin": d.margin,
-            "check": tolerance_record(d.check) if d.check else None,
+            "check": tolerance_record(d.check, mech.units.parameter(name)) if d.check else None,
             "elapsed_s": d.elapsed_s,
             "notes": d.notes,
         }
-        emit(args, data, lambda: _design_text(d))
+        emit(args, data, lambda: _design_text(d, mech.units.parameter(name)))
 
     return run
 
 
-def _design_text(d) -> str:
+def _design_text(d, unit: str | None = None) -> str:
     import numpy as np
 
     if d.chosen is None:
@@ -495,6 +535,6 @@ def _design_text(d) -> str:
     lines.append(
         f"check (fresh seed): worst P(CNMP) = {d.check.probability[worst]:.4f}, "
         f"{100 * d.check.confidence:.0f} % upper bound {d.check.upper[worst]:.4f} "
-        f"at {d.check.operating_param} = {d.check.operating_values[worst]:g}"
+        f"at {d.check.operating_param} = {d.check.operating_values[worst]:g}{'' if unit is None else f' {unit}'}"
     )
     return "\n".join(lines)

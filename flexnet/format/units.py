@@ -103,6 +103,17 @@ class Dimension:
         else ``a quantity in SI-TEXT``."""
         return _NAMES.get(self.si) or f"a quantity in {self.si}"
 
+    @property
+    def unit(self) -> str:
+        """The SI unit by its name where it has one (``N/m``, ``Pa``, ``kg*m^2``),
+        else the base-unit text (empty when dimensionless).
+
+        >>> Dimension.of("kN/m").unit, Dimension.of("mm").unit, Dimension.of("").unit
+        ('N/m', 'm', '')
+        """
+        named = _NAMES.get(self.si, "")
+        return named[named.index("(") + 1 : -1] if "(" in named else self.si
+
     def __str__(self) -> str:
         return self.si or "1"
 

@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 
 from flexnet.errors import Problem, SchemaError
@@ -28,6 +28,10 @@ from flexnet.format.schema import GROUND, MechanismSpec
 from flexnet.format.source import line_of
 from flexnet.format.units import Dimension
 from flexnet.model.elements import Element, element_type
+
+if TYPE_CHECKING:
+    import networkx as nx
+from flexnet.model.quantities import coordinate_unit
 
 __all__ = [
     "Stage",
@@ -88,6 +92,11 @@ class Channel:
     stage: str
     direction: np.ndarray
 
+    @property
+    def rotational(self) -> bool:
+        """True for a moment input or a rotation output (``direction: theta``)."""
+        return bool(self.direction[2])
+
 
 @dataclass(frozen=True)
 class Prescription:
@@ -107,7 +116,6 @@ class MechanismData:
     parameters: dict[str, float]
     stages: dict[str, Stage]
     elements: list[Element]
-    graph: nx.MultiGraph
     inputs: dict[str, Channel]
     outputs: dict[str, Channel]
     prescribed: list[Prescription]
@@ -125,6 +133,12 @@ class MechanismData:
     parameter_dimensions: dict[str, Dimension | None] = field(default_factory=dict)
     #: What the dimensional analysis read: the parameters' definitions and the fields' uses.
     dimension_inputs: tuple[tuple[Definition, ...], tuple[Use, ...]] = ((), ())
+
+    @cached_property
+    def graph(self) -> nx.MultiGraph:
+        """Stages (and ``ground``) as nodes, elements as edges (attribute ``element``),
+        built on first use (networkx takes a fifth of a second to import)."""
+        return _graph(self.stages, self.elements)
 
     def where(self, element: str) -> str:
         """``name (elements.3, line 41)`` for messages."""
@@ -304,6 +318,8 @@ def _resolve_parameters(spec: MechanismSpec, overrides: Mapping[str, Any], res: 
 def _report_unresolved(pending: Mapping[str, Any], known: set[str], res: _Resolver) -> None:
     """Report parameters using undeclared names, and cycles of definitions;
     parameters that merely depend on those are not reported again."""
+    import networkx as nx  # only for a file in error
+
     uses = nx.DiGraph()
     for n, v in pending.items():
         uses.add_node(n)
@@ -396,8 +412,7 @@ def _operating_point(spec, inputs, res):
     for i, p in enumerate(spec.operating_point.prescribed):
         path = f"operating_point.prescribed.{i}"
         target = _coordinate_channel(p.coordinate, f"{path}.coordinate", res)
-        unit = "rad" if p.coordinate.endswith(".theta") else "m"
-        value = res.number(p.value, f"{path}.value", unit)
+        value = res.number(p.value, f"{path}.value", coordinate_unit(p.coordinate))
         if target is None:
             continue
         if p.held_by is None:
@@ -462,6 +477,8 @@ def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
 
 
 def _graph(stages: Mapping[str, Stage], elements: list[Element]) -> nx.MultiGraph:
+    import networkx as nx
+
     graph = nx.MultiGraph()
     graph.add_node(GROUND, stage=None)
     for stage in stages.values():
@@ -522,19 +539,18 @@ def build(
     }
     res.check_dimensions()
     res.raise_if_any()
-    graph = _graph(stages, elements)
+    joined = {end for e in elements for end in (e.a, e.b)}
     for name in stages:
-        if graph.degree(name) == 0:
+        if name not in joined:
             res.problem(f"stages.{name}", f"stage `{name}` is not connected to anything by an element")
     if not allow_free:
-        _check_grounded(graph, stages, res)
+        _check_grounded(stages, elements, res)
     res.raise_if_any()
     return MechanismData(
         name=spec.name or (file and file.rsplit("/", 1)[-1].removesuffix(".yaml")) or "mechanism",
         parameters=dict(res.names),
         stages=stages,
         elements=elements,
-        graph=graph,
         inputs=inputs,
         outputs=outputs,
         prescribed=prescribed,
@@ -592,21 +608,64 @@ def _independent_rotation_ties(elements: list[Element], stages: Mapping[str, Sta
     return kept
 
 
-def _check_grounded(graph: nx.MultiGraph, stages: Mapping[str, Stage], res: _Resolver) -> None:
-    """Every group of stages needs a path to ground: an element to ground or a bearing."""
-    others = graph.subgraph([n for n in graph if n != GROUND])
-    for group in nx.connected_components(others):
-        if graph.has_node(GROUND) and any(graph.has_edge(n, GROUND) for n in group):
+def _free_motions(group: set[str], stages: Mapping[str, Stage]) -> list[str]:
+    """Rigid-body motions of a group without an element to ground that its
+    bearings leave free: a translation along x or y no bearing of the group
+    holds, and, when a stage of it rotates, the rotation of the group unless a
+    bearing holds a rotation or translations of two of its stages are held."""
+    held = {axis for n in group for axis in stages[n].fixed}
+    free = [axis for axis in ("x", "y") if axis not in held]
+    rotates = any(stages[n].rotates for n in group)
+    pinned = [n for n in group if set(stages[n].fixed) & {"x", "y"}]
+    if rotates and "theta" not in held and len(pinned) < 2:
+        free.append("rotation")
+    return free
+
+
+def _groups(stages: Mapping[str, Stage], elements: list[Element]) -> list[tuple[set[str], bool]]:
+    """The groups of stages joined by elements (ground left out), each with
+    whether an element joins it to ground (a union-find over the elements)."""
+    parent = {name: name for name in stages}
+
+    def root(name: str) -> str:
+        while parent[name] != name:
+            parent[name] = parent[parent[name]]
+            name = parent[name]
+        return name
+
+    for e in elements:
+        if GROUND not in (e.a, e.b):
+            parent[root(e.a)] = root(e.b)
+    grounded = {root(end) for e in elements if GROUND in (e.a, e.b) for end in (e.a, e.b) if end != GROUND}
+    groups: dict[str, set[str]] = {}
+    for name in stages:
+        groups.setdefault(root(name), set()).add(name)
+    return [(members, key in grounded) for key, members in groups.items()]
+
+
+def _check_grounded(stages: Mapping[str, Stage], elements: list[Element], res: _Resolver) -> None:
+    """Every group of stages needs a path to ground: an element to ground, or
+    bearings that hold every rigid-body motion of the group."""
+    for group, to_ground in _groups(stages, elements):
+        if to_ground:
             continue
-        if any(stages[n].fixed for n in group):
+        free = _free_motions(group, stages)
+        if not free:
             continue
         names = ", ".join(f"`{n}`" for n in sorted(group))
         first = sorted(group)[0]
+        plural = len(group) > 1
+        if any(stages[n].fixed for n in group):
+            how, modes = (
+                f"no element to ground, and no bearing holds {' or '.join(free)}",
+                f" ({', '.join(free)})",
+            )
+        else:
+            how, modes = "no element to ground and no bearing", ""
         res.problem(
             f"stages.{first}",
-            f"stage{'s' if len(group) > 1 else ''} {names} {'have' if len(group) > 1 else 'has'} no path to "
-            "ground (no element to ground and no bearing): the mechanism would float freely with 0 Hz "
-            "rigid-body modes",
+            f"stage{'s' if plural else ''} {names} {'have' if plural else 'has'} no path to ground ({how}): "
+            f"the mechanism would float freely with 0 Hz rigid-body modes{modes}",
         )
 
 
@@ -628,7 +687,7 @@ def operating_values(
         res.number(
             p.value,
             f"operating_point.prescribed.{i}.value",
-            "rad" if p.coordinate.endswith(".theta") else "m",
+            coordinate_unit(p.coordinate),
         )
         for i, p in enumerate(op.prescribed)
     ]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexnet.errors import ModelError
+from flexnet.model.quantities import Units
 
 __all__ = ["LinearModel"]
 
@@ -25,15 +26,17 @@ class LinearModel:
     Attributes
     ----------
     M, K
-        Mass [kg] and stiffness [N/m] matrices over ``independent``.
+        Mass [kg] and stiffness [N/m] matrices over ``independent`` (entries
+        with a rotation ``STAGE.theta``: kg m, kg m², N, N m/rad; ``units``).
     C
         Velocity map (``coordinates`` × ``independent``) [-].
     coordinates, independent
         Names of all coordinates and of the independent ones.
     inputs
-        Input name → generalized force vector Q per newton [-].
+        Input name → generalized force vector Q per newton (per N m for a moment) [-].
     outputs
-        Output name → row c over the independent coordinates [-] (y in m).
+        Output name → row c over the independent coordinates [-] (y in m, or rad
+        for a rotation).
     damping
         ``{"model": "modal"|"rayleigh", "ratio": ζ, "alpha": α, "beta": β}``.
     band_hz
@@ -42,6 +45,10 @@ class LinearModel:
         beams with mass, which the lumped model lacks; see
         :attr:`flexnet.model.elements.Element.own_mode_hz`).  None when every element
         is massless: their static condensation is then exact.
+    units
+        Which inputs are moments and which outputs rotations: the unit of every
+        coordinate, channel, residue and matrix entry
+        (:class:`flexnet.model.quantities.Units`).
     """
 
     M: np.ndarray
@@ -57,6 +64,7 @@ class LinearModel:
     operating_point: object | None = None
     name: str = "mechanism"
     band_hz: float | None = None
+    units: Units = field(default_factory=Units)
 
     @property
     def dof(self) -> int:

@@ -4,20 +4,24 @@ from __future__ import annotations
 
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 from scipy import sparse
 
-from flexnet.errors import Problem, SchemaError
+from flexnet.errors import ModelError, Problem, SchemaError
 from flexnet.format.library import resolve
 from flexnet.format.schema import MechanismSpec, json_schema, validate, validate_ignoring_unknown_keys
-from flexnet.format.source import parse_yaml, read_yaml
+from flexnet.format.source import line_of, parse_yaml, read_yaml
 from flexnet.model.elements import spec_models
 from flexnet.model.elimination import Elimination, select_independent, velocity_map
 from flexnet.model.graph import MechanismData, build, operating_values
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 from flexnet.model.linear import LinearModel
+from flexnet.model.quantities import Units
+
+if TYPE_CHECKING:
+    import networkx as nx
+
 from flexnet.model.statics import OperatingPoint, solve_operating_point
 
 __all__ = ["Mechanism", "load", "loads", "check", "validate_file", "file_schema", "OWN_MODE_MARGIN"]
@@ -100,6 +104,12 @@ class Mechanism:
     def notes(self) -> list[str]:
         return self.elimination.notes + self.data.warnings
 
+    @cached_property
+    def units(self) -> Units:
+        """The units of the coordinates, channels, holding forces and parameters
+        (:class:`flexnet.model.quantities.Units`)."""
+        return Units.of(self.data, self.spec)
+
     # --- physics ---------------------------------------------------------
     @cached_property
     def _operating_point(self) -> OperatingPoint:
@@ -168,6 +178,7 @@ class Mechanism:
             operating_point=op,
             name=self.name,
             band_hz=self.band_hz,
+            units=self.units,
         )
 
     @property
@@ -225,12 +236,10 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
 
     Schema problems come first; when they are only unknown keys, the rest of
     the file is still evaluated so that its value problems (masses, names,
-    expressions) are listed too.  Returns the mechanism when there is none.
-
-    Raises
-    ------
-    flexnet.ModelError
-        For a valid file describing a mechanism that cannot be analysed.
+    expressions) are listed too.  A valid file whose mechanism cannot be
+    analysed (no DOF, redundant constraints, an operating point beyond the
+    model or out of reach) is a problem of the same list.  Returns the
+    mechanism, its operating point solved, when there is no problem.
     """
     name = str(path)
     try:
@@ -249,9 +258,14 @@ def check(path: str | Path, **parameters: Any) -> tuple[Mechanism | None, list[P
                 problems += more.problems
         return None, problems
     try:
-        return _from_spec(spec, parameters, lines, name), []
+        mech = _from_spec(spec, parameters, lines, name)
+        mech.operating_point()
     except SchemaError as exc:
         return None, list(exc.problems)
+    except ModelError as exc:
+        problem = exc.problem()
+        return None, [Problem(problem.path, problem.message, line_of(lines, problem.path))]
+    return mech, []
 
 
 def loads(text: str, name: str | None = None, allow_free: bool = False, **parameters: Any) -> Mechanism:

@@ -52,8 +52,9 @@ __all__ = [
     "RESIDUAL_TOLERANCE",
 ]
 
-#: Transverse deflection |t|/L above which the 3/5 law loses accuracy (warned);
-#: each element class states its own (``accurate_deflection``).
+#: Transverse deflection |t|/L above which the 3/5 law loses accuracy: the ideal
+#: parallelogram's ``accurate_deflection`` (each element class states its own,
+#: and that is what warns).
 VALIDITY_LIMIT = 0.10
 #: Transverse deflection |t|/L at or above which an operating point is refused
 #: whatever the element (a guided beam cannot deflect sideways by its own
@@ -358,7 +359,10 @@ def solve_operating_point(
     ConvergenceError
         If no equilibrium is found (not reachable, or the mechanism is not
         held), or if it would deflect a flexure by :data:`REACH_LIMIT` of its
-        length or more.  Deflections above :data:`VALIDITY_LIMIT` are warned.
+        length or more, or beyond the range its element's model is valid in
+        (``valid_deflection``).  Deflections beyond the range it is accurate in
+        (``accurate_deflection``: 10 % of L for an ideal parallelogram, 20 %
+        for a beam) are warned.
     """
     data = assembly.data
     n, m = assembly.n, assembly.n_constraints

@@ -3,7 +3,11 @@ point, modes, a channel's frequency response and zeros, and a CNMP map.
 
 Each section is computed by its own function; :func:`mechanism_report` runs
 them in order.  :mod:`flexnet.viz.report` renders the result.  Units: SI,
-displacements shown in mm, frequencies in Hz.
+displacements shown in mm, rotations in mrad, frequencies in Hz; a channel in
+its own unit (:class:`flexnet.model.quantities.Units`).  In ``results.json`` a
+key names the unit of every value under it: rotations and holding moments,
+where there are any, sit beside the displacements and holding forces
+(``rotations_rad``, ``holding_moments_n_m``).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 from flexnet import analysis
 from flexnet.model.linear import LinearModel
 from flexnet.model.mechanism import Mechanism
+from flexnet.model.quantities import coordinate_unit, is_rotation, split_coordinates
 from flexnet.studies.findings import Figure, Findings, Section, Table
 
 __all__ = ["mechanism_report", "dof_section", "phase_text"]
@@ -70,27 +75,39 @@ def structure_section(mech: Mechanism) -> Section:
 
 
 def operating_point_section(model: LinearModel) -> Section:
-    """Displacements [mm], flexure deflections [mm] and axial forces [N], holding forces [N]."""
+    """Displacements [mm] and rotations [mrad], flexure deflections [mm] and axial
+    forces [N], holding forces [N] and moments [N m]."""
     op = model.operating_point
-    rows = [[c, f"{v * 1e3:+.5f}"] for c, v in op.displacements.items()]
+    displacements, rotations = split_coordinates(op.displacements)
+    forces, moments = model.units.split_holding(op.holding_forces)
     flex = [[n, f"{op.deflections[n] * 1e3:+.5f}", f"{op.axial_forces[n]:+.4g}"] for n in op.deflections]
     body: list = [
-        Table(["coordinate", "displacement [mm]"], rows),
-        Table(["flexure", "transverse deflection [mm]", "axial force [N]"], flex),
+        Table(["coordinate", "displacement [mm]"], [[c, f"{v * 1e3:+.5f}"] for c, v in displacements.items()])
     ]
-    if op.holding_forces:
-        body.append(Table(["held coordinate", "force [N]"], [[c, f] for c, f in op.holding_forces.items()]))
+    if rotations:
+        body.append(
+            Table(["coordinate", "rotation [mrad]"], [[c, f"{v * 1e3:+.5f}"] for c, v in rotations.items()])
+        )
+    body.append(Table(["flexure", "transverse deflection [mm]", "axial force [N]"], flex))
+    if forces:
+        body.append(Table(["held coordinate", "force [N]"], [[c, f] for c, f in forces.items()]))
+    if moments:
+        body.append(Table(["held coordinate", "moment [N m]"], [[c, f] for c, f in moments.items()]))
     data = {
-        "displacements_m": op.displacements,
+        "displacements_m": displacements,
+        **({"rotations_rad": rotations} if rotations else {}),
         "axial_forces_n": op.axial_forces,
-        "holding_forces_n": op.holding_forces,
+        "holding_forces_n": forces,
+        **({"holding_moments_n_m": moments} if moments else {}),
     }
     return Section("operating_point", "Operating point", body, "; ".join(op.warnings), data)
 
 
 def modes_section(m: analysis.Modes) -> Section:
-    """Natural frequencies [Hz] and unit-norm mode shapes."""
-    header = ["mode", "f [Hz]", *m.independent]
+    """Natural frequencies [Hz] and unit-norm mode shapes (each coordinate with its
+    unit when rotations are among them)."""
+    rotating = any(map(is_rotation, m.independent))
+    header = ["mode", "f [Hz]", *(f"{c} [{coordinate_unit(c)}]" if rotating else c for c in m.independent)]
     rows = [
         [str(k + 1), float(f), *[f"{v:+.4f}" for v in m.shapes_unit[:, k]]]
         for k, f in enumerate(m.frequencies_hz)
@@ -120,8 +137,14 @@ def channel_section(model: LinearModel, m: analysis.Modes, input: str, output: s
     z = analysis.zeros(model, input, output)
     measured = analysis.measured_phase_drop(fr)
     poles = 1j * m.frequencies_hz
+    unit = model.units.channel(input, output)
     body = [
-        Figure("bode", ([(f"{input}→{output}", fr)],), {"title": f"{input} → {output}"}, alt="Bode"),
+        Figure(
+            "bode",
+            ([(f"{input}→{output}", fr)],),
+            {"title": f"{input} → {output}", "unit": unit},
+            alt="Bode",
+        ),
         Figure(
             "pole_zero", (np.concatenate([poles, -poles]), z.zeros_hz), {"title": "pole–zero map"}, alt="pz"
         ),
@@ -134,7 +157,7 @@ def channel_section(model: LinearModel, m: analysis.Modes, input: str, output: s
         "phase_drop_measured_deg": measured,
         "discriminant": z.discriminant,
     }
-    return Section("zeros", f"Channel {input} → {output}", body, _zeros_note(z, measured), data)
+    return Section("zeros", f"Channel {input} → {output} [{unit}]", body, _zeros_note(z, measured), data)
 
 
 def cnmp_map_section(mech: Mechanism, input: str, output: str, grid: dict[str, np.ndarray]) -> Section:
@@ -142,17 +165,21 @@ def cnmp_map_section(mech: Mechanism, input: str, output: str, grid: dict[str, n
     from flexnet.studies.maps import cnmp_map
 
     study = cnmp_map(mech, input, output, grid)
+    units = {n: unit for n in grid if (unit := mech.units.parameter(n)) is not None}
     if len(grid) == 2:
-        body: list = [Figure("cnmp_map", (study,), alt="CNMP map")]
+        body: list = [Figure("cnmp_map", (study,), {"units": units}, alt="CNMP map")]
     else:
         ((name, values),) = study.axes.items()
+        label = f"{name} [{units[name]}]" if name in units else name
         body = [
-            Figure("cnmp_line", (study,), alt="CNMP zeros along the grid"),
-            Table([name, "CNMP zeros"], [[f"{v:.4g}", int(c)] for v, c in zip(values, study.cnmp)]),
+            Figure("cnmp_line", (study,), {"units": units}, alt="CNMP zeros along the grid"),
+            Table([label, "CNMP zeros"], [[f"{v:.4g}", int(c)] for v, c in zip(values, study.cnmp)]),
         ]
     share = float(np.mean(study.region))
     note = f"CNMP zeros at {share:.1%} of {study.result.points} points."
     data = {"axes": study.axes, "cnmp": study.cnmp, "discriminant": study.discriminant}
+    if units:  # only parameters that prescribe a rotation; the others are SI in their dimension
+        data["axis_units"] = units
     return Section("cnmp_map", "CNMP map", body, note, data)
 
 

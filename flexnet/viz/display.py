@@ -1,5 +1,7 @@
 """How results read for a person: roundoff shown as 0, zeros grouped in their
-pairs and quartets, and HTML tables for Jupyter (``_repr_html_``).
+pairs and quartets, units as labels (translations in mm, rotations in mrad,
+the units of channels and matrix entries from :mod:`flexnet.model.quantities`),
+and HTML tables for Jupyter (``_repr_html_``).
 
 Presentation only: every number comes from the result objects themselves.
 """
@@ -13,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from flexnet.model import quantities
+
 if TYPE_CHECKING:
     from flexnet.analysis.channel_zeros import ChannelZeros
     from flexnet.analysis.modal import Modes
@@ -22,6 +26,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ROUNDOFF",
+    "SHOWN",
+    "shown_unit",
+    "coordinate_scale",
+    "db_label",
+    "matrix_unit",
+    "labelled_coordinates",
+    "shape_label",
     "without_roundoff",
     "zero_pairs",
     "zero_table",
@@ -37,6 +48,63 @@ __all__ = [
 #: Entries below this fraction of the largest one in the same matrix, vector
 #: or list are roundoff of a zero and are shown as 0.
 ROUNDOFF = 1e-12
+
+
+#: How an SI unit is shown to a person: (factor, unit shown) — translations in mm,
+#: rotations in mrad; any other unit as it is.
+SHOWN = {quantities.TRANSLATION: (1e3, "mm"), quantities.ROTATION: (1e3, "mrad")}
+
+
+def shown_unit(unit: str) -> tuple[float, str]:
+    """(factor, unit shown) of an SI ``unit``: ``"m"`` → (1000, "mm"), ``"rad"`` → (1000, "mrad")."""
+    return SHOWN.get(unit, (1.0, unit))
+
+
+def coordinate_scale(coordinate: str) -> tuple[float, str]:
+    """(factor, unit shown) of a coordinate's value: mm for ``STAGE.x``/``.y``, mrad for ``STAGE.theta``.
+
+    >>> coordinate_scale("1.x"), coordinate_scale("rotor.theta")
+    ((1000.0, 'mm'), (1000.0, 'mrad'))
+    """
+    return shown_unit(quantities.coordinate_unit(coordinate))
+
+
+def db_label(unit: str) -> str:
+    """A magnitude axis in decibels of a channel of ``unit``: ``dB re 1 rad/(N m)``."""
+    return f"dB re 1 {unit}"
+
+
+def matrix_unit(matrix: str, coordinates: Sequence[str]) -> str:
+    """The unit of the entries of M (``matrix="M"``) or K (``"K"``) over ``coordinates``:
+    one unit, or which entries have which when translations and rotations mix.
+
+    >>> matrix_unit("K", ["1.x", "1.y"])
+    'N/m'
+    >>> matrix_unit("M", ["s.y", "s.theta"])
+    'kg; kg m between x or y and theta; kg m^2 between thetas'
+    """
+    entry = {"M": quantities.mass_unit, "K": quantities.stiffness_unit}[matrix]
+    rotations = [quantities.is_rotation(c) for c in coordinates]
+    x, theta = "STAGE.x", "STAGE.theta"
+    if not any(rotations):
+        return entry(x, x)
+    if all(rotations):
+        return entry(theta, theta)
+    return f"{entry(x, x)}; {entry(x, theta)} between x or y and theta; {entry(theta, theta)} between thetas"
+
+
+def labelled_coordinates(coordinates: Sequence[str]) -> list[str]:
+    """Coordinate names, each with its unit (``rotor.theta [rad]``) when translations
+    and rotations mix; the bare names when all are translations."""
+    if not any(quantities.is_rotation(c) for c in coordinates):
+        return list(coordinates)
+    return [f"{c} [{quantities.coordinate_unit(c)}]" for c in coordinates]
+
+
+def shape_label(coordinates: Sequence[str]) -> str:
+    """What a unit-norm mode shape is over: ``unit-norm shape over 1.x, 1.y`` (with each
+    coordinate's unit when rotations are among them: the norm takes m and rad as they are)."""
+    return "unit-norm shape over " + ", ".join(labelled_coordinates(coordinates))
 
 
 def without_roundoff(values, scale: float | None = None) -> np.ndarray:
@@ -154,18 +222,35 @@ def _matrix_html(name: str, matrix: np.ndarray, labels: Sequence[str], unit: str
     return _table(["", *labels], rows, f"{name} [{unit}]")
 
 
+def _channel_rows(model: LinearModel) -> tuple[list[list[str]], str]:
+    """Rows of the inputs Q and outputs c, and their caption: each row with its unit
+    when a channel is a moment or a rotation."""
+    units = model.units
+    rotational = bool(units.moments & set(model.inputs) or units.rotations & set(model.outputs))
+    inputs = {n: f"input {n}" + (f" (per {units.input(n)})" if rotational else "") for n in model.inputs}
+    outputs = {n: f"output {n}" + (f" ({units.output(n)})" if rotational else "") for n in model.outputs}
+    rows = [[inputs[n], *map(_number, without_roundoff(q))] for n, q in model.inputs.items()]
+    rows += [[outputs[n], *map(_number, without_roundoff(c))] for n, c in model.outputs.items()]
+    if rotational:
+        return (
+            rows,
+            "inputs Q [generalized force per unit input] and outputs c [output unit per unit coordinate]",
+        )
+    return rows, "inputs Q [N per N] and outputs c [m per unit coordinate]"
+
+
 def linear_model_html(model: LinearModel) -> str:
-    """M [kg], K [N/m], the inputs Q and the outputs c of a linear model as HTML tables."""
+    """M [kg], K [N/m] (with the units of rotation entries), the inputs Q and the
+    outputs c of a linear model as HTML tables."""
     labels = model.independent
-    channels = [[f"input {n}", *map(_number, without_roundoff(q))] for n, q in model.inputs.items()]
-    channels += [[f"output {n}", *map(_number, without_roundoff(c))] for n, c in model.outputs.items()]
+    channels, caption = _channel_rows(model)
     return "".join(
         [
             f"<p><b>{html.escape(model.name)}</b>: linear model, {model.dof} DOF over "
             f"{html.escape(', '.join(labels))} (entries below {ROUNDOFF:g} of the largest shown as 0)</p>",
-            _matrix_html("M", model.M, labels, "kg"),
-            _matrix_html("K", model.K, labels, "N/m"),
-            _table(["", *labels], channels, "inputs Q [N per N] and outputs c [m per unit coordinate]"),
+            _matrix_html("M", model.M, labels, matrix_unit("M", labels)),
+            _matrix_html("K", model.K, labels, matrix_unit("K", labels)),
+            _table(["", *labels], channels, caption),
         ]
     )
 
@@ -176,7 +261,8 @@ def modes_html(m: Modes) -> str:
         [str(k + 1), f"{f:.4f}", *(f"{v:+.4f}" for v in m.shapes_unit[:, k])]
         for k, f in enumerate(m.frequencies_hz)
     ]
-    return _table(["mode", "frequency [Hz]", *m.independent], rows, "modes (unit-norm shapes)")
+    header = ["mode", "frequency [Hz]", *labelled_coordinates(m.independent)]
+    return _table(header, rows, "modes (unit-norm shapes)")
 
 
 def channel_zeros_html(z: ChannelZeros) -> str:

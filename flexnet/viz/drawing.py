@@ -23,6 +23,9 @@ Geometry (millimetres on the axes; the file's positions are in metres):
   clamped to it and stops at the face the beam leaves from.  A body that
   encloses other stages is drawn as a frame with a window around each of
   them.  A stage that rotates is marked at its reference point (+).
+  Flexures are drawn over the (opaque) bodies, so that every beam shows end
+  to end, also where it crosses a body or is clamped inside one (the
+  crossing of a cross-spring pivot, beams under a lever).
 * Ideal parallelograms (:class:`~flexnet.model.shapes.GuidedPair`) have no
   transverse geometry: their beams run along the direction d from one
   body to the other, on the transverse line of the heavier stage, one beam
@@ -91,6 +94,13 @@ _OUTPUT = "#2166ac"
 _MODE = "black"
 _DEFORMED = "#d95f02"
 _PLAIN = "#888888"
+
+# Layers (matplotlib zorder): flexures lie above the bodies they cross or are
+# clamped into (a cross-spring pivot's crossing, beams under a lever), below
+# a rotating stage's reference mark, the symbols, arrows and labels.
+_BODY_Z = 5  # bodies' faces; frames' outlines at 5.1, the reference mark (+) at 5.2
+_FLEXURE_Z = 5.15  # beams and guided pairs at rest
+_DEFORMED_Z = 7  # a displaced state's dashed overlay: bodies, beams and pairs
 
 
 def undrawn_note(element) -> str:
@@ -757,7 +767,7 @@ class _Flexures:
         for pair in self.sheet.pairs:
             for root, tip in pair.beams:
                 if moved is None:
-                    scene.line([root, tip], block="beam", color=_BEAM, lw=1.6, zorder=2)
+                    scene.line([root, tip], block="beam", color=_BEAM, lw=1.6, zorder=_FLEXURE_Z)
                 else:
                     self._deformed_beam(pair, root, tip, moved)
             if pair.wall is not None and moved is None:
@@ -769,7 +779,7 @@ class _Flexures:
         ends = [self.sheet.moved_points(stage, np.array([p]), moved)[0] for stage, p in ((a, root), (b, tip))]
         turns = (float(moved.pose(a)[2]), float(moved.pose(b)[2]))
         pts = hermite_curve(ends[0], ends[1], pair.along, turns)
-        self.sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=4)
+        self.sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=_DEFORMED_Z)
 
     def draw_beams(self, shapes: list | None = None, deformed: bool = False) -> None:
         """Real beams: centrelines as thick as the beams (at least 1.2 pt)."""
@@ -778,10 +788,10 @@ class _Flexures:
         for beam in sheet.of_kind(BeamShape, shapes):
             pts = self._centreline(beam)
             if deformed:
-                sheet.scene.line(pts, block=None, color=_DEFORMED, ls="--", lw=1.3, zorder=4)
+                sheet.scene.line(pts, block=None, color=_DEFORMED, ls="--", lw=1.3, zorder=_DEFORMED_Z)
             else:
                 lw = float(np.clip(beam.thickness * _MM * pt_per_mm, 1.2, 4.0))
-                sheet.scene.line(pts, block="beam", color=_BEAM, lw=lw, zorder=2)
+                sheet.scene.line(pts, block="beam", color=_BEAM, lw=lw, zorder=_FLEXURE_Z)
         if not deformed and not sheet.schematic:
             self._beam_clamps()
 
@@ -1031,14 +1041,14 @@ class _Bodies:
                 edgecolor=_GROUND,
                 hatch="////",
                 lw=1.5,
-                zorder=5,
+                zorder=_BODY_Z,
             )
         )
 
     def _solid(self, box: _Box) -> None:
         """A body without windows: one filled box."""
         self.sheet.ax.add_patch(
-            Rectangle(box.lo, *box.size, facecolor=_STAGE_FACE, edgecolor=_STAGE_EDGE, lw=1.6, zorder=5)
+            Rectangle(box.lo, *box.size, facecolor=_STAGE_FACE, edgecolor=_STAGE_EDGE, lw=1.6, zorder=_BODY_Z)
         )
 
     def _frame(self, box: _Box) -> None:
@@ -1046,7 +1056,7 @@ class _Bodies:
         ax = self.sheet.ax
         cells, edges = box.outline()
         for cell in cells:
-            ax.add_patch(Polygon(cell, closed=True, facecolor=_STAGE_FACE, lw=0, zorder=5))
+            ax.add_patch(Polygon(cell, closed=True, facecolor=_STAGE_FACE, lw=0, zorder=_BODY_Z))
         for edge in edges:
             ax.plot(*edge.T, color=_STAGE_EDGE, lw=1.6, zorder=5.1, solid_capstyle="projecting")
 
@@ -1088,7 +1098,13 @@ class _DisplacedState:
             corners = sheet.moved_points(box.name, box.corners(), moved)
             sheet.ax.add_patch(
                 Polygon(
-                    corners, closed=True, facecolor="none", edgecolor=_DEFORMED, lw=1.3, ls="--", zorder=7
+                    corners,
+                    closed=True,
+                    facecolor="none",
+                    edgecolor=_DEFORMED,
+                    lw=1.3,
+                    ls="--",
+                    zorder=_DEFORMED_Z,
                 )
             )
             sheet.scene.extend(*corners)
@@ -1096,7 +1112,7 @@ class _DisplacedState:
         _, edges = box.outline()
         for edge in edges:
             pts = sheet.moved_points(box.name, edge, moved)
-            sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=7)
+            sheet.scene.line(pts, block=None, color=_DEFORMED, lw=1.3, ls="--", zorder=_DEFORMED_Z)
 
     def draw_motion(self, moved: DrawingGeometry, labels: dict[str, tuple[str, str]]) -> None:
         """Arrows from each stage's position along its displayed translation (at

@@ -8,12 +8,14 @@ physics beyond evaluating the analysis functions it is given.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from flexnet.viz.display import db_label, labelled_coordinates, shown_unit
 
 if TYPE_CHECKING:
     from flexnet.analysis.response import FrequencyResponse
@@ -51,8 +53,9 @@ def bode_figure(
     title: str = "",
     f_range: tuple[float, float] | None = None,
     axes=None,
+    unit: str = "m/N",
 ):
-    """Magnitude [m/N, dB re 1 m/N] and unwrapped phase [deg] of labelled responses.
+    """Magnitude [dB re 1 ``unit``] and unwrapped phase [deg] of labelled responses.
 
     Parameters
     ----------
@@ -62,6 +65,9 @@ def bode_figure(
         Frequency window [Hz] to show.
     axes
         Existing (magnitude, phase) axes to draw into.
+    unit
+        The channels' unit (:meth:`flexnet.model.quantities.Units.channel`): m/N for
+        a force to a displacement, rad/(N m) for a moment to a rotation, …
     """
     if axes is None:
         fig = new_figure((7, 6))
@@ -76,7 +82,7 @@ def bode_figure(
         phase = fr.phase_deg
         ax_mag.semilogx(fr.f_hz[keep], 20 * np.log10(fr.magnitude[keep]), label=label, lw=1.2)
         ax_phase.semilogx(fr.f_hz[keep], phase[keep], label=label, lw=1.2)
-    ax_mag.set_ylabel("magnitude [dB re 1 m/N]")
+    ax_mag.set_ylabel(f"magnitude [{db_label(unit)}]")
     ax_phase.set_ylabel("phase [deg]")
     ax_phase.set_xlabel("frequency [Hz]")
     for ax in (ax_mag, ax_phase):
@@ -139,21 +145,36 @@ PARAMETER_LABELS = {
 }
 
 
-def parameter_label(name: str) -> tuple[str, float]:
-    """(axis label with its unit, display scale) of a parameter.
+def parameter_label(name: str, unit: str | None = None) -> tuple[str, float]:
+    """(axis label with its unit, display scale) of a parameter of SI ``unit``.
 
-    Known fractions are shown in %; ``dm…`` parameters are relative mass
-    deviations [%]; any other parameter is shown as stored, in SI units.
+    A parameter that prescribes a rotation (``unit`` rad) is shown in mrad; the
+    paper's operating points and mass asymmetry (:data:`PARAMETER_LABELS`) and
+    ``dm…`` mass deviations as fractions in %; another dimensionless parameter
+    (``unit`` empty) as a fraction [-]; a length in mm; any other in its SI unit
+    (:meth:`flexnet.model.quantities.Units.parameter` gives it from the file's
+    dimensions); and one whose dimension nothing fixes (``unit`` None) as the
+    bare SI number it is.
 
-    >>> parameter_label("dm23")
+    >>> parameter_label("dm23", "")
     ('mass asymmetry Δm23 = m2/m3 − 1 [%]', 100.0)
-    >>> parameter_label("k")
-    ('k [SI units]', 1.0)
+    >>> parameter_label("J", "kg*m^2"), parameter_label("nu", ""), parameter_label("L", "m")
+    (('J [kg*m^2]', 1.0), ('nu [-]', 1.0), ('L [mm]', 1000.0))
+    >>> parameter_label("th0", "rad"), parameter_label("k")
+    (('th0 [mrad]', 1000.0), ('k [SI units]', 1.0))
     """
+    if unit == "rad":
+        scale, shown = shown_unit(unit)
+        return (f"{name} [{shown}]", scale)
     if name in PARAMETER_LABELS:
         return PARAMETER_LABELS[name]
-    if name.startswith("dm"):
+    if name.startswith("dm") and unit in (None, ""):
         return (f"mass deviation {name} [%]", 100.0)
+    if unit == "":
+        return (f"{name} [-]", 1.0)
+    if unit is not None:
+        scale, shown = shown_unit(unit)
+        return (f"{name} [{shown}]", scale)
     return (f"{name} [SI units]", 1.0)
 
 
@@ -193,7 +214,7 @@ def _colour_discriminant(fig, ax, x, y, D, smooth: bool) -> None:
         ax.contour(x, y, D, levels=[0.0], colors="white", linewidths=1.0)
 
 
-def cnmp_map_figure(study, title: str = ""):
+def cnmp_map_figure(study, title: str = "", units: Mapping[str, str | None] | None = None):
     """Fig. 6-style map: D (eq. 8) over two parameters, the CNMP region black.
 
     ``study`` is a :class:`flexnet.studies.CnmpMap` over two axes (first axis
@@ -201,14 +222,16 @@ def cnmp_map_figure(study, title: str = ""):
     (D < 0 for 4 DOF) are black; the D = 0 contour is drawn.  Without D (not
     4 DOF) the number of CNMP zeros is shown.  Grids with fewer than three
     values on an axis (2 × 2, 1 × N) are drawn as cells instead of contours;
-    a map without CNMP points says so in its legend.
+    a map without CNMP points says so across it.  ``units`` gives the unit
+    of a parameter where it is known (``{"th0": "rad"}``, see :func:`parameter_label`).
     """
     from matplotlib.patches import Patch
 
     names = list(study.axes)
     if len(names) != 2:
         raise ValueError("a CNMP map figure needs a two-parameter grid")
-    (xl, xs), (yl, ys) = parameter_label(names[0]), parameter_label(names[1])
+    units = units or {}
+    (xl, xs), (yl, ys) = (parameter_label(n, units.get(n)) for n in names)
     x, y = study.axes[names[0]] * xs, study.axes[names[1]] * ys
     smooth = min(x.size, y.size) >= 3
     fig = new_figure((7, 5.2))
@@ -216,16 +239,28 @@ def cnmp_map_figure(study, title: str = ""):
     region = study.region.T
     if study.discriminant is not None:
         _colour_discriminant(fig, ax, x, y, study.discriminant.T, smooth)
-    else:
+    elif region.any():
         cs = _cells(ax, x, y, study.cnmp.T, cmap="Greys")
         fig.colorbar(cs, ax=ax, label="number of CNMP zeros")
+    if not region.any():  # say so: a flat field with a colour bar about nothing would not
+        if study.discriminant is None:
+            ax.set_xlim(*_edges(x)[[0, -1]])
+            ax.set_ylim(*_edges(y)[[0, -1]])
+        ax.text(
+            0.5,
+            0.5,
+            f"no CNMP zeros at any of the {study.cnmp.size} points",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize="large",
+            bbox={"facecolor": "white", "alpha": 0.8},
+        )
     if region.any():
         black = np.where(region, 1.0, np.nan)
         _cells(ax, x, y, black, cmap="Greys", vmin=0, vmax=1)
         label = "CNMP zeros (D < 0)" if study.discriminant is not None else "CNMP zeros"
-    else:
-        label = "no CNMP zeros on this grid"
-    ax.legend(handles=[Patch(color="black", label=label)], loc="upper left", fontsize="small")
+        ax.legend(handles=[Patch(color="black", label=label)], loc="upper left", fontsize="small")
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     ax.set_title(_map_title(study, title))
@@ -279,11 +314,11 @@ def cnmp_comparison_figure(axes: dict, panels, title: str = ""):
     return fig
 
 
-def cnmp_line_figure(study, title: str = ""):
+def cnmp_line_figure(study, title: str = "", units: Mapping[str, str | None] | None = None):
     """D (eq. 8) — or the number of CNMP zeros without D — along a one-parameter
-    grid, with the points that have CNMP zeros shaded."""
+    grid, with the points that have CNMP zeros shaded (``units`` as for :func:`cnmp_map_figure`)."""
     ((name, values),) = study.axes.items()
-    label, scale = parameter_label(name)
+    label, scale = parameter_label(name, (units or {}).get(name))
     fig = new_figure((7, 4))
     ax = fig.subplots()
     x = values * scale
@@ -305,14 +340,17 @@ def cnmp_line_figure(study, title: str = ""):
     return fig
 
 
-def veering_figure(study, title: str = ""):
+def veering_figure(study, title: str = "", unit: str | None = None):
     """Fig. 7-style plot: loci [Hz] of a MAC-tracked mode pair and their shape components.
 
     ``study`` is a :class:`flexnet.studies.Veering`.  Top: the two tracked
     loci and the refined closest approach.  Below: the unit-norm shape
-    components of each tracked mode (signs continuous along the path).
+    components of each tracked mode (signs continuous along the path), each
+    coordinate with its unit when rotations are among them.  ``unit`` is the
+    path parameter's where it is known (see :func:`parameter_label`).
     """
-    label, scale = parameter_label(study.parameter)
+    label, scale = parameter_label(study.parameter, unit)
+    shown = "" if unit is None else f" {shown_unit(unit)[1]}"
     p = study.values * scale
     fig = new_figure((7, 9))
     axes = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.3, 1, 1]})
@@ -332,7 +370,7 @@ def veering_figure(study, title: str = ""):
         "k*",
         ms=10,
         label=f"{study.kind} at {study.parameter} = {study.minimum_parameter * scale:.3f}"
-        f"{' %' if scale == 100 else ''}, {study.minimum_frequency_hz:.2f} Hz, "
+        f"{' %' if scale == 100 and unit is None else shown}, {study.minimum_frequency_hz:.2f} Hz, "
         f"gap {study.minimum_gap_hz:.3g} Hz",
     )
     axes[0].set_ylabel("natural frequency [Hz]")
@@ -340,7 +378,7 @@ def veering_figure(study, title: str = ""):
     styles = ["-", "--", "-.", ":"]
     for k, mode in enumerate(study.modes):
         ax = axes[k + 1]
-        for c, name in enumerate(study.independent):
+        for c, name in enumerate(labelled_coordinates(study.independent)):
             ax.plot(p, study.components[:, c, k], styles[c % 4], lw=1.5, label=name)
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_ylabel(f"mode {mode} shape [-, unit norm]")
@@ -353,15 +391,16 @@ def veering_figure(study, title: str = ""):
     return fig
 
 
-def tolerance_figure(studies, title: str = ""):
+def tolerance_figure(studies, title: str = "", unit: str | None = None):
     """P(CNMP) with its confidence band versus operating point.
 
-    ``studies`` is a sequence of ``(label, Tolerance)`` pairs drawn together.
+    ``studies`` is a sequence of ``(label, Tolerance)`` pairs drawn together;
+    ``unit`` is their operating parameter's where it is known (see :func:`parameter_label`).
     """
     fig = new_figure((7, 4.5))
     ax = fig.subplots()
     for label, t in studies:
-        xl, xs = parameter_label(t.operating_param)
+        xl, xs = parameter_label(t.operating_param, unit)
         x = t.operating_values * xs
         (line,) = ax.plot(x, 100 * t.probability, "-o", ms=3, label=label)
         ax.fill_between(

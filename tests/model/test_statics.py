@@ -138,7 +138,8 @@ def test_a_deflection_beyond_the_models_validity_is_refused():
     with pytest.raises(ConvergenceError) as error:
         solve(prescribed_y(0.5 * L))  # 50 % of L, beyond the 25 % the ideal model allows
     message = str(error.value)
-    assert message.startswith("field `operating_point`: parallelogram flex (elements.0, line 5)")
+    assert error.value.path == "operating_point"
+    assert message.startswith("parallelogram flex (elements.0, line 5)")
     assert "would deflect 50% of its length, beyond 25%" in message
 
 
@@ -148,7 +149,7 @@ def test_pushing_a_parallelogram_away_along_its_beams_is_unreachable():
     with pytest.raises(ConvergenceError) as error:
         solve(text)
     message = str(error.value)
-    assert message.startswith("field `operating_point`: no static equilibrium found")
+    assert message.startswith("no static equilibrium found")
     assert "the prescribed displacement may be unreachable" in message
 
 

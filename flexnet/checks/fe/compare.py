@@ -62,6 +62,7 @@ from flexnet.checks.fe.parts import fe_parts
 from flexnet.checks.fe.statics import LOAD_STEPS
 from flexnet.errors import ModelError
 from flexnet.model.elements import ARC_LENGTH_COEFFICIENT
+from flexnet.model.quantities import Units, is_rotation, split_coordinates
 
 if TYPE_CHECKING:
     from flexnet.model.linear import LinearModel
@@ -303,7 +304,8 @@ class FrequencyComparison:
     lumped_state, fe_state
         The two operating points (coordinate → m or rad).
     lumped_holding, fe_holding
-        Holding forces of the prescriptions (coordinate → N, or N m).
+        Holding forces of the prescriptions (coordinate → N, or N m where a
+        moment holds it: ``units``).
     elements_per_beam, axial_stiffness_ratio, steps
         The FE settings used.
     parameters
@@ -312,6 +314,9 @@ class FrequencyComparison:
         Total beam mass of the FE model [kg] (0: massless beams, condensed model).
     zeros
         The channel's zeros when an input and an output were given.
+    units
+        The mechanism's units (:class:`flexnet.model.quantities.Units`): which
+        prescriptions a moment holds.
     """
 
     mechanism: str
@@ -335,9 +340,13 @@ class FrequencyComparison:
     parameters: dict[str, float] = field(default_factory=dict)
     beam_mass: float = 0.0
     zeros: ZeroComparison | None = None
+    units: Units = field(default_factory=Units)
 
     def as_dict(self) -> dict:
-        """Plain values for JSON (frequencies in Hz, displacements in m, forces in N)."""
+        """Plain values for JSON (frequencies in Hz, displacements in m, forces in N;
+        rotations [rad] and holding moments [N m], where there are any, under keys
+        of their own beside them: ``lumped_operating_point_rad``,
+        ``lumped_holding_moments_n_m``)."""
         data = {
             "mechanism": self.mechanism,
             "lumped_hz": self.lumped_hz,
@@ -350,10 +359,7 @@ class FrequencyComparison:
             "band_edge_hz": self.band_edge_hz,
             "displacement_difference_m": self.displacement_difference,
             "rotation_difference_rad": self.rotation_difference,
-            "lumped_operating_point_m": self.lumped_state,
-            "fe_operating_point_m": self.fe_state,
-            "lumped_holding_forces_n": self.lumped_holding,
-            "fe_holding_forces_n": self.fe_holding,
+            **self._by_unit(),
             "elements_per_beam": self.elements_per_beam,
             "axial_stiffness_ratio": self.axial_stiffness_ratio,
             "steps": self.steps,
@@ -362,6 +368,23 @@ class FrequencyComparison:
         }
         if self.zeros is not None:
             data.update(self.zeros.as_dict())
+        return data
+
+    def _by_unit(self) -> dict:
+        """The operating points and holding forces under keys that name their units:
+        translations [m] and forces [N], and, where there are any, rotations [rad]
+        and moments [N m] beside them."""
+        data = {}
+        for model, state in (("lumped", self.lumped_state), ("fe", self.fe_state)):
+            translations, rotations = split_coordinates(state)
+            data[f"{model}_operating_point_m"] = translations
+            if rotations:
+                data[f"{model}_operating_point_rad"] = rotations
+        for model, holding in (("lumped", self.lumped_holding), ("fe", self.fe_holding)):
+            forces, moments = self.units.split_holding(holding)
+            data[f"{model}_holding_forces_n"] = forces
+            if moments:
+                data[f"{model}_holding_moments_n_m"] = moments
         return data
 
 
@@ -410,7 +433,7 @@ def compare_frequencies(
     state, lin = solve(parts, elements_per_beam, steps)
     match = fe_mode_match(mech, lin, lumped_hz, lumped_shapes)
     top = float(np.max(match.fe_hz))
-    rotations = [c for c in mech.coordinates if c.endswith(".theta")]
+    rotations = [c for c in mech.coordinates if is_rotation(c)]
     translations = [c for c in mech.coordinates if c not in rotations]
     lumped_state = lumped_op.displacements
     edge = band_edge(lumped_hz, match)
@@ -436,6 +459,7 @@ def compare_frequencies(
         parameters=dict(mech.parameters),
         beam_mass=float(sum(b.mass for b in parts.beams)),
         zeros=None if input is None else channel_zeros(model, lin, input, output, edge),
+        units=mech.units,
     )
 
 

@@ -4,6 +4,7 @@ LAPACK calls (:func:`analyze_chunk`)."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -347,6 +348,14 @@ def analyze_chunk(
 THREAD_MIN_POINTS = 4000
 
 
+def cores() -> int:
+    """Cores this process may use (a chunk's linear algebra is split across them)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
 def analyze_chunk_threaded(K, M, Q, c, threads: int, **options) -> dict[str, np.ndarray]:
     """:func:`analyze_chunk` with the points split across ``threads`` threads.
 
@@ -479,5 +488,5 @@ def analyze_stage_masses(
     parts = []
     for start in range(0, masses.shape[0], chunk):
         M = mass_matrices(group, fields_from_stage_masses(mech, group, masses[start : start + chunk]))
-        parts.append(analyze_chunk(group.K, M, group.Q, group.c, shapes))
+        parts.append(analyze_chunk_threaded(group.K, M, group.Q, group.c, cores(), shapes=shapes))
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

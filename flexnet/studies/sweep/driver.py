@@ -25,6 +25,7 @@ from flexnet.studies.sweep.batched import (
     _stage_masses,
     analyze_chunk_threaded,
     channel_shapes,
+    cores,
     mass_matrices,
 )
 from flexnet.studies.sweep.results import COUNT_KEYS, SweepResult
@@ -46,14 +47,6 @@ def _progress(total: int, enabled: bool | None):
 
 def _chunk_task(K, M, Q, c, options, threads: int = 1):
     return analyze_chunk_threaded(K, M, Q, c, threads, **options)
-
-
-def _cores() -> int:
-    """Cores this process may use (the chunk's linear algebra is split across them)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
 
 
 def channel_label(names: Channel) -> str:
@@ -510,7 +503,7 @@ class _Runner:
 
     def __init__(self, backend: str, scheduler: str | None, client: Any):
         self.local = backend == "local"
-        self.threads = _cores() if self.local else 1
+        self.threads = cores() if self.local else 1
         self.client = None
         self.resubmitted = 0
         self._own = False
