@@ -112,3 +112,21 @@ def test_the_deformed_beams_of_a_mode_are_not_hidden_either(name, mode):
     assert deformed
     for line in deformed:
         assert not _hidden_by(ax, line), f"{name} mode {mode}: a dashed deformed line is under a body"
+
+
+@pytest.mark.parametrize("name", SHOWN)
+def test_every_beam_end_on_a_stage_lies_in_that_stages_body(name):
+    # a beam clamped to a stage ends at (or inside) the stage's drawn body: the
+    # links of the lever reach the lever, crossed pivot beams do not cut it short
+    mech = flexnet.load(MECHANISMS / f"{name}.yaml")
+    ax = draw_mechanism(mech)
+    outlines = [_outline(p) for p in _bodies(ax)]
+    for e in mech.elements:
+        for shape in e.drawing(DrawingGeometry()):
+            if not isinstance(shape, BeamShape):
+                continue
+            for point, stage in ((shape.start, shape.stages[0]), (shape.end, shape.stages[1])):
+                if stage == "ground":
+                    continue
+                inside = [o.contains_point(np.asarray(point) * MM, radius=1e-6) for o in outlines]
+                assert any(inside), f"{e.name}: its end at {point} on `{stage}` is outside every body"

@@ -309,17 +309,21 @@ def _boxes(mech, positions: dict[str, np.ndarray], ref: float) -> dict[str, _Box
 
 
 def _fit_to_attachments(box: _Box, pad: float) -> None:
-    """Make ``box`` reach every attachment point of real beams: a face that a
-    beam leaves from stops at the attachment, every other face is padded,
-    and the box keeps at least its nominal size (grown on its free faces)."""
+    """Make ``box`` reach every attachment point of real beams: the box holds
+    its position and every attachment; a face that a beam leaves through
+    (outward, from an attachment on that face) stops at it, every other face
+    is padded; and the box keeps at least its nominal size (grown on its free
+    faces).  A beam that leaves inward or slantwise from inside the body (the
+    crossed beams of a pivot under a lever) neither cuts the box nor sets a face."""
     points = np.array([box.position, *(p for p, _ in box.attachments)])
     lo, hi = points.min(axis=0), points.max(axis=0)
+    tolerance = 1e-9 * max(1.0, float(np.abs(points).max()))
     for k in range(2):
         leaving = [(p[k], s) for p, u in box.attachments for axis, s in [_dominant(u)] if axis == k]
-        low = [c for c, s in leaving if s < 0]
-        high = [c for c, s in leaving if s > 0]
-        lo[k] = min(low) if low else lo[k] - pad
-        hi[k] = max(high) if high else hi[k] + pad
+        low = any(s < 0 and c <= lo[k] + tolerance for c, s in leaving)
+        high = any(s > 0 and c >= hi[k] - tolerance for c, s in leaving)
+        lo[k] = lo[k] if low else lo[k] - pad
+        hi[k] = hi[k] if high else hi[k] + pad
         missing = box.nominal[k] - (hi[k] - lo[k])
         if missing > 0 and not (low and high):
             if not low and not high:
