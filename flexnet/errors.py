@@ -20,6 +20,7 @@ __all__ = [
     "SchemaError",
     "ModelError",
     "ConvergenceError",
+    "BeyondModelError",
     "MissingExtra",
     "require",
     "EXTRAS",
@@ -106,6 +107,11 @@ class ModelError(FlexnetError):
 
 class ConvergenceError(ModelError):
     """The nonlinear operating point could not be found."""
+
+
+class BeyondModelError(ConvergenceError):
+    """An equilibrium was found, but it deflects an element beyond the range its
+    model is valid in (``valid_deflection``)."""
 
 
 #: Module → the extra of ``pyproject.toml`` that installs it.

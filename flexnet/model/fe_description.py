@@ -127,6 +127,10 @@ class FEBeam:
         Bending stiffness E·I [N m²].
     mass_per_length
         Distributed mass ρ·A [kg/m]; 0 for a massless beam.
+    stress_per_force, stress_per_moment
+        The outer fibre's stress per axial force, 1/A [1/m²], and per bending
+        moment, c/I [1/m³], so that σ = |N|/A + |M| c/I; None when the
+        beam's section is not known.
     """
 
     name: str
@@ -137,6 +141,8 @@ class FEBeam:
     EA: float
     EI: float
     mass_per_length: float = 0.0
+    stress_per_force: float | None = None
+    stress_per_moment: float | None = None
 
     @property
     def length(self) -> float:

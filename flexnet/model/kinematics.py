@@ -234,10 +234,43 @@ class Assembly:
         P = self.poses(q)
         out = {}
         for grp in self._groups:
-            method = getattr(grp.cls, "axial_force_batch", None)
-            if method is not None:
-                for p, f in zip(grp.positions, method(grp.bank, P[grp.positions])):
+            forces = grp.cls.axial_force_batch(grp.bank, P[grp.positions])
+            if forces is not None:
+                for p, f in zip(grp.positions, forces):
                     out[self.elements[p].name] = float(f)
+        return out
+
+    def interior_margins(self, q: np.ndarray) -> dict[str, float]:
+        """Each element's margin from internal buckling at q [-]
+        (:meth:`~flexnet.model.elements.Element.interior_margin_batch`), for the
+        elements that condense internal coordinates."""
+        P = self.poses(q)
+        out = {}
+        for grp in self._groups:
+            margins = grp.cls.interior_margin_batch(grp.bank, P[grp.positions])
+            if margins is not None:
+                out.update((self.elements[p].name, float(m)) for p, m in zip(grp.positions, margins))
+        return out
+
+    def unstable_interiors(self, q: np.ndarray) -> list[str]:
+        """The elements whose condensed interior is in an unstable equilibrium at q
+        (a beam compressed beyond its own buckling load between its ends)."""
+        return [name for name, margin in self.interior_margins(q).items() if not margin > 0]
+
+    def element_stresses(self, q: np.ndarray, multipliers: np.ndarray) -> dict[str, float]:
+        """The largest stress [Pa] of every element at state (q, λ): max over its
+        length and section of |N|/A + |M| c/I (elements that support ``stress``;
+        NaN for the others and where an element does not know its section)."""
+        P = self.poses(q)
+        out = {}
+        for grp in self._groups:
+            names = [self.elements[p].name for p in grp.positions]
+            if "stress" in grp.cls.supports:
+                lam = multipliers[grp.rows] if grp.n_constraints else np.zeros((len(names), 0))
+                values = grp.cls.stress_batch(grp.bank, P[grp.positions], lam)
+            else:
+                values = np.full(len(names), np.nan)
+            out.update(zip(names, map(float, values)))
         return out
 
     # --- inertia ----------------------------------------------------------

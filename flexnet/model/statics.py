@@ -39,12 +39,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
-from flexnet.errors import ConvergenceError
+from flexnet.errors import BeyondModelError, ConvergenceError
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 
 __all__ = [
     "OperatingPoint",
+    "Affine",
     "solve_operating_point",
+    "static_problem",
+    "operating_point_of",
+    "load_vector",
+    "unknowns_of",
     "newton",
     "continuation",
     "VALIDITY_LIMIT",
@@ -129,16 +134,32 @@ class OperatingPoint:
         return dict(zip(self.coordinates, map(float, self.q)))
 
 
-def _system(assembly: Assembly, targets, patterns, loads, selector):
-    n, m, p = assembly.n, assembly.n_constraints, len(targets)
+@dataclass(frozen=True)
+class Affine:
+    """A vector a + s·b of the load factor s (targets [m, rad] or loads [N, N m])."""
+
+    base: np.ndarray
+    slope: np.ndarray
+
+    def __call__(self, s: float) -> np.ndarray:
+        return self.base + s * self.slope
+
+    @classmethod
+    def scaled(cls, vector: np.ndarray) -> Affine:
+        """s·vector: the whole vector ramped by the load factor."""
+        return cls(np.zeros_like(vector), vector)
+
+
+def _system(assembly: Assembly, targets: Affine, patterns, loads: Affine, selector):
+    n, m, p = assembly.n, assembly.n_constraints, len(selector)
     if assembly.n > SPARSE_FROM:
         return _sparse_system(assembly, targets, patterns, loads, selector)
 
     def fun(z, scale):
         q, lam, F = z[:n], z[n : n + m], z[n + m :]
         G = assembly.constraint_jacobian(q)
-        force = assembly.energy_gradient(q) - scale * loads - patterns.T @ F + G.T @ lam
-        residual = np.concatenate([force, assembly.constraints(q), selector @ q - scale * targets])
+        force = assembly.energy_gradient(q) - loads(scale) - patterns.T @ F + G.T @ lam
+        residual = np.concatenate([force, assembly.constraints(q), selector @ q - targets(scale)])
         J = np.zeros((n + m + p, n + m + p))
         J[:n, :n] = assembly.elastic_stiffness(q) + assembly.constraint_hessian_sum(q, lam)
         J[:n, n : n + m] = G.T
@@ -150,7 +171,7 @@ def _system(assembly: Assembly, targets, patterns, loads, selector):
     return fun
 
 
-def _sparse_system(assembly: Assembly, targets, patterns, loads, selector):
+def _sparse_system(assembly: Assembly, targets: Affine, patterns, loads: Affine, selector):
     """:func:`_system` with the Jacobian as a scipy.sparse matrix (large
     mechanisms: a few entries per row, where the dense one is (n+m+p)²)."""
     n, m = assembly.n, assembly.n_constraints
@@ -159,8 +180,8 @@ def _sparse_system(assembly: Assembly, targets, patterns, loads, selector):
     def fun(z, scale):
         q, lam, F = z[:n], z[n : n + m], z[n + m :]
         G = assembly.constraint_jacobian(q, keep_sparse=True)
-        force = assembly.energy_gradient(q) - scale * loads - H.T @ F + G.T @ lam
-        residual = np.concatenate([force, assembly.constraints(q), E @ q - scale * targets])
+        force = assembly.energy_gradient(q) - loads(scale) - H.T @ F + G.T @ lam
+        residual = np.concatenate([force, assembly.constraints(q), E @ q - targets(scale)])
         tangent = assembly.elastic_stiffness(q, keep_sparse=True) + assembly.constraint_hessian_sum(
             q, lam, keep_sparse=True
         )
@@ -204,6 +225,13 @@ class _Solve:
     step_scale: np.ndarray  # coordinates' scale: the shortest flexure L [m], or 1 rad
     factor: object  # Jacobian → a solver of J x = b (LU factors kept)
     evaluations: int = 0
+    assembly: Assembly | None = None
+    prescriptions: list = field(default_factory=list)
+
+    @property
+    def size_z(self) -> int:
+        """The number of unknowns z = [q, λ, F]."""
+        return self.assembly.n + self.assembly.n_constraints + len(self.prescriptions)
 
     def evaluate(self, z: np.ndarray, load: float):
         """(residual, Jacobian) at z, or None where an element cannot follow z (a beam's interior)."""
@@ -365,41 +393,62 @@ def solve_operating_point(
         for a beam) are warned.
     """
     data = assembly.data
-    n, m = assembly.n, assembly.n_constraints
-    selector = np.zeros((len(data.prescribed), n))
-    for k, p in enumerate(data.prescribed):
-        selector[k, assembly.index[p.coordinate]] = 1.0
     if targets is None:
         targets = np.array([p.value for p in data.prescribed])
-    patterns = np.array([assembly.force_vector(p.holder) for p in data.prescribed]).reshape(-1, n)
-    loads = sum((assembly.force_vector(c) for c in (data.loads if loads is None else loads)), np.zeros(n))
-    problem = _problem(assembly, _system(assembly, targets, patterns, loads, selector), loads, len(targets))
-    z = np.zeros(n + m + len(targets))
+    loads = load_vector(assembly, data.loads if loads is None else loads)
+    problem = static_problem(assembly, data.prescribed, Affine.scaled(targets), Affine.scaled(loads))
+    z = np.zeros(problem.size_z)
     if method == "minpack":
         return _minpack(assembly, problem, z)
     if method != "newton":
         raise ValueError(f"method must be newton or minpack, got {method!r}")
     if initial is not None:  # continuation along a path: Newton from the nearby equilibrium
-        start = np.concatenate([initial.q, initial.multipliers, list(initial.holding_forces.values())])
-        found, residual, k = newton(problem, start)
+        found, residual, k = newton(problem, unknowns_of(initial))
         if residual < RESIDUAL_TOLERANCE:
-            return _operating_point(assembly, found, residual, k, problem.evaluations, "newton")
+            return operating_point_of(problem, found, residual, k, "newton")
     found, residual, k = newton(problem, z, full_first=True)
     if residual < RESIDUAL_TOLERANCE:
-        return _operating_point(assembly, found, residual, k, problem.evaluations, "newton")
+        return operating_point_of(problem, found, residual, k, "newton")
     found, converged, k = continuation(problem, z)
     if converged:
         residual = problem.scaled(*problem.fun(found, 1.0))
-        return _operating_point(assembly, found, residual, k, problem.evaluations, "continuation")
+        return operating_point_of(problem, found, residual, k, "continuation")
     return _minpack(assembly, problem, z)
 
 
-def _problem(assembly: Assembly, fun, loads: np.ndarray, prescriptions: int) -> _Solve:
+def load_vector(assembly: Assembly, loads: list) -> np.ndarray:
+    """The generalized force [N, N m] of load channels (direction × force) over the coordinates."""
+    return sum((assembly.force_vector(c) for c in loads), np.zeros(assembly.n))
+
+
+def unknowns_of(op: OperatingPoint) -> np.ndarray:
+    """z = [q, λ, F] of an equilibrium (a start for Newton)."""
+    return np.concatenate([op.q, op.multipliers, list(op.holding_forces.values())])
+
+
+def static_problem(assembly: Assembly, prescriptions: list, targets: Affine, loads: Affine) -> _Solve:
+    """The equilibrium equations at load factor s (see the module notes) with
+    the ``prescriptions`` (:class:`~flexnet.model.graph.Prescription`) held at
+    ``targets(s)`` [m, rad] and the generalized force ``loads(s)`` [N, N m]:
+    what :func:`newton` and :func:`continuation` solve, ``s`` their ``load``."""
+    n = assembly.n
+    selector = np.zeros((len(prescriptions), n))
+    for k, p in enumerate(prescriptions):
+        selector[k, assembly.index[p.coordinate]] = 1.0
+    patterns = np.array([assembly.force_vector(p.holder) for p in prescriptions]).reshape(-1, n)
+    fun = _system(assembly, targets, patterns, loads, selector)
+    scale = np.abs(np.concatenate([loads.base, loads.base + loads.slope])).max(initial=0)
+    problem = _problem(assembly, fun, scale)
+    problem.assembly, problem.prescriptions = assembly, list(prescriptions)
+    return problem
+
+
+def _problem(assembly: Assembly, fun, load_scale: float) -> _Solve:
     """The equations with their scaling: forces against the largest load (at least
     1 N), constraints and prescriptions against the shortest flexure L."""
     n = assembly.n
     lengths = [e.length_scale for e in assembly.elements if e.length_scale] or [1.0]
-    force_scale = max(1.0, float(np.abs(loads).max(initial=0)))
+    force_scale = max(1.0, float(load_scale))
     length = min(lengths)
     step_scale = np.array([1.0 if c.endswith(".theta") else length for c in assembly.coordinates])
     factor = _sparse_factor if assembly.n > SPARSE_FROM else _dense_factor
@@ -447,20 +496,24 @@ def _minpack(assembly: Assembly, problem: _Solve, z: np.ndarray) -> OperatingPoi
             file=assembly.data.file,
             path="operating_point",
         )
-    return _operating_point(assembly, z, residual, used, problem.evaluations, "minpack")
+    return operating_point_of(problem, z, residual, used, "minpack")
 
 
-def _operating_point(
-    assembly: Assembly, z: np.ndarray, residual: float, iterations: int, evaluations: int, method: str
+def operating_point_of(
+    problem: _Solve, z: np.ndarray, residual: float, iterations: int, method: str
 ) -> OperatingPoint:
-    """Package a solved z = [q, λ, F]: deflections, axial forces, validity checks."""
-    data = assembly.data
+    """Package a solved z = [q, λ, F] of ``problem``: deflections, axial forces,
+    validity checks (:class:`~flexnet.errors.BeyondModelError` beyond them)."""
+    assembly = problem.assembly
     n, m = assembly.n, assembly.n_constraints
     q, lam, F = z[:n], z[n : n + m], z[n + m :]
     deflections = assembly.deflections(q)
     axial = _axial_forces(assembly, q, lam)
-    warnings = _check_deflections(assembly, deflections)
-    holding = {p.coordinate: float(F[k]) for k, p in enumerate(data.prescribed)}
+    warnings = _check_deflections(assembly, deflections) + [
+        f"{name} is compressed beyond its own buckling load between its ends: this equilibrium is unstable"
+        for name in assembly.unstable_interiors(q)
+    ]
+    holding = {p.coordinate: float(F[k]) for k, p in enumerate(problem.prescriptions)}
     return OperatingPoint(
         q=q,
         coordinates=assembly.coordinates,
@@ -471,7 +524,7 @@ def _operating_point(
         residual=residual,
         iterations=iterations,
         warnings=warnings,
-        evaluations=evaluations,
+        evaluations=problem.evaluations,
         method=method,
     )
 
@@ -508,7 +561,7 @@ def _check_deflections(assembly: Assembly, deflections: dict[str, float]) -> lis
             if worst_ratio >= REACH_LIMIT
             else f"{worst.valid_deflection:.0%}, the validity of the {worst.kind} model (docs/theory.md)"
         )
-        raise ConvergenceError(
+        raise BeyondModelError(
             f"{worst.kind} {data.where(worst.name)} would deflect {worst_ratio:.0%} "
             f"of its length, beyond {limit}; the operating point is beyond the model (are fractions of L "
             "written as fractions, e.g. 0.05 for 5 %?)",

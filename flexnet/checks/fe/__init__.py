@@ -29,7 +29,14 @@ from flexnet.checks.fe.model import (
     quiet,
 )
 from flexnet.checks.fe.parts import fe_parts
-from flexnet.checks.fe.statics import LOAD_STEPS, FEState, solve_operating_point, tangent_stiffness
+from flexnet.checks.fe.statics import (
+    LOAD_STEPS,
+    FEBeamForces,
+    FEState,
+    beam_forces,
+    solve_operating_point,
+    tangent_stiffness,
+)
 
 __all__ = [
     "AXIAL_STIFFNESS_RATIO",
@@ -48,6 +55,8 @@ __all__ = [
     "mass_matrix",
     "solve",
     "FEState",
+    "FEBeamForces",
+    "beam_forces",
     "LOAD_STEPS",
     "solve_operating_point",
     "tangent_stiffness",

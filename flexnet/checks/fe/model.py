@@ -181,7 +181,8 @@ def quiet():
 class _BeamElement:
     """One beam element as the mass assembly needs it: end nodes, rigid
     offsets from the nodes to the element ends at rest [m], rest length [m]
-    and mass per length [kg/m]."""
+    and mass per length [kg/m]; and, for its forces, its OpenSees tag and the
+    name of the beam it belongs to."""
 
     i: int
     j: int
@@ -189,6 +190,8 @@ class _BeamElement:
     offset_j: tuple[float, float]
     length: float
     mass_per_length: float
+    tag: int = 0
+    beam: str = ""
 
 
 @dataclass
@@ -305,8 +308,10 @@ class _Builder:
         mass = ["-mass", float(b.mass_per_length), "-cMass"] if b.mass_per_length > 0 else []
         # elasticBeamColumn tag i j A E Iz transf, given as A = EA, E = 1, Iz = EI.
         self.ops.element("elasticBeamColumn", self.next_element, i, j, b.EA, 1.0, b.EI, transf, *mass)
+        self.elements.append(
+            _BeamElement(i, j, oi, oj, length, b.mass_per_length, tag=self.next_element, beam=b.name)
+        )
         self.next_element += 1
-        self.elements.append(_BeamElement(i, j, oi, oj, length, b.mass_per_length))
 
     def spring_ends(self, a: str, b: str) -> tuple[int, int]:
         """The stage nodes of a spring; a ground end is a fixed node at the other stage's position."""

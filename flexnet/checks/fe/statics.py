@@ -32,7 +32,14 @@ if TYPE_CHECKING:
     pass
 from flexnet.checks.fe.model import _DOF, FEModel, _split, opensees, quiet
 
-__all__ = ["FEState", "solve_operating_point", "tangent_stiffness", "LOAD_STEPS"]
+__all__ = [
+    "FEState",
+    "FEBeamForces",
+    "solve_operating_point",
+    "beam_forces",
+    "tangent_stiffness",
+    "LOAD_STEPS",
+]
 #: Load- and displacement-control steps from the undeformed state.
 LOAD_STEPS = 20
 #: Newton tolerance on the displacement increment, relative to the shortest beam.
@@ -237,6 +244,49 @@ def solve_operating_point(fe: FEModel, steps: int = LOAD_STEPS) -> FEState:
     elif prescribed:
         holding = _push_several(ops, fe, prescribed, steps)
     return FEState(_stage_displacements(ops, fe), holding, steps)
+
+
+@dataclass(frozen=True)
+class FEBeamForces:
+    """A beam's forces at an FE state.
+
+    Attributes
+    ----------
+    axial_force_n
+        Mean axial force of its elements [N], tension positive.
+    max_moment_n_m
+        The largest |M| at any element end [N m].
+    max_stress_pa
+        max over the element ends of |N|/A + |M| c/I [Pa]; NaN when the beam's
+        section is not known (:class:`~flexnet.model.fe_description.FEBeam`).
+    """
+
+    axial_force_n: float
+    max_moment_n_m: float
+    max_stress_pa: float
+
+
+def beam_forces(fe: FEModel) -> dict[str, FEBeamForces]:
+    """Every beam's axial force, largest moment and largest stress at the
+    current state, from its corotational elements' end forces (OpenSees's
+    ``basicForce``: N, Mᵢ, Mⱼ in each element's chord frame).  An ideal
+    parallelogram's equivalent beam reports the sums over its beams."""
+    ops = opensees()
+    by_beam: dict[str, list[np.ndarray]] = {}
+    for element in fe.elements:
+        by_beam.setdefault(element.beam, []).append(np.asarray(ops.eleResponse(element.tag, "basicForce")))
+    beams = {b.name: b for b in fe.parts.beams}
+    out = {}
+    for name, forces in by_beam.items():
+        N, Mi, Mj = np.asarray(forces).T
+        moment = np.maximum(np.abs(Mi), np.abs(Mj))
+        b = beams[name]
+        if b.stress_per_force is None or b.stress_per_moment is None:
+            stress = np.nan
+        else:
+            stress = float(np.max(np.abs(N) * b.stress_per_force + moment * b.stress_per_moment))
+        out[name] = FEBeamForces(float(N.mean()), float(moment.max()), stress)
+    return out
 
 
 # --- linearization -------------------------------------------------------------------

@@ -55,7 +55,7 @@ POSE = 3
 #: Components of an element's pose vector P.
 ENDS = 2 * POSE
 #: What an element class may declare it supports.
-CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
+CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection", "stress"})
 
 #: λ₁ of the first bending mode of a uniform beam clamped at both ends
 #: (cos λ cosh λ = 1): ω₁ = λ₁²√(EI/(ρA))/L².
@@ -173,6 +173,11 @@ class Element:
     noun: ClassVar[str] = "elements"
 
     @property
+    def strength(self) -> float | None:
+        """The allowed stress of the element's material [Pa] from the file (``strength``), or None."""
+        return None
+
+    @property
     def stages(self) -> tuple[str, str]:
         return (self.a, self.b)
 
@@ -275,6 +280,27 @@ class Element:
     def deflection_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """Transverse deflection [m] of each element (elements that support ``deflection``)."""
         return np.zeros(len(P))
+
+    @classmethod
+    def axial_force_batch(cls, bank, P: np.ndarray) -> np.ndarray | None:
+        """Axial force [N] (tension positive) of elements that carry their own, or None
+        (a constrained element's is its multiplier, see :mod:`flexnet.model.statics`)."""
+        return None
+
+    @classmethod
+    def interior_margin_batch(cls, bank, P: np.ndarray) -> np.ndarray | None:
+        """How far each element's condensed internal equilibrium is from losing its
+        stability [-]: positive while stable, zero where it buckles internally
+        (elements with internal coordinates, as beams), or None (none)."""
+        return None
+
+    @classmethod
+    def stress_batch(cls, bank, P: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+        """The largest stress [Pa] in each element, max over its length and section of
+        |N|/A + |M| c/I (elements that support ``stress``; NaN where the element
+        does not know its section).  ``multipliers`` are the forces of its
+        constraints (E, n_constraints) at the state P."""
+        raise NotImplementedError(f"{cls.__name__} does not compute its stresses")
 
     def summary(self) -> dict:
         """What ``flexnet info`` shows of the element: its physical quantities, keyed

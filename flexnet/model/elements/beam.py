@@ -57,7 +57,7 @@ from flexnet.model.elements.base import (
     relative_motion,
 )
 from flexnet.model.elements.registry import ElementType
-from flexnet.model.elements.section import SectionSpec
+from flexnet.model.elements.section import SectionSpec, strength_of
 
 __all__ = ["Beam", "SEGMENTS", "build_beam", "beam_pair", "sub_element"]
 
@@ -119,12 +119,7 @@ def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
         ∂V/∂(xᵢ, yᵢ, φᵢ, xⱼ, yⱼ, φⱼ).
     H : (..., 6, 6)
     """
-    D = xj - xi
-    chord = np.sqrt(D[..., 0] ** 2 + D[..., 1] ** 2)
-    c, s = D[..., 0] / chord, D[..., 1] / chord
-    alpha = np.arctan2(c0[..., 0] * s - c0[..., 1] * c, c0[..., 0] * c + c0[..., 1] * s)
-    ti, tj = phii - alpha, phij - alpha
-    eps = (chord - l0) / l0 + (2 * ti * ti - ti * tj + 2 * tj * tj) / 30
+    chord, c, s, ti, tj, eps = _chord_frame(xi, xj, phii, phij, l0, c0)
     N = EA * eps
     gi, gj = (4 * ti - tj) / 30, (4 * tj - ti) / 30
     bend = EI / l0
@@ -159,6 +154,29 @@ def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
     H = R.swapaxes(-1, -2) @ (Hx @ R)
     V = 0.5 * EA * l0 * eps * eps + bend * (2 * ti * ti + 2 * ti * tj + 2 * tj * tj)
     return V, g, H
+
+
+def sub_element_forces(xi, xj, phii, phij, l0, c0, EA, EI):
+    """Axial force N [N, tension positive] and end bending moments Mᵢ, Mⱼ [N m] of
+    sub-elements (arguments as :func:`sub_element`): N = EA·ε with the
+    shallow-arch strain, M = (EI/ℓ)(4θᵢ + 2θⱼ) and (EI/ℓ)(2θᵢ + 4θⱼ) with θ the end
+    rotations from the chord (the cubic's curvature at each end, times EI)."""
+    _, _, _, ti, tj, eps = _chord_frame(xi, xj, phii, phij, l0, c0)
+    bend = EI / l0
+    return EA * eps, bend * (4 * ti + 2 * tj), bend * (2 * ti + 4 * tj)
+
+
+def _chord_frame(xi, xj, phii, phij, l0, c0):
+    """The chord length ℓ [m] and direction (c, s), the end rotations from the
+    chord θᵢ, θⱼ [rad] and the shallow-arch strain ε = (ℓ - ℓ₀)/ℓ₀ + (2θᵢ² -
+    θᵢθⱼ + 2θⱼ²)/30 of sub-elements (arguments as :func:`sub_element`)."""
+    D = xj - xi
+    chord = np.sqrt(D[..., 0] ** 2 + D[..., 1] ** 2)
+    c, s = D[..., 0] / chord, D[..., 1] / chord
+    alpha = np.arctan2(c0[..., 0] * s - c0[..., 1] * c, c0[..., 0] * c + c0[..., 1] * s)
+    ti, tj = phii - alpha, phij - alpha
+    eps = (chord - l0) / l0 + (2 * ti * ti - ti * tj + 2 * tj * tj) / 30
+    return chord, c, s, ti, tj, eps
 
 
 def consistent_mass(c, s, l0, mass_per_length):
@@ -198,7 +216,10 @@ class _Bank:
     arm_a: np.ndarray
     arm_b: np.ndarray
     segments: int
+    fibre: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (E,) T/2 [m]
     cache: dict = field(default_factory=dict)
+    #: What depends on the rest geometry alone (computed once).
+    fixed: dict = field(default_factory=dict)
     #: Per sub-element (E × N): rest length, direction, EA, EI.
     sub: tuple = ()
 
@@ -242,8 +263,9 @@ class Beam(Element):
     segments: int = SEGMENTS
     arm_a: np.ndarray = field(default_factory=lambda: np.zeros(2))
     arm_b: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    strength: float | None = None
 
-    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection"})
+    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection", "stress"})
     kind: ClassVar[str] = "beam"
     noun: ClassVar[str] = "beams"
     mass_field: ClassVar[str] = "density"
@@ -264,6 +286,8 @@ class Beam(Element):
         }
         if self.density:
             out["density_kg_per_m3"] = float(self.density)
+        if self.strength is not None:
+            out["strength_pa"] = float(self.strength)
         return out
 
     @property
@@ -333,6 +357,8 @@ class Beam(Element):
                 EA=self.axial_stiffness,
                 EI=self.bending_stiffness,
                 mass_per_length=self.density * self.height * self.thickness,
+                stress_per_force=1.0 / (self.height * self.thickness),
+                stress_per_moment=6.0 / (self.height * self.thickness**2),  # c/I = (T/2)/(HT³/12)
             )
         ]
 
@@ -383,6 +409,7 @@ class Beam(Element):
             np.array([e.arm_a for e in elements], float).reshape(-1, 2),
             np.array([e.arm_b for e in elements], float).reshape(-1, 2),
             N,
+            np.array([e.thickness / 2 for e in elements]),
         )
 
     @classmethod
@@ -426,8 +453,37 @@ class Beam(Element):
 
     @classmethod
     def axial_force_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
-        """Mean axial force of the sub-elements [N], tension positive."""
+        """Mean axial force of the sub-elements [N], tension positive: N = EA·ε with
+        the shallow-arch strain, which counts the shortening of the chord by bending
+        (:func:`sub_element_forces`)."""
         return _state(bank, P)["axial"]
+
+    @classmethod
+    def interior_margin_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """The lowest eigenvalue of each beam's interior Hessian K_ii, Jacobi-scaled
+        by its diagonal at rest (D K_ii D, D = diag(K_ii,rest)^(-1/2)), over its
+        value at rest [-]: 1 for a beam at rest, 0 where the beam buckles between
+        its ends (its interior equilibrium is then unstable), and linear in the
+        axial force of a straight beam."""
+        K_ii = _state(bank, P)["K_ii"]
+        if K_ii.shape[-1] == 0:
+            return np.ones(len(P))
+        D, lowest = _rest_interior_scale(bank)
+        return np.linalg.eigvalsh(D[:, :, None] * K_ii * D[:, None, :])[:, 0] / lowest
+
+    @classmethod
+    def stress_batch(cls, bank: _Bank, P: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+        """The largest stress [Pa]: max over the sub-elements' ends of
+        |N|/A + |M| c/I, with N = EA·ε and the end moments M = (EI/ℓ)(4θᵢ + 2θⱼ),
+        (EI/ℓ)(2θᵢ + 4θⱼ) of each sub-element (the moment is linear along it, so
+        its ends hold its largest), c = T/2 (:func:`sub_element_forces`)."""
+        state = _state(bank, P)
+        x, phi = state["x"], state["phi"]
+        N, Mi, Mj = sub_element_forces(x[:, :-1], x[:, 1:], phi[:, :-1], phi[:, 1:], *bank.sub)
+        moment = np.maximum(np.abs(Mi), np.abs(Mj))
+        inertia = bank.EI / (bank.EA / bank.area)  # I = EI/E, E = EA/A
+        stress = np.abs(N) / bank.area[:, None] + moment * (bank.fibre / inertia)[:, None]
+        return stress.max(axis=1)
 
 
 # ------------------------------------------------------------ the chain
@@ -482,6 +538,19 @@ def _chain(bank: _Bank, x: np.ndarray, phi: np.ndarray):
     E, N = x.shape[0], bank.segments
     V, g, H = sub_element(x[:, :-1], x[:, 1:], phi[:, :-1], phi[:, 1:], *bank.sub)
     return V.sum(axis=1), _assemble_vector(g, E, N), _assemble_matrix(H, E, N)
+
+
+def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
+    """D = diag(K_ii)^(-1/2) of the unloaded chains at rest (E × 3(N-1)) and the
+    lowest eigenvalue of D K_ii D there (E,), computed once."""
+    if "rest_scale" not in bank.fixed:
+        _, _, K = _chain(bank, bank.rest, np.zeros(bank.rest.shape[:2]))
+        _, interior = _ends_and_interior(bank.segments)
+        K_ii = K[:, interior][:, :, interior]
+        D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
+        lowest = np.linalg.eigvalsh(D[:, :, None] * K_ii * D[:, None, :])[:, 0]
+        bank.fixed["rest_scale"] = (D, lowest)
+    return bank.fixed["rest_scale"]
 
 
 def _ends_and_interior(N: int):
@@ -568,8 +637,9 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
     except ConvergenceError:  # the prediction from the last state was too far: start afresh
         x, phi, V, G, K = _equilibrium(bank, ends_now, None)
     ends, interior = _ends_and_interior(N)
+    K_ii = K[:, interior][:, :, interior]
     if N > 1:
-        X = np.linalg.solve(K[:, interior][:, :, interior], K[:, interior][:, :, ends])
+        X = np.linalg.solve(K_ii, K[:, interior][:, :, ends])
         Kc = K[:, ends][:, :, ends] - K[:, interior][:, :, ends].swapaxes(1, 2) @ X
     else:
         X, Kc = np.zeros((E, 0, ENDS)), K[:, ends][:, :, ends]
@@ -578,9 +648,7 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
     hessian = J.swapaxes(1, 2) @ (0.5 * (Kc + Kc.swapaxes(1, 2))) @ J
     hessian[:, 2, 2] += np.einsum("ek,ek->e", g_e[:, 0:2], d2a)
     hessian[:, 5, 5] += np.einsum("ek,ek->e", g_e[:, 3:5], d2b)
-    D = x[:, 1:] - x[:, :-1]
-    chord = np.hypot(D[..., 0], D[..., 1])
-    axial = (bank.EA[:, None] * (chord / (bank.length / N)[:, None] - 1)).mean(axis=1)
+    axial, _, _ = sub_element_forces(x[:, :-1], x[:, 1:], phi[:, :-1], phi[:, 1:], *bank.sub)
     result = {
         "V": V,
         "gradient": gradient,
@@ -589,7 +657,8 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
         "J": J,
         "x": x,
         "phi": phi,
-        "axial": axial,
+        "K_ii": K_ii,
+        "axial": axial.mean(axis=1),
     }
     inner = np.concatenate([x[:, 1:-1] - bank.rest[:, 1:-1], phi[:, 1:-1, None]], axis=2).reshape(E, -1)
     bank.cache.clear()
@@ -599,14 +668,15 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------- building
-def _section(spec, path: str, ctx) -> tuple[float, float, float, float]:
+def _section(spec, path: str, ctx) -> tuple[float, float, float, float, float | None]:
+    """(T [m], H [m], E [Pa], ρ [kg/m³], strength [Pa] or None) of an entry of real beams."""
     thickness = ctx.number(spec.thickness, f"{path}.thickness", "m", positive=True)
     height = ctx.number(spec.height, f"{path}.height", "m", positive=True)
     modulus = ctx.number(spec.modulus, f"{path}.modulus", "Pa", positive=True)
     density = ctx.number(spec.density, f"{path}.density", "kg/m^3")
     if math.isfinite(density) and density < 0:
         ctx.problem(f"{path}.density", f"must not be negative, got {density:g}")
-    return thickness, height, modulus, density
+    return thickness, height, modulus, density, strength_of(spec, path, ctx)
 
 
 def _arm(ctx, stage: str, point: np.ndarray) -> np.ndarray:
@@ -618,7 +688,7 @@ def _arm(ctx, stage: str, point: np.ndarray) -> np.ndarray:
 
 
 def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:
-    thickness, height, modulus, density = section
+    thickness, height, modulus, density, strength = section
     return Beam(
         name,
         a,
@@ -632,6 +702,7 @@ def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:
         segments=segments,
         arm_a=_arm(ctx, a, start),
         arm_b=_arm(ctx, b, end),
+        strength=strength,
     )
 
 

@@ -30,6 +30,17 @@ attachment velocities v_a, v_b, is ½ vᵀ M_b v with (docs/theory.md,
 exact for that field on the constraint manifold (the d-d block with the
 linearized constraint already carries the deflection-proportional coupling
 -(3/5)(t/L) of axial and transverse motion).
+
+Stresses.  Each of the ``count`` beams is a guided beam (both ends clamped,
+neither turning) of tension N = λ/count and transverse deflection t; its
+moment is antisymmetric, largest at the two ends, where to first order in the
+axial force (the order of the model's (6/5) λ/L stiffness term; docs/theory.md)
+
+    M = 6 E'I t/L² + N t/10,
+
+and the largest stress, on the outer fibre at an end, is
+σ = |N|/A + |M| (T/2)/I  (= 3E'T|t|/L² at N = 0).  It is known when the file
+gives the section (``beam``); with ``stiffness`` alone it is not.
 """
 
 from __future__ import annotations
@@ -52,7 +63,7 @@ from flexnet.model.elements.base import (
     rotation,
 )
 from flexnet.model.elements.registry import ElementType, Sampler
-from flexnet.model.elements.section import SectionSpec
+from flexnet.model.elements.section import BeamSection, SectionSpec, strength_of
 
 __all__ = [
     "Parallelogram",
@@ -207,6 +218,8 @@ class _Bank:
     holds_rotation: bool
     #: No stage of these elements rotates: r = u_b - u_a, a constant Jacobian, no Hessian.
     translating: bool = False
+    #: Per element: E' [Pa], T [m], H [m], count (NaN where the file gave no section).
+    sections: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     cache: dict = field(default_factory=dict)
 
 
@@ -223,7 +236,8 @@ class Parallelogram(Element):
     stiffness
         Transverse stiffness k of the pair [N/m].
     section
-        ``(E', I, count)`` when the stiffness came from beam geometry.
+        The beams' section and bending modulus when the stiffness came from
+        beam geometry (:class:`~flexnet.model.elements.section.BeamSection`), else None.
     beam_mass
         Mass of the parallelogram's beams m_b [kg] (0: massless, the paper's model).
     holds_rotation
@@ -243,14 +257,17 @@ class Parallelogram(Element):
     direction: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0]))
     length: float = 1.0
     stiffness: float = 0.0
-    section: tuple[float, float, int] | None = None
+    section: BeamSection | None = None
     beam_mass: float = 0.0
     holds_rotation: bool = False
     arm_a: np.ndarray = field(default_factory=lambda: np.zeros(2))
     arm_b: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    strength: float | None = None
 
     n_constraints: ClassVar[int] = 1
-    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection"})
+    supports: ClassVar[frozenset[str]] = frozenset(
+        {"drawing", "fe", "symbolic", "tolerance", "deflection", "stress"}
+    )
     kind: ClassVar[str] = "parallelogram"
     noun: ClassVar[str] = "flexures"
     mass_field: ClassVar[str] = "beam_mass"
@@ -273,6 +290,8 @@ class Parallelogram(Element):
             out["beam_mass_kg"] = float(self.beam_mass)
         if self.holds_rotation:
             out["holds_rotation"] = True
+        if self.strength is not None:
+            out["strength_pa"] = float(self.strength)
         return out
 
     @property
@@ -328,8 +347,7 @@ class Parallelogram(Element):
         0.07882
         """
         if self.section is not None:
-            modulus, inertia, count = self.section
-            return modulus * count * inertia
+            return self.section.modulus * self.section.count * self.section.inertia
         return self.stiffness * self.length**3 / 12.0
 
     def fe_parts(self, context) -> list:
@@ -355,10 +373,22 @@ class Parallelogram(Element):
             EA=context.axial_ratio * 12.0 * EI / self.length**2,
             EI=EI,
             mass_per_length=self.beam_mass / self.length,
+            **self._fe_stress(),
         )
         if not {self.a, self.b} & context.rotating:
             return [beam]
         return [beam, FETie(f"{self.name}.tie", self.a, self.b, context.tie_ratio * 12.0 * EI / self.length)]
+
+    def _fe_stress(self) -> dict:
+        """The equivalent beam's stress per force and moment: its N and M are the
+        sums over the ``count`` beams, so 1/(count·A) and c/(count·I)."""
+        if self.section is None:
+            return {}
+        sec = self.section
+        return {
+            "stress_per_force": 1.0 / (sec.count * sec.area),
+            "stress_per_moment": sec.fibre / (sec.count * sec.inertia),
+        }
 
     # --- closed form (flexnet.checks.symbolic) ------------------------------------------
     def symbolic_directions(self, exact):
@@ -422,6 +452,7 @@ class Parallelogram(Element):
             np.array([e.arm_b for e in elements], float).reshape(-1, 2),
             bool(elements and elements[0].holds_rotation),
             translating=not any(e.holds_rotation or np.any(e.arm_a) or np.any(e.arm_b) for e in elements),
+            sections=np.array([_section_row(e.section) for e in elements], float).reshape(-1, 4),
         )
 
     @staticmethod
@@ -503,6 +534,17 @@ class Parallelogram(Element):
         return np.einsum("ek,ek->e", bank.n, r)
 
     @classmethod
+    def stress_batch(cls, bank: _Bank, P: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+        """σ = |N|/A + |M| (T/2)/I [Pa] at the beams' ends, M = 6E'I t/L² + N t/10 and
+        N = λ/count (module notes); NaN where the file gave no section."""
+        modulus, thickness, height, count = bank.sections.T
+        t = cls.deflection_batch(bank, P)
+        N = multipliers[:, 0] / count
+        inertia = height * thickness**3 / 12
+        moment = 6 * modulus * inertia * t / bank.length**2 + N * t / 10
+        return np.abs(N) / (height * thickness) + np.abs(moment) * (thickness / 2) / inertia
+
+    @classmethod
     def mass_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
         """M_b per unit beam mass on the pose velocities (module notes)."""
         E = len(P)
@@ -523,6 +565,13 @@ class Parallelogram(Element):
         Jatt = np.zeros((E, 4, ENDS))
         Jatt[:, :2, :POSE], Jatt[:, 2:, POSE:] = Ja, Jb
         return np.einsum("eki,ekl,elj->eij", Jatt, M_att, Jatt)
+
+
+def _section_row(section: BeamSection | None) -> tuple[float, float, float, float]:
+    """(E', T, H, count) of a bank's row, NaN without a section."""
+    if section is None:
+        return (math.nan,) * 4
+    return (section.modulus, section.thickness, section.height, section.count)
 
 
 def _translation(P: np.ndarray):
@@ -551,14 +600,14 @@ def flexure_stiffness(spec: Any, length: float, path: str, ctx) -> tuple[float, 
     if not (all(v > 0 and math.isfinite(v) for v in values) and -1.0 < nu < 0.5):
         return math.nan, None  # already reported
     bending = modulus / (1 - nu**2) if beam.modulus == "plate" else modulus
-    inertia = height * thickness**3 / 12
-    stiffness = beam.count * 12 * bending * inertia / length**3
+    section = BeamSection(bending, thickness, height, beam.count)
+    stiffness = beam.count * 12 * bending * section.inertia / length**3
     if not 0 < stiffness <= ctx.max_magnitude:
         ctx.problem(b, f"the beams give a transverse stiffness of {stiffness:.3g} N/m, which is not physical")
-    return stiffness, (bending, inertia, beam.count)
+    return stiffness, section
 
 
-def _ideal(name, a, b, d, length, k, section, beam_mass, ctx) -> Parallelogram:
+def _ideal(name, a, b, d, length, k, section, beam_mass, strength, ctx) -> Parallelogram:
     """An ideal parallelogram with its attachment arms (the `to` stage's position
     is the far end, or with `to` ground the `from` stage's is the near end)."""
     rotates = ctx.rotates(a) or ctx.rotates(b)
@@ -580,6 +629,7 @@ def _ideal(name, a, b, d, length, k, section, beam_mass, ctx) -> Parallelogram:
         holds_rotation=rotates,
         arm_a=arm_a,
         arm_b=arm_b,
+        strength=strength,
     )
 
 
@@ -595,7 +645,7 @@ def _ideal_fields(spec, length, path, ctx):
     if not beam_mass >= 0:
         if math.isfinite(beam_mass):
             ctx.problem(f"{path}.beam_mass", f"must not be negative, got {beam_mass:g}")
-    return k, section, beam_mass
+    return k, section, beam_mass, strength_of(spec, path, ctx)
 
 
 def build_parallelogram(spec, name: str, path: str, ctx) -> list[Element]:
@@ -607,8 +657,7 @@ def build_parallelogram(spec, name: str, path: str, ctx) -> list[Element]:
         from flexnet.model.elements.beam import beam_pair
 
         return beam_pair(spec, name, a, b, d, length, path, ctx, at=spec.at)
-    k, section, beam_mass = _ideal_fields(spec, length, path, ctx)
-    return [_ideal(name, a, b, d, length, k, section, beam_mass, ctx)]
+    return [_ideal(name, a, b, d, length, *_ideal_fields(spec, length, path, ctx), ctx)]
 
 
 def build_dpfm(spec, name: str, path: str, ctx) -> list[Element]:
@@ -625,10 +674,10 @@ def build_dpfm(spec, name: str, path: str, ctx) -> list[Element]:
             *beam_pair(spec, f"{name}.ps", p, s, d, length, path, ctx),
             *beam_pair(spec, f"{name}.sr", s, r, -d, length, path, ctx),
         ]
-    k, section, beam_mass = _ideal_fields(spec, length, path, ctx)
+    fields = _ideal_fields(spec, length, path, ctx)
     return [
-        _ideal(f"{name}.ps", p, s, d, length, k, section, beam_mass, ctx),
-        _ideal(f"{name}.sr", s, r, -d, length, k, section, beam_mass, ctx),
+        _ideal(f"{name}.ps", p, s, d, length, *fields, ctx),
+        _ideal(f"{name}.sr", s, r, -d, length, *fields, ctx),
     ]
 
 

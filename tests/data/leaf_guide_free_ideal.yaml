@@ -1,0 +1,27 @@
+# The leaf guide of mechanisms/leaf_guide.yaml with its stage free (nothing
+# prescribed), under an axial load Fx and a lateral load Fy: the buckling and
+# range-of-motion references of tests/test_design_statics.py; its ideal twin is
+# tests/data/leaf_guide_free_ideal.yaml (the same leaves as one ideal parallelogram).
+name: leaf_guide_free_ideal
+description: Leaf guide as an ideal parallelogram, free stage, axial and lateral loads
+parameters:
+  L: 50 mm
+  T: 0.5 mm
+  H: 20 mm
+  s: 30 mm
+  E: 210 GPa
+  Fx: -1 N
+  Fy: 0 N
+stages:
+  stage: {mass: 0.2, position: [L, 0]}
+elements:
+  - {type: parallelogram, name: leaves, from: ground, to: stage, direction: +x,
+     length: L, beam: {thickness: T, height: H, E: E, modulus: plain}}
+inputs:
+  F: {stage: stage, direction: +y}
+outputs:
+  Y: {stage: stage, direction: +y}
+operating_point:
+  loads:
+    - {stage: stage, direction: +x, force: Fx}
+    - {stage: stage, direction: +y, force: Fy}
