@@ -47,6 +47,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Tutorial: tutorial.md
+  - "Sizing: stresses, range, stiffness, buckling": statics.md
   - Theory:
       - Model and analysis: theory.md
       - Symbolic model: theory-symbolic.md

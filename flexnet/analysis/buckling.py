@@ -154,13 +154,20 @@ def buckling(mech, max_factor: float = MAX_FACTOR) -> Buckling:
             path="operating_point.loads",
         )
     assembly = mech.assembly
+    loads = load_vector(assembly, data.loads)
+    if not np.any(loads):
+        raise ModelError(
+            "buckling scales the file's loads, and they are all zero here: give them a value",
+            file=data.file,
+            path="operating_point.loads",
+        )
     targets = np.array([p.value for p in data.prescribed])
     path = EquilibriumPath(
         assembly,
         mech.elimination,
         list(data.prescribed),
         Affine(targets, np.zeros_like(targets)),
-        Affine.scaled(load_vector(assembly, data.loads)),
+        Affine.scaled(loads),
     )
     rest = path.start(0.0)
     if rest is None:

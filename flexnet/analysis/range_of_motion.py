@@ -81,6 +81,8 @@ class RangeOfMotion:
     ----------
     coordinate, unit
         The coordinate and the unit of its displacement (``m`` or ``rad``).
+    holding_unit
+        The unit of the holding force: ``N``, or ``N m`` where a moment holds it.
     positive, negative
         The limits in the + and - directions.
     prescribed_by_file
@@ -94,9 +96,30 @@ class RangeOfMotion:
     unit: str
     positive: RangeLimit
     negative: RangeLimit
+    holding_unit: str = "N"
     prescribed_by_file: bool = True
     evaluations: int = 0
     notes: list[str] = field(default_factory=list)
+
+    def record(self) -> dict[str, dict]:
+        """Both limits with keys that name their units (``displacement_m`` or
+        ``rotation_rad``, ``holding_force_n`` or ``holding_force_n_m``): the JSON of
+        ``flexnet range`` and of the report."""
+        key = "rotation_rad" if self.unit == "rad" else "displacement_m"
+        force = "holding_force_n_m" if self.holding_unit == "N m" else "holding_force_n"
+
+        def one(limit: RangeLimit) -> dict:
+            return {
+                key: limit.displacement,
+                "limit": limit.limit,
+                "element": limit.element,
+                "stress_pa": limit.stress_pa,
+                "strength_pa": limit.strength_pa,
+                force: limit.holding_force,
+                "note": limit.note,
+            }
+
+        return {"positive": one(self.positive), "negative": one(self.negative)}
 
 
 def utilization(stresses: dict[str, ElementStress]) -> tuple[float, str | None]:
@@ -170,7 +193,10 @@ def range_of_motion(mech, coordinate: str, strength: float | None = None) -> Ran
         if in_file
         else [f"`{coordinate}` is not prescribed in the file: it was held by a force along itself"]
     )
-    return RangeOfMotion(coordinate, coordinate_unit(coordinate), *limits, in_file, evaluations, notes)
+    holding = "N m" if prescriptions[k].holder.rotational else "N"
+    return RangeOfMotion(
+        coordinate, coordinate_unit(coordinate), *limits, holding, in_file, evaluations, notes
+    )
 
 
 def _scale(mech, coordinate: str) -> tuple[float, float]:

@@ -32,6 +32,10 @@ _ORDER = [
     "zeros",
     "bode",
     "limits",
+    "statics",
+    "stiffness",
+    "range",
+    "buckling",
     "sweep",
     "veering",
     "tolerance",
@@ -49,7 +53,17 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     for its defaults), so ``flexnet --help`` and one command start fast.
     Without ``argv`` every subcommand is configured.
     """
-    from flexnet.cli import authoring, control, dynamics, fe_check, report, structure, studies, symbolic  # noqa: F401
+    from flexnet.cli import (  # noqa: F401
+        authoring,
+        control,
+        dynamics,
+        fe_check,
+        report,
+        statics,
+        structure,
+        studies,
+        symbolic,
+    )
 
     wanted = None if argv is None else set(argv)
 

@@ -283,3 +283,42 @@ def check_given(args, mech, given, flag) -> None:
         if g.dimension is None:
             values = g.values if isinstance(g, Range) else (g.a, g.b)
             bare_si_note(args, mech, g.name, values, g.origin)
+
+
+#: The help of --random, shared by the commands that take it.
+RANDOM_HELP = (
+    "random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid); "
+    "both values with units (normal(50mm,0.5mm)) or both bare, SI in the parameter's dimension"
+)
+
+
+def add_points(parser, grid_help: str, samples_default: int) -> None:
+    """``--grid``, ``--random``, ``--samples`` and ``--seed``: the points of a study."""
+    parser.add_argument(
+        "--grid", action="append", default=[], metavar="NAME=START:STOP:N", help=f"{grid_help}; {BARE_IS_SI}"
+    )
+    parser.add_argument("--random", action="append", default=[], metavar="NAME=DIST", help=RANDOM_HELP)
+    add_samples(parser, samples_default)
+
+
+def add_samples(parser, samples_default: int) -> None:
+    """``--samples N`` and ``--seed S``."""
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=samples_default,
+        metavar="N",
+        help=f"random samples (default {samples_default})",
+    )
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+
+
+def random_samples(randoms, count: int, seed: int) -> dict:
+    """``count`` draws of each --random parameter [SI]."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    return {
+        r.name: rng.normal(r.a, r.b, count) if r.kind == "normal" else rng.uniform(r.a, r.b, count)
+        for r in randoms
+    }

@@ -152,7 +152,7 @@ def _vector_text(values) -> str:
     return " ".join(_number(v) for v in without_roundoff(values))
 
 
-def _coordinate_lines(op) -> list[str]:
+def coordinate_lines(op) -> list[str]:
     """The operating point by coordinate: displacements [mm]; with rotations among
     them, rotations [mrad], each value followed by its unit."""
     from flexnet.model.quantities import is_rotation
@@ -170,7 +170,7 @@ def _coordinate_lines(op) -> list[str]:
     return lines
 
 
-def _holding_line(op, units, force_scale: float) -> str:
+def holding_line(op, units, force_scale: float) -> str:
     """The holding forces [N] (and moments [N m], each with its unit, when a moment holds one)."""
     from flexnet.viz.display import without_roundoff
 
@@ -191,9 +191,9 @@ def _operating_point_lines(op, units) -> list[str]:
     force_scale = max((abs(f) for f in forces), default=0.0)
     deflections = without_roundoff(list(op.deflections.values()))
     axial = without_roundoff(list(op.axial_forces.values()), force_scale)
-    lines = _coordinate_lines(op)
+    lines = coordinate_lines(op)
     if op.holding_forces:
-        lines.append(_holding_line(op, units, force_scale))
+        lines.append(holding_line(op, units, force_scale))
     lines.append("flexures (transverse deflection [mm], axial force [N]):")
     lines += [
         f"  {n:<8} {t * 1e3:+.6f}  {_number(f):>12}" for n, t, f in zip(op.deflections, deflections, axial)
@@ -322,4 +322,4 @@ def _schema(parser):
     return run
 
 
-__all__ = ["matrix_text", "parse_assignments"]
+__all__ = ["matrix_text", "parse_assignments", "coordinate_lines", "holding_line"]

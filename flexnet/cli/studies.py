@@ -10,27 +10,19 @@ from flexnet.cli.options import (
     Range,
     add_channel,
     add_common,
+    add_points,
+    add_samples,
     channel_set,
     check_given,
     load_from_args,
     parse_distribution,
     parse_range,
     parse_ranges,
+    random_samples,
 )
 
 if TYPE_CHECKING:
     from flexnet import studies
-
-
-def _add_seed(parser, samples_default: int) -> None:
-    parser.add_argument(
-        "--samples",
-        type=int,
-        default=samples_default,
-        metavar="N",
-        help=f"random samples (default {samples_default})",
-    )
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
 
 
 # ------------------------------------------------------------- sweep
@@ -38,22 +30,7 @@ def _add_seed(parser, samples_default: int) -> None:
 def _sweep(parser):
     add_common(parser)
     add_channel(parser)
-    parser.add_argument(
-        "--grid",
-        action="append",
-        default=[],
-        metavar="NAME=START:STOP:N",
-        help=f"grid axis (repeatable; first axis first); {BARE_IS_SI}",
-    )
-    parser.add_argument(
-        "--random",
-        action="append",
-        default=[],
-        metavar="NAME=DIST",
-        help="random parameter, DIST normal(MEAN,SD) or uniform(LOW,HIGH) (repeatable; instead of --grid); "
-        "both values with units (normal(50mm,0.5mm)) or both bare, SI in the parameter's dimension",
-    )
-    _add_seed(parser, 1000)
+    add_points(parser, "grid axis (repeatable; first axis first)", 1000)
     parser.add_argument(
         "--out",
         metavar="RESULT",
@@ -103,17 +80,6 @@ def _sweep_flags(args, grid, randoms) -> None:
         raise UsageError("--resume needs --out RESULT (the file of the interrupted sweep)")
 
 
-def _random_samples(randoms, count: int, seed: int) -> dict:
-    """``count`` draws of each --random parameter [SI]."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    return {
-        r.name: rng.normal(r.a, r.b, count) if r.kind == "normal" else rng.uniform(r.a, r.b, count)
-        for r in randoms
-    }
-
-
 def _swept(args, mech, inputs, outputs, grid, randoms, options):
     """(result, CNMP map or None) of the sweep; an interruption is noted and re-raised."""
     from flexnet import studies
@@ -123,7 +89,7 @@ def _swept(args, mech, inputs, outputs, grid, randoms, options):
         if grid:
             cmap = studies.cnmp_map(mech, inputs, outputs, {n: g.values for n, g in grid.items()}, **options)
             return cmap.result, cmap
-        samples = _random_samples(randoms, args.samples, args.seed)
+        samples = random_samples(randoms, args.samples, args.seed)
         return sweep(mech, inputs, outputs, samples=samples, **options), None
     except SweepInterrupted as stop:
         where = f"partial result in {stop.saved}; finish it with --resume" if stop.saved else "nothing saved"
@@ -376,7 +342,7 @@ def _add_tolerance(parser, samples_default: int) -> None:
         help="deviation distribution (uniform spans ±√3 S: same standard deviation)",
     )
     parser.add_argument("--confidence", type=float, default=0.95, help="level of the Wilson interval")
-    _add_seed(parser, samples_default)
+    add_samples(parser, samples_default)
 
 
 def _tolerance_options(args):

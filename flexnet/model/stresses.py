@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from flexnet.model.kinematics import Assembly
 from flexnet.model.statics import OperatingPoint
 
-__all__ = ["ElementStress", "element_stresses", "STRENGTH_PARAMETER"]
+__all__ = ["ElementStress", "element_stresses", "smallest_safety_factor", "STRENGTH_PARAMETER"]
 
 #: A file parameter of this name is the strength of every element that gives none.
 STRENGTH_PARAMETER = "strength"
@@ -45,6 +45,9 @@ class ElementStress:
         The largest stress [Pa] (NaN: not known, the element has no section).
     strength_pa
         The allowed stress [Pa], or None when none is given.
+    stressed
+        Whether the element is one that carries a stress (beams and flexures);
+        False for a spring, whose stress has no meaning.
     """
 
     name: str
@@ -52,6 +55,7 @@ class ElementStress:
     axial_force_n: float
     max_stress_pa: float
     strength_pa: float | None = None
+    stressed: bool = True
 
     @property
     def known(self) -> bool:
@@ -86,5 +90,13 @@ def element_stresses(
             axial_force_n=float(operating_point.axial_forces.get(element.name, math.nan)),
             max_stress_pa=stresses[element.name],
             strength_pa=allowed,
+            stressed="stress" in element.capabilities,
         )
     return out
+
+
+def smallest_safety_factor(stresses: dict[str, ElementStress]) -> tuple[float, str] | None:
+    """(strength/σ_max [-], element) of the element nearest its strength, or None
+    when no element has both a known stress and a strength."""
+    factors = [(s.safety_factor, s.name) for s in stresses.values() if s.safety_factor is not None]
+    return min(factors) if factors else None

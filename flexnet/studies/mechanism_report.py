@@ -23,6 +23,7 @@ from flexnet.model.linear import LinearModel
 from flexnet.model.mechanism import Mechanism
 from flexnet.model.quantities import coordinate_unit, is_rotation, split_coordinates
 from flexnet.studies.findings import Figure, Findings, Section, Table
+from flexnet.studies.statics_report import statics_section
 
 __all__ = ["mechanism_report", "dof_section", "phase_text"]
 
@@ -192,8 +193,8 @@ def mechanism_report(
     grid: dict[str, np.ndarray],
     progress: Callable[[str], None] | None = None,
 ) -> Findings:
-    """``flexnet report``: structure, operating point, modes, Bode, pole-zero map,
-    zeros and, over ``grid`` (one or two parameters; empty: none), a CNMP map.
+    """``flexnet report``: structure, operating point, modes, statics (stresses,
+    range of motion, stage stiffness, buckling), Bode, pole-zero map, zeros and, over ``grid`` (one or two parameters; empty: none), a CNMP map.
 
     ``path`` and ``overrides`` (the ``--set`` values) are quoted in the introduction.
     """
@@ -212,6 +213,8 @@ def mechanism_report(
     step("modes")
     m = analysis.modes(model)
     report.sections.append(modes_section(m))
+    step("statics")
+    report.sections.append(statics_section(mech, model))
     step("frequency response and zeros")
     report.sections.append(channel_section(model, m, input, output))
     if grid:

@@ -29,6 +29,16 @@ from flexnet.checks.fe.model import (
     quiet,
 )
 from flexnet.checks.fe.parts import fe_parts
+from flexnet.checks.fe.sizing import (
+    FEBuckling,
+    FERange,
+    FERangeLimit,
+    fe_buckling_factor,
+    fe_load_deflection,
+    fe_range,
+    fe_stage_compliance,
+    fe_stresses,
+)
 from flexnet.checks.fe.statics import (
     LOAD_STEPS,
     FEBeamForces,
@@ -61,4 +71,12 @@ __all__ = [
     "solve_operating_point",
     "tangent_stiffness",
     "fe_parts",
+    "FEBuckling",
+    "FERange",
+    "FERangeLimit",
+    "fe_buckling_factor",
+    "fe_load_deflection",
+    "fe_range",
+    "fe_stage_compliance",
+    "fe_stresses",
 ]

@@ -3,14 +3,11 @@ or Dask) and progress."""
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import os
-import sys
 import time
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -28,21 +25,18 @@ from flexnet.studies.sweep.batched import (
     cores,
     mass_matrices,
 )
+from flexnet.studies.sweep.progress import (
+    Keeper,
+    Plan,
+    Store,
+    plan_points,
+    predict_operating_point,
+    progress_bar,
+)
 from flexnet.studies.sweep.results import COUNT_KEYS, SweepResult
-from flexnet.studies.sweep.roles import grid_points, mass_only_parameters, operating_only_parameters
+from flexnet.studies.sweep.roles import operating_only_parameters
 
 __all__ = ["sweep", "channel_label", "SweepInterrupted"]
-
-
-def _progress(total: int, enabled: bool | None):
-    """A tqdm bar on a terminal for sweeps that will take a while, else a no-op."""
-    if enabled is None:
-        enabled = sys.stderr.isatty() and not os.environ.get("CI")
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="pt", unit_scale=True, mininterval=0.5, delay=2.0, file=sys.stderr)
 
 
 def _chunk_task(K, M, Q, c, options, threads: int = 1):
@@ -63,60 +57,7 @@ class SweepInterrupted(KeyboardInterrupt):
         self.saved, self.done, self.total = saved, done, total
 
 
-@dataclass
-class _Plan:
-    """The points of a sweep and how they group by structure."""
-
-    axes: dict[str, np.ndarray]
-    points: dict[str, np.ndarray]
-    sampled: bool
-    mass_only: set[str]
-    structural: list[str]
-    unique: np.ndarray
-    inverse: np.ndarray
-
-    @property
-    def total(self) -> int:
-        return int(np.prod([len(v) for v in self.axes.values()]))
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.axes.values())
-
-
-def _plan(mech: Mechanism, grid, samples) -> _Plan:
-    if (grid is None) == (samples is None):
-        raise ModelError("give either a grid or samples")
-    declared = set(mech.parameters)
-    for name in dict(grid or samples):
-        if name not in declared:
-            raise ModelError(
-                f"cannot sweep `{name}`: no such parameter (declared: {', '.join(sorted(declared))})"
-            )
-    if grid is not None:
-        axes = {k: np.asarray(list(v), float) for k, v in grid.items()}
-        points = grid_points(axes)
-    else:
-        points = {k: np.asarray(v, float) for k, v in samples.items()}
-        lengths = {v.size for v in points.values()}
-        if len(lengths) != 1:
-            raise ModelError("all sampled parameters need the same number of samples")
-        axes = {"sample": np.arange(lengths.pop())}
-    total = int(np.prod([len(v) for v in axes.values()]))
-    mass_only = mass_only_parameters(mech) & set(points)
-    structural = [k for k in points if k not in mass_only]
-    if structural:
-        unique, inverse = np.unique(
-            np.column_stack([points[k] for k in structural]), axis=0, return_inverse=True
-        )
-    else:
-        unique, inverse = np.zeros((1, 0)), np.zeros(total, int)
-    return _Plan(
-        axes, points, samples is not None, mass_only, structural, unique, np.asarray(inverse).ravel()
-    )
-
-
-def _fingerprint(mech: Mechanism, inputs: str, outputs: str, plan: _Plan, options: dict) -> str:
+def _fingerprint(mech: Mechanism, inputs: str, outputs: str, plan: Plan, options: dict) -> str:
     """A digest of everything that fixes a sweep's numbers: the mechanism file as
     parsed, the --set values, the channel, the points and the options."""
     digest = hashlib.sha256()
@@ -191,12 +132,12 @@ def sweep(
         Called as ``on_chunk(points_done, total)`` after each chunk is stored.
     """
     t0 = time.perf_counter()
-    plan = _plan(mech, grid, samples)
+    plan = plan_points(mech, grid, samples)
     inputs, outputs = channel_label(input), channel_label(output)
     options = {"shapes": shapes, "limit": limit}
     fingerprint = _fingerprint(mech, inputs, outputs, plan, options)
 
-    def result_of(store: _Store, partial: bool) -> SweepResult:
+    def result_of(store: Store, partial: bool) -> SweepResult:
         return _result(
             mech.name,
             inputs,
@@ -208,14 +149,14 @@ def sweep(
             store.elapsed + time.perf_counter() - t0,
         )
 
-    store = _Store(plan.total)
+    store = Store(plan.total, _DTYPES)
     if resume:
         store.restore(_partial(checkpoint, fingerprint, plan))
         if store.complete:
             return result_of(store, partial=False)
-    keeper = _Keeper(checkpoint, checkpoint_every_s, lambda: result_of(store, partial=True))
+    keeper = Keeper(checkpoint, checkpoint_every_s, lambda: result_of(store, partial=True))
     runner = _Runner(backend, scheduler, client)
-    bar = _progress(plan.total - store.done_count, progress)
+    bar = progress_bar(plan.total - store.done_count, progress)
 
     def stored(idx: np.ndarray, part: dict) -> None:
         store.put(idx, part)
@@ -247,7 +188,7 @@ def sweep(
     return result
 
 
-def _submit_chunks(mech, input, output, plan: _Plan, done: np.ndarray, chunk_size, runner, options):
+def _submit_chunks(mech, input, output, plan: Plan, done: np.ndarray, chunk_size, runner, options):
     """Yield (point indices, handle) for every chunk of points not yet done."""
     chunk = chunk_size or _chunk_size(mech.dof)
     batch = _Batch()
@@ -264,7 +205,7 @@ def _submit_chunks(mech, input, output, plan: _Plan, done: np.ndarray, chunk_siz
             # same mechanism, new equilibrium: continue Newton from the previous point (also
             # through groups already done, so that a resumed sweep follows the same path)
             at = np.asarray(key, float)
-            path = [*path[-2:], (at, mech.operating_point_at(_predict(path, at), **values))]
+            path = [*path[-2:], (at, mech.operating_point_at(predict_operating_point(path, at), **values))]
             if not todo.size:
                 continue
             group_mech = mech
@@ -304,42 +245,7 @@ _DTYPES = {
 }
 
 
-class _Store:
-    """The result arrays of a sweep (flat over points) and which points are done."""
-
-    def __init__(self, total: int):
-        self.total = total
-        self.data: dict[str, np.ndarray] = {}
-        self.done = np.zeros(total, bool)
-        self.elapsed = 0.0
-
-    @property
-    def done_count(self) -> int:
-        return int(np.count_nonzero(self.done))
-
-    @property
-    def complete(self) -> bool:
-        return bool(self.done.all())
-
-    def put(self, idx: np.ndarray, part: dict[str, np.ndarray]) -> None:
-        for key, value in part.items():
-            if key not in self.data:
-                fill = np.nan if np.issubdtype(value.dtype, np.floating) else 0
-                self.data[key] = np.full((self.total,) + value.shape[1:], fill, value.dtype)
-            self.data[key][idx] = value
-        self.done[idx] = True
-
-    def restore(self, partial: SweepResult) -> None:
-        self.done = partial.done.ravel().copy()
-        for key, value in partial.data.items():
-            if key == "done":
-                continue
-            flat = value.reshape((self.total,) + value.shape[len(partial.axes) :])
-            self.data[key] = flat.astype(_DTYPES.get(key, np.float64))
-        self.elapsed = partial.elapsed_s
-
-
-def _partial(path: str | None, fingerprint: str, plan: _Plan) -> SweepResult:
+def _partial(path: str | None, fingerprint: str, plan: Plan) -> SweepResult:
     """The partial result in ``path``, checked to come from this sweep."""
     if path is None:
         raise ModelError("resume needs the result file of the interrupted sweep")
@@ -356,29 +262,8 @@ def _partial(path: str | None, fingerprint: str, plan: _Plan) -> SweepResult:
     return partial
 
 
-class _Keeper:
-    """Saves the partial result to the checkpoint file on request and every ``every_s`` seconds."""
-
-    def __init__(self, path: str | None, every_s: float, make: Callable[[], SweepResult]):
-        self.path, self.every_s, self.make = path, every_s, make
-        self.last = time.monotonic()
-
-    def tick(self, store: _Store) -> None:
-        if self.path and not store.complete and time.monotonic() - self.last >= self.every_s:
-            self.save(store)
-
-    def save(self, store: _Store) -> str | None:
-        if not self.path:
-            return None
-        tmp = f"{self.path}.partial{os.path.splitext(self.path)[1]}"
-        self.make().save(tmp)
-        os.replace(tmp, self.path)  # a checkpoint is never half-written
-        self.last = time.monotonic()
-        return self.path
-
-
 def _result(
-    name, inputs, outputs, plan: _Plan, store: _Store, partial: bool, fingerprint, elapsed
+    name, inputs, outputs, plan: Plan, store: Store, partial: bool, fingerprint, elapsed
 ) -> SweepResult:
     shape = plan.shape
     data = {k: v.reshape(shape + v.shape[1:]) for k, v in store.data.items()}
@@ -413,33 +298,6 @@ def _result(
             f"{_points(data['indeterminate'][done])} with zeros too close to a double real root to classify"
         )
     return result
-
-
-def _predict(path: list, at: np.ndarray | None = None):
-    """Initial guess for the next operating point from the last ones,
-    ``path`` = [(structural values, operating point), …]: the last one, or
-    its Lagrange extrapolation to ``at`` through the last two or three along
-    the path's arc length (the grid's structural values are sorted)."""
-    if not path:
-        return None
-    if len(path) == 1 or at is None:
-        return path[-1][1]
-    points = [p for _, p in path]
-    s = np.cumsum([0.0, *(np.linalg.norm(b - a) for (a, _), (b, _) in zip(path[:-1], path[1:]))])
-    target = s[-1] + float(np.linalg.norm(at - path[-1][0]))
-    weights = np.array(
-        [np.prod([(target - s[j]) / (s[i] - s[j]) for j in range(len(s)) if j != i]) for i in range(len(s))]
-    )
-    if not np.all(np.isfinite(weights)):  # repeated values: no extrapolation
-        return points[-1]
-    guess = copy.copy(points[-1])
-    guess.q = sum(w * p.q for w, p in zip(weights, points))
-    guess.multipliers = sum(w * p.multipliers for w, p in zip(weights, points))
-    guess.holding_forces = {
-        k: float(sum(w * p.holding_forces[k] for w, p in zip(weights, points)))
-        for k in points[-1].holding_forces
-    }
-    return guess
 
 
 class _Batch:

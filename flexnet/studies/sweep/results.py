@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from flexnet.errors import ModelError
+from flexnet.studies.sweep.progress import PointsResult
 from flexnet.studies.sweep.roles import grid_points
 
 __all__ = ["SweepResult"]
@@ -18,7 +19,7 @@ COUNT_KEYS = ("cnmp", "rnmp", "mmp", "indeterminate", "out_of_band")
 
 
 @dataclass
-class SweepResult:
+class SweepResult(PointsResult):
     """Labelled results of a sweep.
 
     ``axes`` maps each grid parameter to its values (grid order, first axis
@@ -41,21 +42,6 @@ class SweepResult:
     elapsed_s: float = 0.0
     notes: list[str] = field(default_factory=list)
     fingerprint: str = ""
-
-    @property
-    def done(self) -> np.ndarray:
-        """Which points are computed (all of them unless the result is partial)."""
-        if "done" not in self.data:
-            return np.ones(self.shape, bool)
-        return np.asarray(self.data["done"]).astype(bool)
-
-    @property
-    def complete(self) -> bool:
-        return bool(self.done.all())
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.axes.values())
 
     @property
     def points(self) -> int:
