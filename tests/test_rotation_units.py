@@ -227,6 +227,35 @@ def test_tolerance_along_a_rotation(run_cli, run_json, figures, tmp_path):
     assert run_json(*common)["units"] == {"operating_values": "rad"}
 
 
+# ------------------------------------------------------------ design statics
+def test_statics_of_a_turned_rotor_in_mrad_held_by_a_moment(run_cli, run_json, figures, tmp_path):
+    code, out, _ = run_cli("statics", PIVOT)
+    assert code == 0 and "  rotor.theta +10.000000 mrad" in out
+    assert "holding forces [N] and moments [N m]: rotor.theta 0.0021956 N m" in out
+    data = run_json("statics", PIVOT)
+    assert data["units"]["rotor.theta"] == "rad" and data["holding_units"] == {"rotor.theta": "N m"}
+    common = ("statics", PIVOT, "--grid", "th0=0mrad:20mrad:3")
+    code, out, _ = run_cli(*common, "--plot", tmp_path / "ld.png")
+    assert "  th0 [rad]: 0 .. 0.02 (3 values)" in out and "held rotor.theta [N m]" in out
+    top, bottom = figures[0].axes
+    assert (top.get_ylabel(), bottom.get_xlabel()) == ("holding force [N m]", "rotor.theta [mrad]")
+    grid = run_json(*common)
+    assert grid["axis_units"] == {"th0": "rad"} and grid["holding_units"] == {"rotor.theta": "N m"}
+
+
+def test_range_and_stiffness_of_a_rotation_in_their_units(run_cli, run_json):
+    code, out, _ = run_cli("range", PIVOT, "--coordinate", "rotor.theta", "--strength", "600MPa")
+    assert code == 0 and re.search(r"positive: \+\d+\.\d+ mrad, where beam\d reaches 600 MPa", out)
+    data = run_json("range", PIVOT, "--coordinate", "rotor.theta", "--strength", "600MPa")
+    assert {"rotation_rad", "holding_moment_n_m"} <= set(data["positive"])
+    assert "displacement_m" not in data["positive"] and "holding_force_n" not in data["positive"]
+    code, out, _ = run_cli("stiffness", PIVOT, "--stage", "rotor")
+    assert "rotor.theta" in out and re.search(r"rotor\.theta\s+\S+ N m/rad$", out, re.M)
+    units = run_json("stiffness", PIVOT, "--stage", "rotor")["units"]
+    assert units["stiffness"][2] == ["N", "N", "N m/rad"]
+    assert units["compliance"][2] == ["rad/N", "rad/N", "rad/(N m)"]
+
+
 # ------------------------------------------------------------ report and FE
 def test_report_tables_figures_and_results_in_their_units(run_cli, figures, tmp_path):
     out_dir = tmp_path / "report"

@@ -191,7 +191,7 @@ def test_range_json_contract(run_json):
 
 def test_range_of_a_rotation_is_in_rad_held_by_a_moment(run_json):
     data = run_json("range", PIVOT, "--coordinate", "rotor.theta", "--strength", "200MPa")
-    assert "rotation_rad" in data["positive"] and "holding_force_n_m" in data["positive"]
+    assert "rotation_rad" in data["positive"] and "holding_moment_n_m" in data["positive"]
     assert data["positive"]["rotation_rad"] == pytest.approx(-data["negative"]["rotation_rad"], rel=1e-9)
 
 

@@ -281,10 +281,8 @@ def modal_zeros_batch(
     kept = keep.sum(axis=1)
     u = np.full((points, max(n - 1, 0)), np.nan, complex)
     done = ~_has_cluster(w2) & (kept >= 1)
-    pairs = (
-        np.unique(np.column_stack([kept[done], rho[done]]), axis=0) if done.any() else np.zeros((0, 2), int)
-    )
-    for k, degree in ((int(k), int(d)) for k, d in pairs if k > d):
+    code = np.unique(kept[done] * (n + 1) + rho[done])  # one integer per (kept, rho): a 1-D unique is fast
+    for k, degree in ((int(k), int(d)) for k, d in zip(*np.divmod(code, n + 1)) if k > d):
         rows = np.flatnonzero(done & (kept == k) & (rho == degree))
         order = np.argsort(~keep[rows], axis=1, kind="stable")[:, :k]  # retained modes first, in order
         wk = np.take_along_axis(w2[rows], order, axis=1)

@@ -103,10 +103,10 @@ class RangeOfMotion:
 
     def record(self) -> dict[str, dict]:
         """Both limits with keys that name their units (``displacement_m`` or
-        ``rotation_rad``, ``holding_force_n`` or ``holding_force_n_m``): the JSON of
+        ``rotation_rad``, ``holding_force_n`` or ``holding_moment_n_m``): the JSON of
         ``flexnet range`` and of the report."""
         key = "rotation_rad" if self.unit == "rad" else "displacement_m"
-        force = "holding_force_n_m" if self.holding_unit == "N m" else "holding_force_n"
+        force = "holding_moment_n_m" if self.holding_unit == "N m" else "holding_force_n"
 
         def one(limit: RangeLimit) -> dict:
             return {

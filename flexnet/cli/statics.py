@@ -125,6 +125,7 @@ def _one_state(args, mech, strength) -> None:
             for s in stresses.values()
         },
         "units": {c: mech.units.coordinate(c) for c in op.coordinates},
+        "holding_units": {c: mech.units.holding(c) for c in op.holding_forces},
         "warnings": op.warnings,
     }
 
@@ -166,7 +167,14 @@ def _many_states(args, mech, grid, randoms, strength) -> None:
     if args.plot:
         _statics_plot(mech, result, args.plot, strength)
     units = {n: u for n in result.axes if (u := mech.units.parameter(n)) is not None}
-    data = {**result.to_json(), "out": args.out, "plot": args.plot, "axis_units": units}
+    data = {
+        **result.to_json(),
+        "out": args.out,
+        "plot": args.plot,
+        "axis_units": units,
+        "units": {c: mech.units.coordinate(c) for c in result.coordinates},
+        "holding_units": {c: mech.units.holding(c) for c in result.prescribed},
+    }
     emit(args, data, lambda: _grid_text(mech, result, args, units))
 
 
@@ -197,8 +205,8 @@ def _grid_text(mech, result, args, units: dict[str, str]) -> str:
 #: A one-axis sweep of at most this many points is printed point by point.
 TABLE_ROWS = 41
 #: A stress below this fraction of the sweep's largest is roundoff, printed as 0
-#: (the unstressed state gives ~1e-18 of a working stress).
-ROUNDOFF = 1e-12
+#: (the unstressed rest state gives 1e-17 to 1e-11 of a working stress).
+ROUNDOFF = 1e-9
 
 
 def _path_table(mech, result, units: dict[str, str]) -> list[str]:
@@ -207,7 +215,7 @@ def _path_table(mech, result, units: dict[str, str]) -> list[str]:
     import numpy as np
 
     ((name, values),) = result.axes.items()
-    held = [f"{c} [{mech.units.holding(c)}]" for c in result.prescribed]
+    held = [f"held {c} [{mech.units.holding(c)}]" for c in result.prescribed]
     head = [f"{name} [{units.get(name) or '-'}]", *held, "largest stress [MPa]", "element"]
     rows = []
     scale = np.nanmax(np.abs(result.data["max_stress_pa"]), initial=0.0)

@@ -197,8 +197,7 @@ def _submit_chunks(mech, input, output, plan: Plan, done: np.ndarray, chunk_size
     )
     path: list = []  # the last operating points (with their structural values), for continuation
     masses_for: dict[bytes, np.ndarray] = {}  # stage masses by mass-only values (shared across groups)
-    for g, key in enumerate(plan.unique):
-        index = np.flatnonzero(plan.inverse == g)
+    for key, index in zip(plan.unique, plan.groups()):
         todo = index[~done[index]]
         values = dict(zip(plan.structural, map(float, key)))
         if moves_operating_point_only:

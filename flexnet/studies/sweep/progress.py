@@ -85,6 +85,13 @@ class Plan:
     def shape(self) -> tuple[int, ...]:
         return tuple(len(v) for v in self.axes.values())
 
+    def groups(self) -> list[np.ndarray]:
+        """The point indices of each structural group, ascending, in the order
+        of ``unique`` (one stable sort instead of one scan per group)."""
+        order = np.argsort(self.inverse, kind="stable")
+        counts = np.bincount(self.inverse, minlength=len(self.unique))
+        return np.split(order, np.cumsum(counts)[:-1])
+
 
 def plan_points(mech, grid, samples) -> Plan:
     """The points of a ``grid`` (parameter → values, one axis each) or of
@@ -110,7 +117,10 @@ def plan_points(mech, grid, samples) -> Plan:
     total = int(np.prod([len(v) for v in axes.values()]))
     mass_only = mass_only_parameters(mech) & set(points)
     structural = [k for k in points if k not in mass_only]
-    if structural:
+    if len(structural) == 1:  # the same groups as below; a 1-D unique is much faster
+        unique, inverse = np.unique(points[structural[0]], return_inverse=True)
+        unique = unique[:, None]
+    elif structural:
         unique, inverse = np.unique(
             np.column_stack([points[k] for k in structural]), axis=0, return_inverse=True
         )
