@@ -43,7 +43,7 @@ SMOKE = {"map": 11, "loop": 20, "xy": 2_000, "memory": 20_000}
 
 TARGETS = {
     "loop_ratio": 100.0,  # sweep at least this many times faster than the per-point loop
-    "floor_ratio": 3.0,  # sweep within this factor of the batched-eigvals floor
+    "floor_ratio": 2.0,  # sweep within this factor of the batched-eigvals floor (issue 18; issue 4 asked 3x)
     "map_s": 2.0,  # the 201 × 201 map
     "xy_s": 15.0,  # 1e5 XY tolerance samples
     "beams_ratio": 3.0,  # the sr4dof_beams map within this factor of the ideal SR4DOF map
@@ -207,7 +207,7 @@ def run(sizes: dict[str, int]) -> int:
             f"sweep vs floor ({size + 2}x{size + 2} pencil)",
             f"{ratio_floor:.1f}x the floor",
             f"<= {TARGETS['floor_ratio']:.0f}x",
-            ratio_floor <= 3,
+            ratio_floor <= TARGETS["floor_ratio"],
         ),
         (
             f"  vs deflated {size}x{size} floor",
