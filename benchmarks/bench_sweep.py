@@ -131,7 +131,7 @@ def run(sizes: dict[str, int]) -> int:
     points = n * n
     grid = map_grid(n)
     print(f"\n(1) SR4DOF CNMP map, {n} x {n} = {points} points (Y1o in [0, 10 %] x dm23 in [-5 %, 5 %])")
-    t_map, result = timed(lambda: sweep(sr4dof, "P", "X1", grid=grid, progress=False))
+    t_map, result = timed(lambda: sweep(sr4dof, "P", "X1", grid=grid, progress=False), repeats=3)
     cnmp_points = int(np.count_nonzero(result.data["cnmp"]))
     print(f"    sweep: {t_map:.3f} s  ({points / t_map:,.0f} points/s; {cnmp_points} points with CNMP zeros)")
     mass_grid = {"dm23": grid["dm23"], "m_secondary": np.linspace(0.016, 0.020, n)}

@@ -32,7 +32,14 @@ from scipy import sparse
 from flexnet.errors import ModelError
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 
-__all__ = ["Elimination", "select_independent", "velocity_map", "PIVOT_TOLERANCE", "SINGULAR_CONDITION"]
+__all__ = [
+    "Elimination",
+    "select_independent",
+    "velocity_map",
+    "velocity_maps",
+    "PIVOT_TOLERANCE",
+    "SINGULAR_CONDITION",
+]
 
 #: Relative size below which an entry of the reduced G₀ counts as zero.  G₀'s
 #: entries are direction cosines (|d| = 1), so roundoff is ~1e-16; 1e-9 also
@@ -217,6 +224,28 @@ def velocity_map(assembly: Assembly, elimination: Elimination, q: np.ndarray) ->
             )
         G_I = G[:, ind]
         C[dep] = -solve(G_I.toarray() if sparse.issparse(G_I) else G_I)
+    return C
+
+
+def velocity_maps(assembly: Assembly, elimination: Elimination, G: np.ndarray) -> np.ndarray:
+    """:func:`velocity_map` at many configurations at once, from their
+    constraint Jacobians ``G`` (count × constraints × coordinates): C (count ×
+    coordinates × independent), the same split and the same check of G_D."""
+    dep = [assembly.index[c] for c in elimination.dependent]
+    ind = [assembly.index[c] for c in elimination.independent]
+    C = np.zeros((len(G), assembly.n, len(ind)))
+    C[:, ind, np.arange(len(ind))] = 1.0
+    if dep:
+        G_D = G[:, :, dep]
+        condition = np.linalg.cond(G_D)
+        if not np.all(condition < SINGULAR_CONDITION):
+            worst = float(np.nan_to_num(condition, nan=np.inf).max())
+            raise ModelError(
+                f"the dependent coordinates {', '.join(elimination.dependent)} cannot be solved for at this "
+                f"operating point (cond(G_D) = {worst:.2g}); the deflection is outside the model's range",
+                file=assembly.data.file,
+            )
+        C[:, dep] = -np.linalg.solve(G_D, G[:, :, ind])
     return C
 
 

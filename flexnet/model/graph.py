@@ -23,7 +23,14 @@ import numpy as np
 
 from flexnet.errors import Problem, SchemaError
 from flexnet.format.dimensions import Definition, Use, analyse, with_given
-from flexnet.format.expressions import MAX_MAGNITUDE, ExpressionError, evaluate, names_in, quantity
+from flexnet.format.expressions import (
+    MAX_MAGNITUDE,
+    ExpressionError,
+    evaluate,
+    evaluate_array,
+    names_in,
+    quantity,
+)
 from flexnet.format.schema import GROUND, MechanismSpec
 from flexnet.format.source import line_of
 from flexnet.format.units import Dimension
@@ -667,6 +674,72 @@ def _check_grounded(stages: Mapping[str, Stage], elements: list[Element], res: _
             f"stage{'s' if plural else ''} {names} {'have' if plural else 'has'} no path to ground ({how}): "
             f"the mechanism would float freely with 0 Hz rigid-body modes{modes}",
         )
+
+
+def operating_values_many(
+    spec: MechanismSpec,
+    overrides: Mapping[str, Any],
+    varying: Mapping[str, np.ndarray],
+    file: str | None = None,
+) -> tuple[np.ndarray, list[tuple[Channel, np.ndarray]]]:
+    """:func:`operating_values` at many points at once: ``overrides`` fixed and
+    the parameters in ``varying`` taking one value per point [SI].
+
+    The file is checked (and every problem raised) at the first point, as
+    :func:`operating_values` does; then the fields that depend on the varying
+    parameters are evaluated over arrays of them.  Returns the prescribed
+    displacements (points × prescriptions) [m, rad] and, per load, its channel
+    with a unit direction and its force at each point [N or N m].
+    """
+    count = len(next(iter(varying.values())))
+    first = {k: float(v[0]) for k, v in varying.items()}
+    targets0, _ = operating_values(spec, {**overrides, **first}, file)  # checks, raises
+    res = _Resolver({}, file, spec.stages)
+    _resolve_parameters(spec, {**overrides, **first}, res)
+    values = _parameter_arrays(spec, overrides, varying, res.names, count)
+    op = spec.operating_point
+    targets = np.column_stack(
+        [_field_array(p.value, values, targets0[i], count) for i, p in enumerate(op.prescribed)]
+    ).reshape(count, len(op.prescribed))
+    loads = []
+    for i, load in enumerate(op.loads):
+        path = f"operating_point.loads.{i}"
+        direction = res.pose_direction(load.direction, f"{path}.direction")
+        force0 = res.number(load.force, f"{path}.force")
+        loads.append(
+            (Channel(f"load{i + 1}", load.stage, direction), _field_array(load.force, values, force0, count))
+        )
+    return targets, loads
+
+
+def _parameter_arrays(
+    spec, overrides, varying, resolved: Mapping[str, float], count: int
+) -> dict[str, np.ndarray]:
+    """Every parameter's value at each point [SI]: the varying ones as given, those
+    whose expressions use them evaluated over arrays, the others as resolved."""
+    values = {n: np.full(count, v) for n, v in resolved.items()}
+    values.update({n: np.asarray(v, float) for n, v in varying.items()})
+    raw = {n: overrides.get(n, v) for n, v in spec.parameters.items() if n not in varying}
+    pending = {n: v for n, v in raw.items() if isinstance(v, str) and _names(v)}
+    moved = set(varying)
+    while pending:
+        ready = [n for n, v in pending.items() if not (_names(v) & set(pending))]
+        if not ready:  # a cycle: the first point's check has reported it
+            break
+        for n in ready:
+            if _names(pending[n]) & moved:
+                values[n] = np.broadcast_to(evaluate_array(pending[n], values), (count,))
+                moved.add(n)
+            del pending[n]
+    return values
+
+
+def _field_array(value: Any, values: Mapping[str, np.ndarray], first: float, count: int) -> np.ndarray:
+    """A field's value at each point: an expression over the parameters' arrays,
+    or the (constant) value at the first point."""
+    if isinstance(value, str) and _names(value):
+        return np.broadcast_to(evaluate_array(value, values), (count,)).astype(float)
+    return np.full(count, float(first))
 
 
 def operating_values(

@@ -19,7 +19,7 @@ from scipy import sparse
 from flexnet.model.elements import ENDS, POSE, Element
 from flexnet.model.graph import AXES, Channel, MechanismData, coordinate_name
 
-__all__ = ["Assembly", "SPARSE_FROM"]
+__all__ = ["Assembly", "StackedTerms", "SPARSE_FROM"]
 
 #: Coordinates above which the incidence operator is stored sparse.
 SPARSE_FROM = 120
@@ -43,6 +43,30 @@ class _Group:
     @property
     def n_constraints(self) -> int:
         return self.rows.shape[1]
+
+
+@dataclass(frozen=True)
+class StackedTerms:
+    """The static terms of many configurations (leading axis), in the
+    coordinates: ∇V [N, N m], g [m, rad], G = ∂g/∂q, ∇²V and Σλ∇²g."""
+
+    gradient: np.ndarray
+    constraints: np.ndarray
+    jacobian: np.ndarray
+    elastic: np.ndarray
+    geometric: np.ndarray
+
+
+def _stacked_constraints(grp: _Group, bank, Pg: np.ndarray, L: np.ndarray, out: tuple, count: int) -> None:
+    """A constrained group's g, ∂g/∂P and Σλ∇²g at every configuration, into ``out``."""
+    g, G_P, hess_g = out
+    k, c = len(grp.positions), grp.n_constraints
+    g[:, grp.rows] = grp.cls.constraint_batch(bank, Pg).reshape(count, k, c)
+    columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+    jac = grp.cls.constraint_jacobian_batch(bank, Pg).reshape(count, k, c, ENDS)
+    G_P[:, grp.rows[:, :, None], columns[:, None, :]] = jac
+    hess = grp.cls.constraint_hessians_batch(bank, Pg).reshape(count, k, c, ENDS, ENDS)
+    hess_g[:, grp.positions] = np.einsum("pkc,pkcij->pkij", L[:, grp.rows], hess)
 
 
 class Assembly:
@@ -272,6 +296,59 @@ class Assembly:
                 values = np.full(len(names), np.nan)
             out.update(zip(names, map(float, values)))
         return out
+
+    # --- many configurations at once ---------------------------------------
+    def stacks(self) -> bool:
+        """True when the static terms of many configurations can be evaluated in
+        one call (:meth:`stacked_static_terms`): a dense incidence operator, and
+        every element class declares ``points`` (it keeps no state between calls)."""
+        return isinstance(self._incidence, np.ndarray) and all(
+            "points" in g.cls.supports for g in self._groups
+        )
+
+    def _stacked_banks(self, count: int) -> list:
+        """Each group's bank of its elements repeated ``count`` times (kept for the last count)."""
+        cached = getattr(self, "_stacked", None)
+        if cached is None or cached[0] != count:
+            banks = [g.cls.bank([self.elements[p] for p in g.positions] * count) for g in self._groups]
+            self._stacked = cached = (count, banks)
+        return cached[1]
+
+    def stacked_static_terms(self, Q: np.ndarray, L: np.ndarray) -> StackedTerms:
+        """The static terms at ``count`` configurations at once, ``Q`` (count × n) [m,
+        rad] with multipliers ``L`` (count × m): the same numbers as
+        :meth:`energy_gradient`, :meth:`constraints`, :meth:`constraint_jacobian`,
+        :meth:`elastic_stiffness` and :meth:`constraint_hessian_sum` at each
+        (only where :meth:`stacks`)."""
+        count, E = len(Q), len(self.elements)
+        P = (Q @ self._incidence.T).reshape(count, E, ENDS)
+        grad, hess_V = np.zeros((count, E, ENDS)), np.zeros((count, E, ENDS, ENDS))
+        hess_g, g = np.zeros((count, E, ENDS, ENDS)), np.zeros((count, self.n_constraints))
+        G_P = np.zeros((count, self.n_constraints, ENDS * E))
+        for grp, bank in zip(self._groups, self._stacked_banks(count)):
+            k = len(grp.positions)
+            Pg = P[:, grp.positions].reshape(count * k, ENDS)
+            grad[:, grp.positions] = grp.cls.energy_gradient_batch(bank, Pg).reshape(count, k, ENDS)
+            hess_V[:, grp.positions] = grp.cls.energy_hessian_batch(bank, Pg).reshape(count, k, ENDS, ENDS)
+            if grp.n_constraints:
+                _stacked_constraints(grp, bank, Pg, L, (g, G_P, hess_g), count)
+        S = self._incidence
+        return StackedTerms(
+            gradient=grad.reshape(count, -1) @ S,
+            constraints=g,
+            jacobian=G_P @ S,
+            elastic=self._stacked_projection(hess_V),
+            geometric=self._stacked_projection(hess_g),
+        )
+
+    def _stacked_projection(self, blocks: np.ndarray) -> np.ndarray:
+        """Sᵀ H S for each configuration's 6 × 6 element blocks (count × E × 6 × 6)."""
+        count, E = blocks.shape[:2]
+        H = np.zeros((count, ENDS * E, ENDS * E))
+        idx = ENDS * np.arange(E)[:, None] + np.arange(ENDS)
+        H[:, idx[:, :, None], idx[:, None, :]] = blocks
+        S = self._incidence
+        return S.T @ H @ S
 
     # --- inertia ----------------------------------------------------------
     def masses(self) -> np.ndarray:

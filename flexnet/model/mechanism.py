@@ -6,6 +6,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from scipy import sparse
 
 from flexnet.errors import ModelError, Problem, SchemaError
@@ -13,8 +14,8 @@ from flexnet.format.library import resolve
 from flexnet.format.schema import MechanismSpec, json_schema, validate, validate_ignoring_unknown_keys
 from flexnet.format.source import line_of, parse_yaml, read_yaml
 from flexnet.model.elements import spec_models
-from flexnet.model.elimination import Elimination, select_independent, velocity_map
-from flexnet.model.graph import MechanismData, build, operating_values
+from flexnet.model.elimination import Elimination, select_independent, velocity_map, velocity_maps
+from flexnet.model.graph import MechanismData, build, operating_values, operating_values_many
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
 from flexnet.model.linear import LinearModel
 from flexnet.model.quantities import Units
@@ -22,7 +23,11 @@ from flexnet.model.quantities import Units
 if TYPE_CHECKING:
     import networkx as nx
 
-from flexnet.model.statics import OperatingPoint, solve_operating_point
+from flexnet.model.statics import (
+    OperatingPoint,
+    solve_operating_point,
+    solve_operating_points,
+)
 
 __all__ = ["Mechanism", "load", "loads", "check", "validate_file", "file_schema", "OWN_MODE_MARGIN"]
 
@@ -130,6 +135,61 @@ class Mechanism:
         targets, loads = operating_values(self.spec, {**self.overrides, **parameters}, self.data.file)
         return solve_operating_point(self.assembly, targets, loads, initial)
 
+    def operating_points_at(
+        self, initial: np.ndarray, parameters: list[dict[str, Any]]
+    ) -> list[OperatingPoint]:
+        """:meth:`operating_point_at` for many parameter sets at once (the same
+        equilibria to the solver's tolerance), each from its row of ``initial``
+        (points × unknowns z = [q, λ, F], :func:`~flexnet.model.statics.unknowns_of`):
+        where the assembly stacks (:meth:`~flexnet.model.kinematics.Assembly.stacks`),
+        full Newton steps for all points together
+        (:func:`~flexnet.model.statics.solve_operating_points`); a point that
+        does not converge there, and every point otherwise, one by one."""
+        if not parameters:
+            return []
+        varying = {k: np.array([p[k] for p in parameters], float) for k in parameters[0]}
+        targets, loads = operating_values_many(self.spec, self.overrides, varying, self.data.file)
+        vectors = sum(
+            (forces[:, None] * self.assembly.force_vector(ch) for ch, forces in loads),
+            np.zeros((len(targets), self.assembly.n)),
+        )
+        out: list[OperatingPoint | None] = [None] * len(targets)
+        if self.assembly.stacks():
+            out = solve_operating_points(self.assembly, targets, vectors, np.asarray(initial, float))
+        return [
+            op if op is not None else solve_operating_point(self.assembly, t, f, guess)
+            for op, t, f, guess in zip(out, targets, vectors, initial)
+        ]
+
+    def linearize_many(self, operating_points: list[OperatingPoint]) -> list[LinearModel]:
+        """:meth:`linearize` about each of ``operating_points`` (the same models to
+        roundoff), in one stacked evaluation where the assembly stacks and no
+        element has mass of its own; one by one otherwise."""
+        assembly = self.assembly
+        if not (operating_points and assembly.stacks() and not assembly.has_element_mass()):
+            return [self.linearize(operating_point=op) for op in operating_points]
+        Q = np.array([op.q for op in operating_points])
+        terms = assembly.stacked_static_terms(Q, np.array([op.multipliers for op in operating_points]))
+        C = velocity_maps(assembly, self.elimination, terms.jacobian)
+        stiffness = terms.elastic + terms.geometric if self.data.geometric_stiffness else terms.elastic
+        Ct = C.swapaxes(1, 2)
+        M = Ct @ (assembly.masses()[:, None] * C)
+        K = Ct @ stiffness @ C
+        K = 0.5 * (K + K.swapaxes(1, 2))
+        forces = {n: assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
+        rows = {n: assembly.force_vector(ch) for n, ch in self.data.outputs.items()}
+        return [
+            self._linear_model(
+                M[k],
+                K[k],
+                C[k],
+                op,
+                {n: f @ C[k] for n, f in forces.items()},
+                {n: r @ C[k] for n, r in rows.items()},
+            )
+            for k, op in enumerate(operating_points)
+        ]
+
     def linearize(
         self, geometric_stiffness: bool | None = None, operating_point: OperatingPoint | None = None
     ) -> LinearModel:
@@ -166,6 +226,10 @@ class Mechanism:
         K = 0.5 * (K + K.T)
         inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
         outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}
+        return self._linear_model(M, K, C, op, inputs, outputs)
+
+    def _linear_model(self, M, K, C, op: OperatingPoint, inputs: dict, outputs: dict) -> LinearModel:
+        """The :class:`LinearModel` of matrices about ``op`` with this mechanism's names."""
         return LinearModel(
             M=M,
             K=K,

@@ -33,6 +33,7 @@ Each call of the residual (with its Jacobian) is one *evaluation*; an
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from dataclasses import dataclass, field
 
@@ -46,6 +47,7 @@ __all__ = [
     "OperatingPoint",
     "Affine",
     "solve_operating_point",
+    "solve_operating_points",
     "static_problem",
     "operating_point_of",
     "load_vector",
@@ -227,6 +229,8 @@ class _Solve:
     evaluations: int = 0
     assembly: Assembly | None = None
     prescriptions: list = field(default_factory=list)
+    selector: np.ndarray | None = None  # prescriptions × coordinates: which coordinate each holds
+    patterns: np.ndarray | None = None  # prescriptions × coordinates: the force pattern holding it
 
     @property
     def size_z(self) -> int:
@@ -361,8 +365,8 @@ def _hybrid_stepping(dense, scaled_residual, z: np.ndarray, schedules) -> tuple[
 def solve_operating_point(
     assembly: Assembly,
     targets: np.ndarray | None = None,
-    loads: list | None = None,
-    initial: OperatingPoint | None = None,
+    loads: list | np.ndarray | None = None,
+    initial: OperatingPoint | np.ndarray | None = None,
     method: str = "newton",
 ) -> OperatingPoint:
     """Solve the static equilibrium of the mechanism's operating point.
@@ -371,12 +375,14 @@ def solve_operating_point(
     ----------
     targets, loads
         Prescribed displacements [m] and loads (channels whose direction is
-        scaled by the force [N]) replacing the file's (same order as
-        ``data.prescribed``; see :func:`flexnet.model.graph.operating_values`), for
-        studies that move the operating point.
+        scaled by the force [N], or their generalized force over the
+        coordinates [N, N m], :func:`load_vector`) replacing the file's (same
+        order as ``data.prescribed``; see :func:`flexnet.model.graph.operating_values`),
+        for studies that move the operating point.
     initial
         A nearby equilibrium to start Newton from (continuation along a
-        path); the solve falls back to load stepping from zero.
+        path), or its unknowns z = [q, λ, F] (:func:`unknowns_of`); the solve
+        falls back to load stepping from zero.
     method
         ``"newton"`` (Newton, then continuation, then MINPACK) or ``"minpack"``
         (MINPACK's hybrid method on load steps alone, the solver of earlier
@@ -395,7 +401,8 @@ def solve_operating_point(
     data = assembly.data
     if targets is None:
         targets = np.array([p.value for p in data.prescribed])
-    loads = load_vector(assembly, data.loads if loads is None else loads)
+    if not isinstance(loads, np.ndarray):  # load channels, not yet a generalized force
+        loads = load_vector(assembly, data.loads if loads is None else loads)
     problem = static_problem(assembly, data.prescribed, Affine.scaled(targets), Affine.scaled(loads))
     z = np.zeros(problem.size_z)
     if method == "minpack":
@@ -403,7 +410,8 @@ def solve_operating_point(
     if method != "newton":
         raise ValueError(f"method must be newton or minpack, got {method!r}")
     if initial is not None:  # continuation along a path: Newton from the nearby equilibrium
-        found, residual, k = newton(problem, unknowns_of(initial))
+        start = unknowns_of(initial) if isinstance(initial, OperatingPoint) else np.asarray(initial, float)
+        found, residual, k = newton(problem, start)
         if residual < RESIDUAL_TOLERANCE:
             return operating_point_of(problem, found, residual, k, "newton")
     found, residual, k = newton(problem, z, full_first=True)
@@ -414,6 +422,91 @@ def solve_operating_point(
         residual = problem.scaled(*problem.fun(found, 1.0))
         return operating_point_of(problem, found, residual, k, "continuation")
     return _minpack(assembly, problem, z)
+
+
+#: Full Newton steps a stack of equilibria takes together; a point not converged
+#: by then is left to :func:`solve_operating_point` (from a prediction one path
+#: step away, one or two suffice).
+STACKED_ITERATIONS = 4
+
+
+def solve_operating_points(
+    assembly: Assembly, targets: np.ndarray, loads: np.ndarray, initial: np.ndarray
+) -> list[OperatingPoint | None]:
+    """Many equilibria of one mechanism at once (:meth:`Assembly.stacks`):
+    prescriptions at ``targets`` (count × prescriptions) [m, rad] under ``loads``
+    (count × coordinates) [N, N m], each point by full Newton steps from its
+    row of ``initial`` (count × unknowns, z = [q, λ, F]).
+
+    A point is accepted when its scaled residual (forces against its largest
+    load, at least 1 N; constraints against the shortest flexure) is below
+    :data:`RESIDUAL_TOLERANCE` within :data:`STACKED_ITERATIONS` steps; the
+    others are None, for :func:`solve_operating_point` to take one by one.
+    """
+    problem = static_problem(
+        assembly, assembly.data.prescribed, Affine.scaled(targets[0]), Affine.scaled(loads[0])
+    )
+    force_scale = np.maximum(1.0, np.abs(loads).max(axis=1, initial=0.0))
+    z = np.array(initial, float)
+    residual, steps = np.full(len(z), np.inf), np.zeros(len(z), int)
+    pending = np.arange(len(z))
+    for step in range(STACKED_ITERATIONS + 1):
+        r, J = _stacked_system(assembly, problem, z[pending], targets[pending], loads[pending])
+        scaled = _stacked_residual(assembly.n, r, force_scale[pending], _length_scale(assembly))
+        residual[pending], steps[pending] = scaled, step + 1
+        going = ~(scaled < RESIDUAL_TOLERANCE)
+        if not going.any() or step == STACKED_ITERATIONS:
+            break
+        z[pending[going]] -= _stacked_steps(J[going], r[going])
+        pending = pending[going]
+    out: list[OperatingPoint | None] = []
+    for k in range(len(z)):
+        problem.evaluations = int(steps[k])
+        converged = residual[k] < RESIDUAL_TOLERANCE
+        out.append(
+            operating_point_of(problem, z[k], float(residual[k]), int(steps[k]), "newton")
+            if converged
+            else None
+        )
+    return out
+
+
+def _stacked_system(assembly: Assembly, problem: _Solve, z, targets, loads) -> tuple[np.ndarray, np.ndarray]:
+    """Residuals and Jacobians of :func:`_system` at many z (count × unknowns) at once."""
+    n, m = assembly.n, assembly.n_constraints
+    q, lam, F = z[:, :n], z[:, n : n + m], z[:, n + m :]
+    terms = assembly.stacked_static_terms(q, lam)
+    selector, patterns = problem.selector, problem.patterns
+    G = terms.jacobian
+    force = terms.gradient - loads - F @ patterns + np.einsum("pmi,pm->pi", G, lam)
+    r = np.concatenate([force, terms.constraints, q @ selector.T - targets], axis=1)
+    size = z.shape[1]
+    J = np.zeros((len(z), size, size))
+    J[:, :n, :n] = terms.elastic + terms.geometric
+    J[:, :n, n : n + m] = G.swapaxes(1, 2)
+    J[:, :n, n + m :] = -patterns.T
+    J[:, n : n + m, :n] = G
+    J[:, n + m :, :n] = selector
+    return r, J
+
+
+def _stacked_residual(n: int, r: np.ndarray, force_scale: np.ndarray, length: float) -> np.ndarray:
+    """The scaled residual of each point: max(|forces|/scale, |constraints|/L) (NaN stays NaN)."""
+    force = np.abs(r[:, :n]).max(axis=1, initial=0.0) / force_scale
+    geometric = np.abs(r[:, n:]).max(axis=1, initial=0.0) / length
+    return np.where(np.isfinite(force) & np.isfinite(geometric), np.maximum(force, geometric), np.nan)
+
+
+def _stacked_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """J⁻¹ r for each point; NaN for a point whose J is singular or not finite (it then fails)."""
+    try:
+        return np.linalg.solve(J, r[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(r, np.nan)
+        for k in range(len(r)):
+            with contextlib.suppress(np.linalg.LinAlgError, ValueError):
+                out[k] = np.linalg.solve(J[k], r[k])
+        return out
 
 
 def load_vector(assembly: Assembly, loads: list) -> np.ndarray:
@@ -440,16 +533,21 @@ def static_problem(assembly: Assembly, prescriptions: list, targets: Affine, loa
     scale = np.abs(np.concatenate([loads.base, loads.base + loads.slope])).max(initial=0)
     problem = _problem(assembly, fun, scale)
     problem.assembly, problem.prescriptions = assembly, list(prescriptions)
+    problem.selector, problem.patterns = selector, patterns
     return problem
+
+
+def _length_scale(assembly: Assembly) -> float:
+    """The shortest flexure length [m] (1 without one): the scale of constraints and steps."""
+    return min([e.length_scale for e in assembly.elements if e.length_scale] or [1.0])
 
 
 def _problem(assembly: Assembly, fun, load_scale: float) -> _Solve:
     """The equations with their scaling: forces against the largest load (at least
     1 N), constraints and prescriptions against the shortest flexure L."""
     n = assembly.n
-    lengths = [e.length_scale for e in assembly.elements if e.length_scale] or [1.0]
     force_scale = max(1.0, float(load_scale))
-    length = min(lengths)
+    length = _length_scale(assembly)
     step_scale = np.array([1.0 if c.endswith(".theta") else length for c in assembly.coordinates])
     factor = _sparse_factor if assembly.n > SPARSE_FROM else _dense_factor
 

@@ -55,7 +55,9 @@ POSE = 3
 #: Components of an element's pose vector P.
 ENDS = 2 * POSE
 #: What an element class may declare it supports.
-CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection", "stress"})
+#: ``points``: the batched methods may be given a bank of the elements repeated
+#: over many configurations at once (the class keeps no state between calls).
+CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection", "stress", "points"})
 
 #: λ₁ of the first bending mode of a uniform beam clamped at both ends
 #: (cos λ cosh λ = 1): ω₁ = λ₁²√(EI/(ρA))/L².

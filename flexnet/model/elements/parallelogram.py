@@ -266,7 +266,7 @@ class Parallelogram(Element):
 
     n_constraints: ClassVar[int] = 1
     supports: ClassVar[frozenset[str]] = frozenset(
-        {"drawing", "fe", "symbolic", "tolerance", "deflection", "stress"}
+        {"drawing", "fe", "symbolic", "tolerance", "deflection", "stress", "points"}
     )
     kind: ClassVar[str] = "parallelogram"
     noun: ClassVar[str] = "flexures"

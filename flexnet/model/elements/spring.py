@@ -39,7 +39,7 @@ class Spring(Element):
 
     #: Springs stand for actuators, bearings and the like, not manufactured flexures:
     #: tolerance studies leave them at their nominal stiffness.
-    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic"})
+    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "symbolic", "points"})
     kind: ClassVar[str] = "spring"
 
     def summary(self) -> dict:

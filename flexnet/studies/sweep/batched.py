@@ -103,13 +103,11 @@ def _stage_fields(mech: Mechanism) -> tuple[list[Any], list[str], np.ndarray]:
     return fields, units, np.array(index, int)
 
 
-def _element_terms(mech: Mechanism, model, swept: set[str]) -> tuple[list[Any], list[str], np.ndarray]:
-    """Mass fields of the elements whose beams have mass here or whose mass field
-    uses a swept parameter (``swept``), and their basis matrices
-    Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C at the model's operating point."""
-    assembly, q = mech.assembly, model.operating_point.q
+def _mass_elements(mech: Mechanism, swept: set[str]) -> list[tuple[int, Any, str]]:
+    """(position, mass field, unit) of the elements whose beams have mass here or
+    whose mass field uses a swept parameter (``swept``)."""
     chosen = []
-    for k, e in enumerate(assembly.elements):
+    for k, e in enumerate(mech.assembly.elements):
         if e.mass_field is None:
             continue
         entry = _spec_entry(mech, e)
@@ -117,6 +115,13 @@ def _element_terms(mech: Mechanism, model, swept: set[str]) -> tuple[list[Any], 
         if value is None or not (e.mass_value or _uses(mech, value) & swept):
             continue
         chosen.append((k, value, e.mass_unit))
+    return chosen
+
+
+def _element_terms(mech: Mechanism, model, chosen: list) -> tuple[list[Any], list[str], np.ndarray]:
+    """The mass fields of the ``chosen`` elements (:func:`_mass_elements`) and their
+    basis matrices Bₑ = Cᵀ Sₑᵀ Mₑ Sₑ C at the model's operating point."""
+    assembly, q = mech.assembly, model.operating_point.q
     if not chosen:
         return [], [], np.zeros((0, model.dof, model.dof))
     blocks = assembly.element_mass_blocks(q)
@@ -144,14 +149,37 @@ def _spec_entry(mech: Mechanism, element):
     return mech.spec.elements[int(path.rpartition(".")[2])]
 
 
+@dataclass(frozen=True)
+class MassModel:
+    """What the mass matrix of every point of one mechanism is made of: the stage
+    mass fields (:func:`_stage_fields`) and the elements with a mass field
+    (:func:`_mass_elements`); shared by the groups of a path."""
+
+    fields: list[Any]
+    units: list[str]
+    coordinate_field: np.ndarray
+    elements: list[tuple[int, Any, str]]
+
+    @classmethod
+    def of(cls, mech: Mechanism, mass_parameters: set[str] | None = None) -> MassModel:
+        return cls(*_stage_fields(mech), _mass_elements(mech, set(mass_parameters or ())))
+
+
 def _group(
-    mech: Mechanism, input: Channel, output: Channel, model=None, mass_parameters: set[str] | None = None
+    mech: Mechanism,
+    input: Channel,
+    output: Channel,
+    model=None,
+    mass_parameters: set[str] | None = None,
+    masses: MassModel | None = None,
 ) -> ChannelGroup:
     """The group of a structural point; ``mass_parameters`` are the mass-only
-    parameters the sweep varies (elements whose mass they set get a basis matrix)."""
+    parameters the sweep varies (elements whose mass they set get a basis matrix);
+    ``masses`` gives what the mechanism's mass matrix is made of, when known."""
     model = model or mech.linearize()
-    fields, units, coordinate_field = _stage_fields(mech)
-    element_fields, element_units, basis = _element_terms(mech, model, set(mass_parameters or ()))
+    masses = masses or MassModel.of(mech, mass_parameters)
+    fields, units, coordinate_field = masses.fields, masses.units, masses.coordinate_field
+    element_fields, element_units, basis = _element_terms(mech, model, masses.elements)
     Q, c = channel_vectors(model, input, output)
     return ChannelGroup(
         K=model.K,

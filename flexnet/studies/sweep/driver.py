@@ -17,6 +17,7 @@ from flexnet.model.mechanism import Mechanism
 from flexnet.studies.sweep.batched import (
     Channel,
     ChannelGroup,
+    MassModel,
     _chunk_size,
     _group,
     _stage_masses,
@@ -31,6 +32,7 @@ from flexnet.studies.sweep.progress import (
     Store,
     plan_points,
     predict_operating_point,
+    predict_unknowns,
     progress_bar,
 )
 from flexnet.studies.sweep.results import COUNT_KEYS, SweepResult
@@ -195,26 +197,11 @@ def _submit_chunks(mech, input, output, plan: Plan, done: np.ndarray, chunk_size
     moves_operating_point_only = bool(plan.structural) and set(plan.structural) <= operating_only_parameters(
         mech
     )
-    path: list = []  # the last operating points (with their structural values), for continuation
+    groups = (_path_groups if moves_operating_point_only else _rebuilt_groups)(
+        mech, input, output, plan, done
+    )
     masses_for: dict[bytes, np.ndarray] = {}  # stage masses by mass-only values (shared across groups)
-    for key, index in zip(plan.unique, plan.groups()):
-        todo = index[~done[index]]
-        values = dict(zip(plan.structural, map(float, key)))
-        if moves_operating_point_only:
-            # same mechanism, new equilibrium: continue Newton from the previous point (also
-            # through groups already done, so that a resumed sweep follows the same path)
-            at = np.asarray(key, float)
-            path = [*path[-2:], (at, mech.operating_point_at(predict_operating_point(path, at), **values))]
-            if not todo.size:
-                continue
-            group_mech = mech
-            model = mech.linearize(operating_point=path[-1][1])
-            group = _group(mech, input, output, model, set(plan.mass_only))
-        else:
-            if not todo.size:
-                continue
-            group_mech = mech.with_parameters(**values) if plan.structural else mech
-            group = _group(group_mech, input, output, mass_parameters=set(plan.mass_only))
+    for index, group_mech, group in groups:
         for start in range(0, index.size, chunk):
             idx = index[start : start + chunk]
             idx = idx[~done[idx]]
@@ -233,6 +220,61 @@ def _submit_chunks(mech, input, output, plan: Plan, done: np.ndarray, chunk_size
                 yield batch.submit(runner, options)
     if batch.size:
         yield batch.submit(runner, options)
+
+
+def _rebuilt_groups(mech, input, output, plan: Plan, done: np.ndarray):
+    """(point indices, mechanism, group) of each structural group with points to
+    do: the mechanism rebuilt with the group's structural values."""
+    for key, index in zip(plan.unique, plan.groups()):
+        if (~done[index]).any():
+            values = dict(zip(plan.structural, map(float, key)))
+            group_mech = mech.with_parameters(**values) if plan.structural else mech
+            yield index, group_mech, _group(group_mech, input, output, mass_parameters=set(plan.mass_only))
+
+
+#: Operating points solved together along a path where the assembly stacks (after
+#: the first three, one by one); elsewhere each is continued from the one before.
+PATH_BLOCK = 16
+
+
+def _path_groups(mech, input, output, plan: Plan, done: np.ndarray):
+    """(point indices, mechanism, group) of each structural group with points to do,
+    where the structural parameters only move the operating point: the same
+    mechanism, each equilibrium continued from a prediction along the path
+    (:func:`predict_operating_point`), in blocks of :data:`PATH_BLOCK` solved and
+    linearized together (:meth:`~flexnet.model.mechanism.Mechanism.operating_points_at`,
+    :meth:`~flexnet.model.mechanism.Mechanism.linearize_many`).  Every block is
+    solved, done or not, so that a resumed sweep follows the same path."""
+    keys, indices = [np.asarray(k, float) for k in plan.unique], plan.groups()
+    masses = MassModel.of(mech, set(plan.mass_only))
+    path: list = []  # the last operating points (with their structural values)
+    size = PATH_BLOCK if mech.assembly.stacks() else 1
+    for start in range(0, len(keys), size):
+        block = list(range(start, min(start + size, len(keys))))
+        ops, path = _path_block(mech, plan, [keys[k] for k in block], path)
+        todo = [i for i, k in enumerate(block) if (~done[indices[k]]).any()]
+        models = mech.linearize_many([ops[i] for i in todo])
+        for i, model in zip(todo, models):
+            yield indices[block[i]], mech, _group(mech, input, output, model, masses=masses)
+
+
+def _path_block(mech, plan: Plan, keys: list[np.ndarray], path: list) -> tuple[list, list]:
+    """The operating points at ``keys`` (structural values) and the path's last
+    three points after them: one by one while the path holds fewer than three,
+    then together from predictions through its last three."""
+    values = [dict(zip(plan.structural, map(float, key))) for key in keys]
+    ops = []
+    while len(path) < 3 and len(ops) < len(keys):
+        k = len(ops)
+        ops.append(mech.operating_point_at(predict_operating_point(path, keys[k]), **values[k]))
+        path = [*path[-2:], (keys[k], ops[-1])]
+    rest = range(len(ops), len(keys))
+    if rest:
+        guesses = predict_unknowns(path, [keys[k] for k in rest])
+        solved = mech.operating_points_at(guesses, [values[k] for k in rest])
+        path = [*path, *zip((keys[k] for k in rest), solved)][-3:]
+        ops += solved
+    return ops, path
 
 
 #: Dtypes of the result arrays that are not float64 (a partial result read

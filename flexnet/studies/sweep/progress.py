@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from flexnet.errors import ModelError
+from flexnet.model.statics import unknowns_of
 from flexnet.studies.sweep.roles import grid_points, mass_only_parameters
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "Store",
     "Keeper",
     "predict_operating_point",
+    "predict_unknowns",
 ]
 
 
@@ -187,6 +189,26 @@ class Keeper:
         os.replace(tmp, self.path)  # a checkpoint is never half-written
         self.last = time.monotonic()
         return self.path
+
+
+def predict_unknowns(path: list, targets: list[np.ndarray]) -> np.ndarray:
+    """Initial guesses z = [q, λ, F] (targets × unknowns) for the operating points
+    at ``targets`` (structural values): the Lagrange extrapolation through the
+    ``path``'s points ([(structural values, operating point), …], at least one)
+    along its arc length, as :func:`predict_operating_point` does for one."""
+    Z = np.array([unknowns_of(op) for _, op in path])
+    if len(path) == 1:
+        return np.repeat(Z, len(targets), axis=0)
+    s = np.cumsum([0.0, *(np.linalg.norm(b - a) for (a, _), (b, _) in zip(path[:-1], path[1:]))])
+    t = s[-1] + np.array([np.linalg.norm(at - path[-1][0]) for at in targets])
+    others = [[j for j in range(len(s)) if j != i] for i in range(len(s))]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        W = np.stack(
+            [np.prod([(t - s[j]) / (s[i] - s[j]) for j in others[i]], axis=0) for i in range(len(s))], 1
+        )
+    if not np.all(np.isfinite(W)):  # repeated values: no extrapolation
+        return np.repeat(Z[-1:], len(targets), axis=0)
+    return W @ Z
 
 
 def predict_operating_point(path: list, at: np.ndarray | None = None):
