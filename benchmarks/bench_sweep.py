@@ -135,7 +135,7 @@ def run(sizes: dict[str, int]) -> int:
     cnmp_points = int(np.count_nonzero(result.data["cnmp"]))
     print(f"    sweep: {t_map:.3f} s  ({points / t_map:,.0f} points/s; {cnmp_points} points with CNMP zeros)")
     mass_grid = {"dm23": grid["dm23"], "m_secondary": np.linspace(0.016, 0.020, n)}
-    t_mass, _ = timed(lambda: sweep(sr4dof, "P", "X1", grid=mass_grid, progress=False), repeats=2)
+    t_mass, _ = timed(lambda: sweep(sr4dof, "P", "X1", grid=mass_grid, progress=False), repeats=3)
     print(
         f"    of which batched linear algebra: {t_mass:.3f} s  (same point count, mass-only grid"
         " dm23 x m_secondary: one operating point)"
