@@ -66,7 +66,7 @@ def test_stacked_equilibria_are_the_one_by_one_equilibria(sr4dof, path):
     ops = sr4dof.operating_points_at(
         np.array([unknowns_of(op) for op in guesses]), [{"Y1o": float(y)} for y in Y1O]
     )
-    L = 47.5e-3  # the SR4DOF's flexure length [m]
+    L = sr4dof.parameters["L"]  # the flexure length [m]: the scale of the solver's tolerance
     for op, ref in zip(ops, path):
         assert np.abs(op.q - ref.q).max() <= 10 * RESIDUAL_TOLERANCE * L
         assert op.holding_forces == pytest.approx(ref.holding_forces, rel=1e-6, abs=1e-9)
@@ -83,7 +83,10 @@ def test_a_point_the_stack_cannot_take_is_left_to_the_one_by_one_solve(sr4dof, p
     assert out[1] is None and out[0] is not None and out[2] is not None
     # operating_points_at solves that point alone (Newton from rest, then continuation)
     ops = sr4dof.operating_points_at(z, [{"Y1o": float(y)} for y in Y1O[:3]])
-    assert all(np.abs(op.q - ref.q).max() <= 10 * RESIDUAL_TOLERANCE * 47.5e-3 for op, ref in zip(ops, path))
+    assert all(
+        np.abs(op.q - ref.q).max() <= 10 * RESIDUAL_TOLERANCE * sr4dof.parameters["L"]
+        for op, ref in zip(ops, path)
+    )
 
 
 def test_linearize_many_equals_linearize(sr4dof, path):
