@@ -240,8 +240,8 @@ def test_schema_accepts_every_shipped_mechanism(path):
         (lambda d: d["stages"]["1"].update(mas=d["stages"]["1"].pop("mass")), "'mas' was unexpected"),
         (lambda d: d["stages"]["1"].update(mass=[0.284]), "is not valid"),
         (lambda d: d["elements"][0].update(type="hinge"), "is not valid"),
-        (lambda d: d["elements"][0].update(direction="+z"), "is not valid"),
-        (lambda d: d["stages"]["4"].update(fixed=["z"]), "'z' is not one of"),
+        (lambda d: d["elements"][0].update(direction="+w"), "is not valid"),
+        (lambda d: d["stages"]["4"].update(fixed=["w"]), "'w' is not one of"),
         (lambda d: d.pop("stages"), "'stages' is a required property"),
     ],
     ids=[

@@ -141,10 +141,16 @@ TEXT_CASES = {
         [r"zero"],
     ),
     "direction naming no axis": (
+        _in_first_element("direction: -x", "direction: +w"),
+        "elements.0.direction",
+        "direction: +w",
+        [r"expected \+x, -x, \+y, -y"],
+    ),
+    "direction in space in a planar file": (
         _in_first_element("direction: -x", "direction: +z"),
         "elements.0.direction",
         "direction: +z",
-        [r"expected \+x, -x, \+y, -y or a vector"],
+        [r"`\+z` is a direction in space; this file is planar \(add `space: 3d`\)"],
     ),
     "input along a coordinate a bearing fixes": (
         _replace('P: {stage: "4", direction: +x}', 'P: {stage: "4", direction: +y}'),

@@ -26,7 +26,15 @@ from matplotlib.path import Path as MplPath
 import flexnet
 from flexnet.analysis import modes
 from flexnet.model.elements import Spring
-from flexnet.model.shapes import BeamShape, DrawingGeometry, GuidedPair, SpringShape, hermite_curve
+from flexnet.model.shapes import (
+    BeamShape,
+    DrawingGeometry,
+    GuidedPair,
+    SpaceBeamShape,
+    SpaceGeometry,
+    SpringShape,
+    hermite_curve,
+)
 from flexnet.viz.drawing import LAYOUT_NOTE, _Drawing, draw_mechanism, drawing_notes, has_positions
 
 from .conftest import MECHANISMS, ROOT, SR4DOF
@@ -127,16 +135,24 @@ elements:
 @pytest.mark.parametrize("path", sorted(MECHANISMS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_element_draws_itself(path):
     mech = flexnet.load(path)
+    in_space = mech.data.space.pose == 6
+    geometry = SpaceGeometry() if in_space else DrawingGeometry()
+    kinds = (SpaceBeamShape,) if in_space else (BeamShape, GuidedPair, SpringShape)
     for e in mech.elements:
         assert "drawing" in e.supports, e.name
-        shapes = e.drawing(DrawingGeometry())
-        assert shapes and all(isinstance(s, (BeamShape, GuidedPair, SpringShape)) for s in shapes), e.name
+        shapes = e.drawing(geometry)
+        assert shapes and all(isinstance(s, kinds) for s in shapes), e.name
     assert drawing_notes(mech) == ([] if has_positions(mech) else [LAYOUT_NOTE])
 
 
 # ------------------------------------------------------------ no type checks
-ELEMENT_CLASSES = {"Element", "Parallelogram", "Beam", "Spring"}
-DRAWING_MODULES = ["flexnet/viz/drawing.py", "flexnet/model/shapes.py", "flexnet/cli/authoring.py"]
+ELEMENT_CLASSES = {"Element", "Parallelogram", "Beam", "Spring", "SpatialBeam"}
+DRAWING_MODULES = [
+    "flexnet/viz/drawing.py",
+    "flexnet/viz/spatial_drawing.py",
+    "flexnet/model/shapes.py",
+    "flexnet/cli/authoring.py",
+]
 
 
 @pytest.mark.parametrize("module", DRAWING_MODULES)

@@ -18,6 +18,7 @@ import tracemalloc
 
 import numpy as np
 import pytest
+import yaml
 
 import flexnet
 from flexnet.analysis import zeros
@@ -133,6 +134,18 @@ def test_mass_only_parameters_of_sr4dof(sr4dof):
     roles = mass_only_parameters(sr4dof)
     assert {"dm23", "m_secondary"} <= roles
     assert not roles & {"Y1o", "L", "E", "k"}
+
+
+def test_the_modulus_of_real_beams_is_structural_and_inertias_in_space_are_mass():
+    # a section's `modulus` sets the stiffness: a sweep over it must rebuild the mechanism
+    assert "E" not in mass_only_parameters(flexnet.load("leaf_guide"))
+    assert not mass_only_parameters(flexnet.load("sr4dof_beams")) & {"E", "Ep", "nu"}
+    # in space a stage's inertia is a list of principal values, each a mass field
+    doc = yaml.safe_load((MECHANISMS / "leaf_guide_3d.yaml").read_text())
+    doc["parameters"]["J"] = 1e-4
+    doc["stages"]["stage"]["inertia"] = ["J", "2*J", "J"]
+    roles = mass_only_parameters(flexnet.loads(yaml.safe_dump(doc)))
+    assert "J" in roles and not roles & {"E", "nu", "L", "T", "H"}
 
 
 def test_mass_only_parameters_of_xy_stage(xy_stage):

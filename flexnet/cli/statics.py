@@ -15,6 +15,7 @@ from flexnet.cli.options import (
     parse_ranges,
     random_samples,
 )
+from flexnet.model.quantities import is_rotation
 
 __all__: list[str] = []
 
@@ -281,7 +282,7 @@ def _statics_plot(mech, result, path: str, strength) -> None:
         label, scale = parameter_label(name, mech.units.parameter(name))
         x, x_label = values * scale, label
         stages = {ch.stage for ch in mech.data.loads}
-        shown = [c for c in result.coordinates if c.rpartition(".")[0] in stages and not c.endswith(".theta")]
+        shown = [c for c in result.coordinates if c.rpartition(".")[0] in stages and not is_rotation(c)]
         loads = {c: result.displacement(c) * 1e3 for c in shown}
         load_label = "displacement [mm]"
     stresses = {e: result.stress(e) for e in result.elements}
@@ -369,7 +370,7 @@ def _stiffness(parser):
 def _stiffness_text(mech, result) -> str:
     from flexnet.cli.structure import matrix_text
 
-    rotates = any(c.endswith(".theta") for c in result.coordinates)
+    rotates = any(is_rotation(c) for c in result.coordinates)
     k_unit = "N/m; N and N m/rad with theta" if rotates else "N/m"
     c_unit = "m/N; rad/N and rad/(N m) with theta" if rotates else "m/N"
     lines = [f"{mech.name}: stage {result.stage} at the operating point (loads and holding forces constant)"]

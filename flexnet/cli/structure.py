@@ -71,12 +71,22 @@ def _element_text(row: dict) -> str:
     return f"  {row['name']:<8} {row['type']:<13} {row['from']} -> {row['to']} {where} {' '.join(shown)}"
 
 
+def _inertia_text(inertia) -> str:
+    """One number in the plane; in space the matrix's diagonal, or all of it."""
+    if isinstance(inertia, float):
+        return f"{inertia:.4g}"
+    rows = [[float(v) for v in row] for row in inertia]
+    if all(rows[i][j] == 0 for i in range(3) for j in range(3) if i != j):
+        return "diag(" + ", ".join(f"{rows[i][i]:.4g}" for i in range(3)) + ")"
+    return "[" + "; ".join(" ".join(f"{v:.4g}" for v in row) for row in rows) + "]"
+
+
 def _info_text(mech) -> str:
     lines = [f"{mech.name}: {len(mech.stages)} stages, {len(mech.elements)} elements"]
     lines.append("stages (mass [kg], inertia [kg m^2], fixed):")
     for name, s in mech.stages.items():
         fixed = f"  fixed {','.join(s.fixed)}" if s.fixed else ""
-        inertia = f"  J {s.inertia:.4g}" if s.inertia is not None else ""
+        inertia = f"  J {_inertia_text(s.inertia)}" if s.inertia is not None else ""
         lines.append(f"  {name:<8} {s.mass:.6g}{inertia}{fixed}")
     lines.append("elements:")
     lines.extend(_element_text(row) for row in _element_rows(mech))

@@ -93,11 +93,17 @@ Expression = Annotated[str, AfterValidator(_check_expression)]
 #: A number [SI], an expression over parameters, or a quantity with units.
 Number = Union[float, Expression]
 Name = Annotated[str, BeforeValidator(_as_name), Field(min_length=1)]
+_AXIS_NAMES = ("+x", "-x", "+y", "-y", "x", "y", "+z", "-z", "z")
 #: ``+x``, ``-x``, ``+y``, ``-y`` (``x``, ``y`` mean ``+x``, ``+y``) or a vector ``[dx, dy]``
-#: (normalized; see the module docstring).
-Direction = Union[Literal["+x", "-x", "+y", "-y", "x", "y"], tuple[Number, Number]]
-#: A :data:`Direction`, or ``theta`` (a moment or a rotation, counterclockwise positive).
-PoseDirection = Union[Literal["+x", "-x", "+y", "-y", "x", "y", "theta"], tuple[Number, Number]]
+#: (normalized; see the module docstring); in space also ``±z`` and ``[dx, dy, dz]``.
+Direction = Union[Literal[_AXIS_NAMES], tuple[Number, Number], tuple[Number, Number, Number]]
+#: A :data:`Direction`, or ``theta`` (a moment or a rotation, counterclockwise positive);
+#: in space ``rx``, ``ry``, ``rz`` (about the global axes).
+PoseDirection = Union[
+    Literal[(*_AXIS_NAMES, "theta", "rx", "ry", "rz")], tuple[Number, Number], tuple[Number, Number, Number]
+]
+#: A stage's inertia: one number in the plane; three principal values or a 3 × 3 matrix in space.
+Inertia = Union[Number, tuple[Number, Number, Number], tuple[tuple[Number, Number, Number], ...]]
 
 
 class Spec(BaseModel):
@@ -110,15 +116,16 @@ class StageSpec(Spec):
     """A rigid stage: it translates in the plane, and rotates when it has an ``inertia``."""
 
     mass: Number = Field(description="Mass [kg].")
-    inertia: Number | None = Field(
+    inertia: Inertia | None = Field(
         default=None,
         description="Moment of inertia about `position` [kg m^2]; gives the stage a rotation "
-        "coordinate NAME.theta [rad]. Without it the rotation is held.",
+        "coordinate NAME.theta [rad]. Without it the rotation is held. In space (`space: 3d`): three "
+        "principal values about axes parallel to x, y, z, or a 3 x 3 matrix, giving NAME.rx, .ry, .rz.",
     )
-    fixed: list[Literal["x", "y", "theta"]] = Field(
+    fixed: list[Literal["x", "y", "theta", "z", "rx", "ry", "rz"]] = Field(
         default_factory=list, description="Coordinates held by a bearing or support."
     )
-    position: tuple[Number, Number] | None = Field(
+    position: tuple[Number, Number] | tuple[Number, Number, Number] | None = Field(
         default=None,
         description="Position at rest [m]: the reference point and centre of mass of a stage with "
         "`inertia` (required then); otherwise used for drawing and for placing beams.",
@@ -174,8 +181,12 @@ class DampingSpec(Spec):
 
 
 class MechanismSpec(Spec):
-    """A planar flexure mechanism: stages (nodes) joined by elements (edges)."""
+    """A flexure mechanism, planar or in space: stages (nodes) joined by elements (edges)."""
 
+    space: Literal["2d", "3d"] = Field(
+        default="2d",
+        description="`2d`: a planar mechanism (poses x, y, theta); `3d`: in space (poses x, y, z, rx, ry, rz).",
+    )
     name: str | None = Field(
         default=None, description="Name of the mechanism (titles of outputs and figures)."
     )

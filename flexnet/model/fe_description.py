@@ -7,29 +7,43 @@ converted from a :class:`flexnet.Mechanism` by :func:`flexnet.checks.fe.fe_parts
 Nothing in this module imports OpenSees.
 
 Units are SI: positions [m], masses [kg], inertias [kg m²], axial
-stiffness EA [N], bending stiffness EI [N m²], distributed mass [kg/m],
-spring stiffness [N/m] or [N m/rad], prescribed values [m] or [rad], forces
-[N] and moments [N m].  Rotations θ are counterclockwise positive.
+stiffness EA [N], bending and torsional stiffness EI, GJ [N m²],
+distributed mass [kg/m], rotary mass per length [kg m], spring stiffness
+[N/m] or [N m/rad], prescribed values [m] or [rad], forces [N] and moments
+[N m].  Rotations θ are counterclockwise positive.
+
+Plane and space
+---------------
+``FEParts.space`` is 2 (the default: the plane, coordinates ``x``, ``y``,
+``theta``, :data:`AXES`) or 3 (space: ``x``, ``y``, ``z``, ``rx``, ``ry``,
+``rz``, :data:`AXES_3D`, the rotations about the global axes [rad], right-
+handed).  In space, positions and beam ends are 3-tuples, a stage's inertia
+is its 3×3 inertia matrix about its position in global axes, force patterns
+are (fx, fy, fz, mx, my, mz), and a beam also has a bending stiffness across
+its height ``EI_height``, a torsional stiffness ``GJ`` and the direction of
+its section's height ``height_axis``.
 
 The parts
 ---------
 * :class:`FEStage` — a rigid stage: ONE node at ``position`` carrying its
-  mass on X and Y and, when ``inertia`` is given, its inertia on the node's
-  rotation (otherwise the rotation is held).
+  mass on the translations and, when ``inertia`` is given, its inertia on
+  the node's rotations (otherwise the rotations are held).
 * :class:`FEBeam` — a slender elastic beam clamped at ``start`` to stage
   ``a`` and at ``end`` to stage ``b`` (``"ground"`` allowed), attached to the
   stage nodes through rigid offsets; with ``mass_per_length`` > 0 it carries
   consistent distributed mass.
 * :class:`FESpring` — a translational spring along ``axis`` [N/m], or a
   rotational one [N m/rad] when ``axis`` is None, between the stage nodes.
-* :class:`FETie` — a rigid tie of the relative rotation of two stages (what
-  an ideal parallelogram does), modelled as a very stiff rotational spring.
+* :class:`FETie` — a rigid tie of the relative rotation (in space: all
+  three) of two stages (what an ideal parallelogram does), modelled as a
+  very stiff rotational spring.
 * :class:`FEChannel`, :class:`FEPrescription` — force patterns
-  (fx [N], fy [N], moment [N m]) on a stage node: inputs, constant loads,
-  and the holders of prescribed coordinates.
+  (fx [N], fy [N], moment [N m]; in space six components) on a stage node:
+  inputs, constant loads, and the holders of prescribed coordinates.
 
-Coordinates are named ``STAGE.x``, ``STAGE.y`` and ``STAGE.theta``: the
-displacements [m] and rotation [rad] of a stage's node.
+Coordinates are named ``STAGE.x``, ``STAGE.y`` and ``STAGE.theta`` (in
+space ``STAGE.x`` … ``STAGE.rz``): the displacements [m] and rotations [rad]
+of a stage's node.
 
 Examples
 --------
@@ -50,11 +64,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from flexnet.errors import ModelError
 
 __all__ = [
     "GROUND",
     "AXES",
+    "AXES_3D",
+    "coordinate_axes",
     "FEStage",
     "FEBeam",
     "FESpring",
@@ -70,10 +88,39 @@ __all__ = [
 GROUND = "ground"
 #: Coordinate suffixes of a stage node: X and Y displacement [m], rotation [rad].
 AXES = ("x", "y", "theta")
+#: Coordinate suffixes of a stage node in space: X, Y, Z displacement [m] and
+#: rotation about X, Y, Z [rad].
+AXES_3D = ("x", "y", "z", "rx", "ry", "rz")
+#: The rotation suffixes (plane and space).
+_ROTATIONS = frozenset({"theta", "rx", "ry", "rz"})
 
-Point = tuple[float, float]
-#: A force pattern on a node: (fx [N], fy [N], moment [N m]).
-Wrench = tuple[float, float, float]
+#: A point (x, y) or, in space, (x, y, z) [m].
+Point = tuple[float, ...]
+#: A force pattern on a node: (fx [N], fy [N], moment [N m]), or in space
+#: (fx, fy, fz [N], mx, my, mz [N m]).
+Wrench = tuple[float, ...]
+#: A stage's inertia: a moment of inertia [kg m²] in the plane, a 3×3
+#: inertia matrix (tuple of rows) in space.
+Inertia = float | tuple[tuple[float, float, float], ...]
+
+
+def coordinate_axes(space: int) -> tuple[str, ...]:
+    """The coordinate suffixes of a node: :data:`AXES` (space 2) or :data:`AXES_3D` (3)."""
+    return AXES_3D if space == 3 else AXES
+
+
+def _floats(value: object) -> object:
+    """A sequence (nested or not) as tuples of floats; None and scalars as given."""
+    if value is None or np.ndim(value) == 0:
+        return value
+    return tuple(_floats(v) if np.ndim(v) else float(v) for v in value)
+
+
+def _normalize(obj: object, *names: str) -> None:
+    """Store the named sequence fields of a frozen dataclass as tuples of floats
+    (so that numpy arrays compare and hash like tuples)."""
+    for name in names:
+        object.__setattr__(obj, name, _floats(getattr(obj, name)))
 
 
 @dataclass(frozen=True)
@@ -85,26 +132,49 @@ class FEStage:
     name
         Stage name (no dot; not ``ground``).
     mass
-        Mass [kg], lumped on the node's X and Y.
+        Mass [kg], lumped on the node's translations.
     inertia
         Moment of inertia about ``position`` [kg m²] on the node's rotation;
-        None holds the rotation (a stage that only translates).
+        in space the 3×3 inertia matrix about ``position`` in global axes
+        [kg m²] (symmetric, positive definite; tuple of rows).  None holds
+        the rotations (a stage that only translates).
     position
-        The node's place at rest (x, y) [m].
+        The node's place at rest (x, y) [m], in space (x, y, z).
     fixed
-        Held coordinates of the node: any of ``"x"``, ``"y"``, ``"theta"``.
+        Held coordinates of the node: any of ``"x"``, ``"y"``, ``"theta"``
+        (in space any of :data:`AXES_3D`).
     """
 
     name: str
     mass: float
-    inertia: float | None = None
+    inertia: Inertia | None = None
     position: Point = (0.0, 0.0)
     fixed: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        _normalize(self, "inertia", "position")
+
     @property
     def rotates(self) -> bool:
-        """Whether the node's rotation is a free coordinate."""
-        return self.inertia is not None and "theta" not in self.fixed
+        """Whether a rotation of the node is a free coordinate."""
+        rotations = ("rx", "ry", "rz") if len(self.position) == 3 else ("theta",)
+        return self.inertia is not None and any(r not in self.fixed for r in rotations)
+
+    def holds(self, axis: str) -> bool:
+        """Whether the node's coordinate ``axis`` is held: fixed, or a
+        rotation of a stage without inertia."""
+        return axis in self.fixed or (axis in _ROTATIONS and self.inertia is None)
+
+    def mass_matrix(self, space: int = 2) -> np.ndarray:
+        """The stage's mass matrix over :func:`coordinate_axes` of ``space``
+        [kg; kg m² on the rotations; zero rotations without inertia]."""
+        if space == 3:
+            M = np.zeros((6, 6))
+            M[:3, :3] = self.mass * np.eye(3)
+            if self.inertia is not None:
+                M[3:, 3:] = np.asarray(self.inertia, float)
+            return M
+        return np.diag([self.mass, self.mass, self.inertia or 0.0])
 
 
 @dataclass(frozen=True)
@@ -115,22 +185,40 @@ class FEBeam:
     coordinates [m]); it is clamped there to the nodes of stages ``a`` and
     ``b`` through rigid offsets from the stage positions.
 
+    In space the section has a thickness T and a height H: ``height_axis``
+    is the direction of H, and the thickness direction is
+    ``height_axis`` × (the beam's axis, ``start`` → ``end``).  ``EI`` bends
+    the beam across its thickness (curvature in the plane of the axis and
+    the thickness direction, E·H·T³/12 for a rectangle), ``EI_height``
+    across its height (E·T·H³/12), ``GJ`` twists it (Saint-Venant).
+
     Attributes
     ----------
     name, a, b
         Beam name and the stages at ``start`` and ``end`` (``"ground"`` allowed).
     start, end
-        End points at rest (x, y) [m].
+        End points at rest (x, y) [m], in space (x, y, z).
     EA
         Axial stiffness E·A [N].
     EI
-        Bending stiffness E·I [N m²].
+        Bending stiffness E·I [N m²] (in space: across the thickness).
     mass_per_length
         Distributed mass ρ·A [kg/m]; 0 for a massless beam.
     stress_per_force, stress_per_moment
         The outer fibre's stress per axial force, 1/A [1/m²], and per bending
         moment, c/I [1/m³], so that σ = |N|/A + |M| c/I; None when the
-        beam's section is not known.
+        beam's section is not known.  In space M is the moment across the
+        thickness (of ``EI``).
+    EI_height
+        Space only: bending stiffness across the height [N m²].
+    GJ
+        Space only: torsional stiffness G·J [N m²].
+    height_axis
+        Space only: unit direction (x, y, z) of the section's height, not
+        parallel to the beam (its component across the beam is used).
+    polar_mass_per_length
+        Space only: rotary mass per length for torsion, ρ·(I_y + I_z) [kg m];
+        None or 0 for none.
     """
 
     name: str
@@ -143,11 +231,18 @@ class FEBeam:
     mass_per_length: float = 0.0
     stress_per_force: float | None = None
     stress_per_moment: float | None = None
+    EI_height: float | None = None
+    GJ: float | None = None
+    height_axis: Point | None = None
+    polar_mass_per_length: float | None = None
+
+    def __post_init__(self) -> None:
+        _normalize(self, "start", "end", "height_axis")
 
     @property
     def length(self) -> float:
         """Length at rest [m]."""
-        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+        return math.hypot(*(e - s for s, e in zip(self.start, self.end)))
 
     @property
     def mass(self) -> float:
@@ -164,10 +259,13 @@ class FESpring:
     name, a, b
         Spring name and its two stages (``"ground"`` allowed).
     axis
-        Unit direction (x, y) of a translational spring; None for a
-        rotational spring acting on the relative rotation.
+        Unit direction (x, y) — in space (x, y, z) — of a translational
+        spring; None for a rotational spring acting on the relative rotation.
     stiffness
         [N/m] along ``axis``, or [N m/rad] when ``axis`` is None.
+    rotation_axis
+        Space only, for a rotational spring: the unit axis (x, y, z) of the
+        relative rotation it acts on.
     """
 
     name: str
@@ -175,11 +273,16 @@ class FESpring:
     b: str
     axis: Point | None
     stiffness: float
+    rotation_axis: Point | None = None
+
+    def __post_init__(self) -> None:
+        _normalize(self, "axis", "rotation_axis")
 
 
 @dataclass(frozen=True)
 class FETie:
-    """A rigid tie of the relative rotation of stages ``a`` and ``b``.
+    """A rigid tie of the relative rotation of stages ``a`` and ``b`` (in
+    space: of all three relative rotations).
 
     An ideal parallelogram keeps its two stages parallel.  The tie is a
     rotational spring of ``stiffness`` [N m/rad], chosen far above every
@@ -220,12 +323,16 @@ class FEChannel:
     direction
         (fx, fy, moment): a unit pattern for inputs, outputs and holders
         [-]; the force [N] and moment [N m] themselves for constant loads.
-        An output reads direction · (x, y, θ) of the node.
+        An output reads direction · (x, y, θ) of the node.  In space
+        (fx, fy, fz, mx, my, mz), read against (x, y, z, rx, ry, rz).
     """
 
     name: str
     stage: str
     direction: Wrench
+
+    def __post_init__(self) -> None:
+        _normalize(self, "direction")
 
 
 @dataclass(frozen=True)
@@ -241,14 +348,15 @@ class FEPrescription:
     holder: FEChannel
 
 
-def free_coordinates(stages: tuple[FEStage, ...]) -> tuple[str, ...]:
+def free_coordinates(stages: tuple[FEStage, ...], space: int = 2) -> tuple[str, ...]:
     """``STAGE.x``, ``STAGE.y`` (and ``STAGE.theta`` for stages that rotate)
-    of every stage, in stage order, leaving out held ones."""
+    of every stage, in stage order, leaving out held ones; in space (``space``
+    3) ``STAGE.x`` … ``STAGE.rz`` (:data:`AXES_3D`), the rotations held for
+    a stage without inertia."""
     names = []
     for stage in stages:
-        for axis in AXES:
-            held = axis in stage.fixed or (axis == "theta" and not stage.rotates)
-            if not held:
+        for axis in coordinate_axes(space):
+            if not stage.holds(axis):
                 names.append(f"{stage.name}.{axis}")
     return tuple(names)
 
@@ -275,6 +383,8 @@ class FEParts:
         readings of a node's (x, y, θ).
     file
         The mechanism file, for messages.
+    space
+        2 (the plane) or 3 (space; see the module notes).
     """
 
     name: str
@@ -288,11 +398,17 @@ class FEParts:
     inputs: tuple[FEChannel, ...] = ()
     outputs: tuple[FEChannel, ...] = ()
     file: str | None = field(default=None, compare=False)
+    space: int = 2
 
     def __post_init__(self) -> None:
         if not self.coordinates:
-            object.__setattr__(self, "coordinates", free_coordinates(self.stages))
+            object.__setattr__(self, "coordinates", free_coordinates(self.stages, self.space))
         _check(self)
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """The coordinate suffixes of a node (:func:`coordinate_axes`)."""
+        return coordinate_axes(self.space)
 
     def stage(self, name: str) -> FEStage:
         """The stage called ``name``."""
@@ -309,15 +425,17 @@ class FEParts:
 
     @property
     def has_beam_mass(self) -> bool:
-        """Whether any beam carries distributed mass."""
-        return any(b.mass_per_length > 0 for b in self.beams)
+        """Whether any beam carries distributed mass (or, in space, torsional rotary inertia)."""
+        return any(b.mass_per_length > 0 or (b.polar_mass_per_length or 0.0) > 0 for b in self.beams)
 
     def with_unit_stage_masses(self) -> FEParts:
         """The same parts with every stage mass, and every given inertia, set
         to 1: what the operating point, the tangent stiffness and the beam
         mass matrix depend on.  Two models with equal
-        ``with_unit_stage_masses()`` differ only in their stage masses."""
-        stages = tuple(replace(s, mass=1.0, inertia=None if s.inertia is None else 1.0) for s in self.stages)
+        ``with_unit_stage_masses()`` differ only in their stage masses.  In
+        space a given inertia becomes the identity matrix."""
+        unit = tuple(tuple(float(i == j) for j in range(3)) for i in range(3)) if self.space == 3 else 1.0
+        stages = tuple(replace(s, mass=1.0, inertia=None if s.inertia is None else unit) for s in self.stages)
         return replace(self, stages=stages)
 
 
@@ -329,19 +447,22 @@ def _check(parts: FEParts) -> None:
 
 
 def _problems(parts: FEParts) -> list[str]:
+    if parts.space not in (2, 3):
+        return [f"space must be 2 (the plane) or 3, got {parts.space!r}"]
     names = [s.name for s in parts.stages]
     known = set(names) | {GROUND}
     problems = [f"stage `{n}` is declared twice" for n in sorted({n for n in names if names.count(n) > 1})]
-    problems += [p for s in parts.stages for p in _stage_problems(s)]
+    problems += [p for s in parts.stages for p in _stage_problems(s, parts.space)]
     for part in (*parts.beams, *parts.springs, *parts.ties):
         problems += [f"`{part.name}` joins unknown stage `{s}`" for s in (part.a, part.b) if s not in known]
         if part.a == part.b:
             problems.append(f"`{part.name}` joins stage `{part.a}` to itself")
-    problems += [p for b in parts.beams for p in _beam_problems(b)]
+    problems += [p for b in parts.beams for p in _beam_problems(b, parts.space)]
+    problems += [p for s in parts.springs for p in _spring_problems(s, parts.space)]
     for spring in (*parts.springs, *parts.ties):
         if not (spring.stiffness > 0 and math.isfinite(spring.stiffness)):
             problems.append(f"`{spring.name}` needs a positive stiffness, got {spring.stiffness:g}")
-    free = set(free_coordinates(parts.stages))
+    free = set(free_coordinates(parts.stages, parts.space))
     if set(parts.coordinates) != free or len(parts.coordinates) != len(free):
         problems.append(
             f"coordinates {list(parts.coordinates)} are not the free stage coordinates {sorted(free)}"
@@ -352,30 +473,86 @@ def _problems(parts: FEParts) -> list[str]:
     for ch in (*(p.holder for p in parts.prescriptions), *parts.loads, *parts.inputs, *parts.outputs):
         if ch.stage not in names:
             problems.append(f"channel `{ch.name}` acts on unknown stage `{ch.stage}`")
+        if len(ch.direction) != len(parts.axes):
+            problems.append(
+                f"channel `{ch.name}` needs {len(parts.axes)} components, got {len(ch.direction)}"
+            )
     return problems
 
 
-def _stage_problems(s: FEStage) -> list[str]:
+def _stage_problems(s: FEStage, space: int) -> list[str]:
     problems = []
     if s.name == GROUND or "." in s.name:
         problems.append(f"stage name `{s.name}` is reserved or contains a dot")
     if not (s.mass > 0 and math.isfinite(s.mass)):
         problems.append(f"stage `{s.name}` needs a positive mass [kg], got {s.mass:g}")
-    if s.inertia is not None and not (s.inertia > 0 and math.isfinite(s.inertia)):
-        problems.append(f"stage `{s.name}` needs a positive inertia [kg m^2] or none, got {s.inertia:g}")
-    bad = sorted(set(s.fixed) - set(AXES))
+    if len(s.position) != space:
+        problems.append(f"stage `{s.name}` needs a position of {space} coordinates, got {len(s.position)}")
+    if s.inertia is not None:
+        problems += _inertia_problems(s, space)
+    allowed = coordinate_axes(space)
+    bad = sorted(set(s.fixed) - set(allowed))
     if bad:
-        problems.append(f"stage `{s.name}` fixes unknown coordinates {bad} (allowed: x, y, theta)")
+        problems.append(f"stage `{s.name}` fixes unknown coordinates {bad} (allowed: {', '.join(allowed)})")
     return problems
 
 
-def _beam_problems(b: FEBeam) -> list[str]:
+def _inertia_problems(s: FEStage, space: int) -> list[str]:
+    """A positive moment of inertia (plane), or a symmetric positive definite 3×3 matrix (space)."""
+    if space == 2:
+        if np.ndim(s.inertia) == 0 and s.inertia > 0 and math.isfinite(s.inertia):
+            return []
+        return [f"stage `{s.name}` needs a positive inertia [kg m^2] or none, got {s.inertia}"]
+    J = np.asarray(s.inertia, float)
+    if J.shape != (3, 3) or not np.all(np.isfinite(J)):
+        return [f"stage `{s.name}` needs a 3x3 inertia matrix [kg m^2] in space, got {s.inertia}"]
+    if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * np.abs(J).max()):
+        return [f"stage `{s.name}` has an inertia matrix that is not symmetric"]
+    if not np.all(np.linalg.eigvalsh(0.5 * (J + J.T)) > 0):
+        return [f"stage `{s.name}` has an inertia matrix that is not positive definite"]
+    return []
+
+
+def _beam_problems(b: FEBeam, space: int) -> list[str]:
     problems = []
+    if len(b.start) != space or len(b.end) != space:
+        return [f"beam `{b.name}` needs ends of {space} coordinates"]
     if not b.length > 0:
         problems.append(f"beam `{b.name}` has zero length")
-    for label, value in (("EA", b.EA), ("EI", b.EI)):
-        if not (value > 0 and math.isfinite(value)):
-            problems.append(f"beam `{b.name}` needs a positive {label}, got {value:g}")
+    stiffnesses = [("EA", b.EA), ("EI", b.EI)]
+    if space == 3:
+        stiffnesses += [("EI_height", b.EI_height), ("GJ", b.GJ)]
+    for label, value in stiffnesses:
+        if value is None or not (value > 0 and math.isfinite(value)):
+            problems.append(f"beam `{b.name}` needs a positive {label}, got {value}")
     if not (b.mass_per_length >= 0 and math.isfinite(b.mass_per_length)):
         problems.append(f"beam `{b.name}` needs a mass per length >= 0 [kg/m], got {b.mass_per_length:g}")
+    if space == 3:
+        polar = b.polar_mass_per_length or 0.0
+        if not (polar >= 0 and math.isfinite(polar)):
+            problems.append(f"beam `{b.name}` needs a polar mass per length >= 0 [kg m], got {polar:g}")
+        if b.length > 0:
+            axis = np.subtract(b.end, b.start) / b.length
+            problems += _axis_problems(f"beam `{b.name}`", "height_axis", b.height_axis, axis)
     return problems
+
+
+def _axis_problems(owner: str, label: str, vector, across=None) -> list[str]:
+    """A unit 3-vector (tolerance 1e-9), not parallel to ``across`` when given."""
+    if vector is None or len(vector) != 3 or not np.all(np.isfinite(vector)):
+        return [f"{owner} needs a {label}: a unit vector (x, y, z), got {vector}"]
+    if abs(math.hypot(*vector) - 1.0) > 1e-9:
+        return [f"{owner} needs a unit {label}, got length {math.hypot(*vector):.12g}"]
+    if across is not None and np.linalg.norm(np.cross(vector, across)) < 1e-6:
+        return [f"{owner} has a {label} parallel to the beam"]
+    return []
+
+
+def _spring_problems(s: FESpring, space: int) -> list[str]:
+    if s.axis is not None and len(s.axis) != space:
+        return [f"spring `{s.name}` needs an axis of {space} components"]
+    if space == 3 and s.axis is None:
+        return _axis_problems(f"rotational spring `{s.name}`", "rotation_axis", s.rotation_axis)
+    if space == 3:
+        return _axis_problems(f"spring `{s.name}`", "axis", s.axis)
+    return []

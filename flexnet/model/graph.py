@@ -34,7 +34,7 @@ from flexnet.format.expressions import (
 from flexnet.format.schema import GROUND, MechanismSpec
 from flexnet.format.source import line_of
 from flexnet.format.units import Dimension
-from flexnet.model.elements import Element, element_type
+from flexnet.model.elements import PLANE, Element, Space, element_type, space_of
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -54,13 +54,17 @@ __all__ = [
 #: The components of a stage's pose: x, y [m] and θ [rad] (counterclockwise).
 AXES = ("x", "y", "theta")
 _NAMED_DIRECTIONS = {
-    "+x": (1.0, 0.0),
-    "x": (1.0, 0.0),
-    "-x": (-1.0, 0.0),
-    "+y": (0.0, 1.0),
-    "y": (0.0, 1.0),
-    "-y": (0.0, -1.0),
+    "+x": (1.0, 0.0, 0.0),
+    "x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
 }
+_IN_SPACE_ONLY = ("+z", "z", "-z", "rx", "ry", "rz")
 
 
 def coordinate_name(stage: str, axis: str) -> str:
@@ -70,24 +74,43 @@ def coordinate_name(stage: str, axis: str) -> str:
 
 @dataclass(frozen=True)
 class Stage:
-    """A rigid stage: mass [kg], moment of inertia about ``position`` [kg m²]
-    (None: its rotation is held), fixed coordinates, position at rest [m]."""
+    """A rigid stage: mass [kg], inertia about ``position`` (None: its rotations
+    are held), fixed coordinates, position at rest [m].
+
+    In the plane the inertia is the moment of inertia about the normal [kg m²];
+    in space (``space``) the 3 × 3 inertia matrix in global axes [kg m²]."""
 
     name: str
     mass: float
     fixed: tuple[str, ...] = ()
-    position: tuple[float, float] | None = None
+    position: tuple[float, ...] | None = None
     label: str | None = None
-    inertia: float | None = None
+    inertia: float | tuple | None = None
+    space: Space = PLANE
 
     @property
     def rotates(self) -> bool:
-        """True when the stage has a rotation coordinate ``NAME.theta``."""
-        return self.inertia is not None and "theta" not in self.fixed
+        """True when the stage has a rotation coordinate (``NAME.theta``; in space
+        any of ``NAME.rx .ry .rz``)."""
+        return self.inertia is not None and not set(self.space.rotations) <= set(self.fixed)
 
     def free_axes(self) -> tuple[str, ...]:
-        """The pose components that are coordinates, in :data:`AXES` order."""
-        return tuple(a for a in AXES if a not in self.fixed and (a != "theta" or self.rotates))
+        """The pose components that are coordinates, in the space's axis order."""
+        rotations = self.space.rotations
+        return tuple(
+            a
+            for a in self.space.axes
+            if a not in self.fixed and (a not in rotations or self.inertia is not None)
+        )
+
+    def inertia_between(self, axis_a: str, axis_b: str) -> float:
+        """The stage's mass matrix entry between two of its axes [kg, kg m²]."""
+        rotations = self.space.rotations
+        if axis_a not in rotations or axis_b not in rotations:
+            return self.mass if axis_a == axis_b else 0.0
+        if self.space.pose == 3:
+            return self.inertia
+        return float(self.inertia[rotations.index(axis_a)][rotations.index(axis_b)])
 
 
 @dataclass(frozen=True)
@@ -101,8 +124,10 @@ class Channel:
 
     @property
     def rotational(self) -> bool:
-        """True for a moment input or a rotation output (``direction: theta``)."""
-        return bool(self.direction[2])
+        """True for a moment input or a rotation output (``direction: theta``, or
+        ``rx``, ``ry``, ``rz`` in space)."""
+        half = len(self.direction) // 2 if len(self.direction) == 6 else 2
+        return bool(np.any(self.direction[half:]))
 
 
 @dataclass(frozen=True)
@@ -140,6 +165,8 @@ class MechanismData:
     parameter_dimensions: dict[str, Dimension | None] = field(default_factory=dict)
     #: What the dimensional analysis read: the parameters' definitions and the fields' uses.
     dimension_inputs: tuple[tuple[Definition, ...], tuple[Use, ...]] = ((), ())
+    #: The plane or space (``space: 3d``): the components of a stage's pose.
+    space: Space = PLANE
 
     @cached_property
     def graph(self) -> nx.MultiGraph:
@@ -173,6 +200,8 @@ class _Resolver:
         self.definitions: list[Definition] = []
         self.uses: list[Use] = []
         self.dimensions: dict[str, Dimension | None] = {}
+        #: The plane or space of the file (its ``space`` field).
+        self.space: Space = PLANE
 
     def problem(self, path: str, message: str) -> None:
         self.problems.append(Problem(path, message, line_of(self.lines, path)))
@@ -241,32 +270,71 @@ class _Resolver:
         self.dimensions = dict(analysis.dimensions)
 
     def point(self, value: Any, path: str) -> np.ndarray:
-        """A point [m] given as ``[x, y]``."""
+        """A point [m] given as ``[x, y]`` (``[x, y, z]`` in space)."""
+        dim = self.space.dim
+        if len(value) != dim:
+            self.problem(
+                path, self._size_message(len(value), "a point", "[x, y]" if dim == 2 else "[x, y, z]")
+            )
+            return np.full(dim, np.nan)
         return np.array([self.number(v, f"{path}.{i}", "m") for i, v in enumerate(value)])
 
+    def _size_message(self, size: int, what: str, form: str) -> str:
+        """Why a vector of ``size`` components does not fit this file's space."""
+        if self.space.dim == 2 and size == 3:
+            return (
+                f"{what} has three components, which is for files in space: add `space: 3d`, or write {form}"
+            )
+        return f"{what} here is {form}, got {size} components"
+
     def direction(self, value: Any, path: str) -> np.ndarray:
-        """A unit vector in the plane (named axis or ``[dx, dy]``)."""
+        """A unit vector of the plane (or of space): a named axis or ``[dx, dy]`` (``[dx, dy, dz]``)."""
+        dim = self.space.dim
+        fallback = np.eye(dim)[0]
         if isinstance(value, str):
-            if value == "theta":
+            if value in ("theta", "rx", "ry", "rz"):
+                named = "+x, -x, +y, -y" + (", +z, -z" if dim == 3 else "")
                 self.problem(
-                    path, "`theta` is not a direction in the plane here; use +x, -x, +y, -y or [dx, dy]"
+                    path, f"`{value}` is not a direction of translation here; use {named} or a vector"
                 )
-                return np.array([1.0, 0.0])
-            return np.array(_NAMED_DIRECTIONS[value])
+                return fallback
+            if dim == 2 and value in _IN_SPACE_ONLY:
+                self.problem(
+                    path, f"`{value}` is a direction in space; this file is planar (add `space: 3d`)"
+                )
+                return fallback
+            return np.array(_NAMED_DIRECTIONS[value][:dim])
+        if len(value) != dim:
+            self.problem(
+                path,
+                self._size_message(len(value), "the direction", "[dx, dy]" if dim == 2 else "[dx, dy, dz]"),
+            )
+            return fallback
         vec = np.array([self.number(v, f"{path}.{i}") for i, v in enumerate(value)])
-        norm = float(np.hypot(*vec))
+        norm = float(np.linalg.norm(vec))
         if not np.all(np.isfinite(vec)):
-            return np.array([1.0, 0.0])
+            return fallback
         if norm == 0:
             self.problem(path, "the direction vector is zero")
-            return np.array([1.0, 0.0])
+            return fallback
         return vec / norm
 
     def pose_direction(self, value: Any, path: str) -> np.ndarray:
-        """A unit direction over a pose (x, y, θ): ``theta`` or a planar direction."""
-        if value == "theta":
-            return np.array([0.0, 0.0, 1.0])
-        return np.array([*self.direction(value, path), 0.0])
+        """A unit direction over a pose: ``theta`` or a planar direction (x, y, θ);
+        in space ``rx``, ``ry``, ``rz`` or a direction (x, y, z, rx, ry, rz)."""
+        space = self.space
+        if isinstance(value, str) and value in space.rotations:
+            return np.eye(space.pose)[space.axes.index(value)]
+        if space.pose == 6 and value == "theta":
+            self.problem(path, "`theta` is the rotation of a planar file; in space use rx, ry or rz")
+            return np.eye(6)[5]
+        if space.pose == 3 and value in ("rx", "ry", "rz"):
+            self.problem(
+                path,
+                f"`{value}` is a rotation in space; this file is planar (use `theta`, or add `space: 3d`)",
+            )
+            return np.eye(3)[2]
+        return np.concatenate([self.direction(value, path), np.zeros(space.pose - space.dim)])
 
     def stage(self, name: str, path: str, allow_ground: bool = True) -> str:
         if name == GROUND and allow_ground:
@@ -294,7 +362,7 @@ class _Resolver:
         if name != GROUND and name not in self.stages:
             return False
         free = () if name == GROUND else self.stages[name].free_axes()
-        return all(pose_direction[k] == 0 for k, axis in enumerate(AXES) if axis in free)
+        return all(pose_direction[k] == 0 for k, axis in enumerate(self.space.axes) if axis in free)
 
     def raise_if_any(self) -> None:
         if self.problems:
@@ -362,6 +430,11 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[
             res.problem(f"{path}.name", f"duplicate element name `{name}` (also {names[name]})")
         names[name] = path
         built = kind.build(e, name, path, res)
+        if res.space.pose == 6 and any("space" not in el.capabilities for el in built):
+            res.problem(
+                path, f"`{e.type}` elements act in the plane only; this file is in space (`space: 3d`)"
+            )
+            built = []
         for element in built:
             if element.a == element.b:
                 res.problem(path, f"element `{name}` joins stage `{element.a}` to itself")
@@ -379,11 +452,12 @@ def _elements(spec: MechanismSpec, res: _Resolver) -> tuple[list[Element], dict[
 def _channel(name: str, stage: str, direction: Any, path: str, res: _Resolver, what: str) -> Channel:
     res.stage(stage, f"{path}.stage", allow_ground=False)
     channel = Channel(name, stage, res.pose_direction(direction, f"{path}.direction"))
-    if stage in res.stages and direction == "theta" and not res.stages[stage].rotates:
+    rotations = res.space.rotations
+    if stage in res.stages and direction in rotations and not res.stages[stage].rotates:
         res.problem(
             f"{path}.direction",
             f"{what} `{name}` acts on the rotation of stage `{stage}`, which does not rotate "
-            f"(give it an `inertia`, and do not fix `theta`)",
+            f"(give it an `inertia`, and do not fix `{direction}`)",
         )
     elif stage in res.stages and res.acts_only_on_fixed(channel.direction, stage):
         fixed = ", ".join(coordinate_name(stage, a) for a in res.stages[stage].fixed)
@@ -397,13 +471,17 @@ def _channel(name: str, stage: str, direction: Any, path: str, res: _Resolver, w
 
 def _coordinate_channel(text: str, path: str, res: _Resolver) -> Channel | None:
     stage, _, axis = text.rpartition(".")
-    if axis not in AXES or not stage:
-        res.problem(path, f"`{text}` is not a coordinate; write STAGE.x, STAGE.y or STAGE.theta")
+    axes = res.space.axes
+    if axis not in axes or not stage:
+        names = (
+            "STAGE.x, STAGE.y or STAGE.theta" if res.space.pose == 3 else "STAGE.x, .y, .z, .rx, .ry or .rz"
+        )
+        res.problem(path, f"`{text}` is not a coordinate; write {names}")
         return None
     if stage not in res.stages:
         res.problem(path, f"stage `{stage}` is not declared under `stages`")
         return None
-    if axis == "theta" and res.stages[stage].inertia is None:
+    if axis in res.space.rotations and res.stages[stage].inertia is None:
         res.problem(
             path, f"stage `{stage}` does not rotate (give it an `inertia`), so `{text}` is not a coordinate"
         )
@@ -411,7 +489,7 @@ def _coordinate_channel(text: str, path: str, res: _Resolver) -> Channel | None:
     if axis in res.stages[stage].fixed:
         res.problem(path, f"coordinate `{text}` is fixed by a bearing")
         return None
-    return Channel(text, stage, np.eye(3)[AXES.index(axis)])
+    return Channel(text, stage, np.eye(len(axes))[axes.index(axis)])
 
 
 def _operating_point(spec, inputs, res):
@@ -427,7 +505,7 @@ def _operating_point(spec, inputs, res):
         elif p.held_by in inputs:
             holder = inputs[p.held_by]
         else:
-            if p.held_by.rpartition(".")[2] not in AXES:
+            if p.held_by.rpartition(".")[2] not in res.space.axes:
                 declared = ", ".join(inputs) or "none"
                 res.problem(
                     f"{path}.held_by",
@@ -453,7 +531,7 @@ def _load(i: int, load, res: _Resolver, check: bool = True) -> Channel:
         direction = ch.direction
     else:
         direction = res.pose_direction(load.direction, f"{path}.direction")
-    unit = "N*m" if load.direction == "theta" else "N"
+    unit = "N*m" if load.direction in ("theta", "rx", "ry", "rz") else "N"
     force = res.number(load.force, f"{path}.force", unit)
     return Channel(f"load{i + 1}", load.stage, direction * force)
 
@@ -469,7 +547,7 @@ def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
         mass = res.number(s.mass, f"{path}.mass", "kg", positive=True)
         inertia = None
         if s.inertia is not None:
-            inertia = res.number(s.inertia, f"{path}.inertia", "kg*m^2", positive=True)
+            inertia = _inertia(s.inertia, f"{path}.inertia", res)
             if s.position is None:
                 res.problem(
                     f"{path}.position",
@@ -478,9 +556,53 @@ def _stages(spec: MechanismSpec, res: _Resolver) -> dict[str, Stage]:
                 )
         position = None
         if s.position is not None:
-            position = tuple(res.number(v, f"{path}.position.{j}", "m") for j, v in enumerate(s.position))
-        stages[name] = Stage(name, mass, tuple(dict.fromkeys(s.fixed)), position, s.label, inertia)
+            position = tuple(float(v) for v in res.point(s.position, f"{path}.position"))
+        for axis in s.fixed:
+            if axis not in res.space.axes:
+                res.problem(f"{path}.fixed", _not_an_axis(axis, res.space))
+        fixed = tuple(dict.fromkeys(a for a in s.fixed if a in res.space.axes))
+        stages[name] = Stage(name, mass, fixed, position, s.label, inertia, res.space)
     return stages
+
+
+def _not_an_axis(axis: str, space: Space) -> str:
+    if space.pose == 3:
+        return f"`{axis}` is a coordinate of a stage in space; this file is planar (add `space: 3d`)"
+    return f"`{axis}` is the rotation of a planar file; a stage in space has rx, ry and rz"
+
+
+def _inertia(value: Any, path: str, res: _Resolver):
+    """A stage's inertia [kg m²]: one number in the plane; in space three principal
+    values about axes parallel to x, y, z, or a symmetric positive-definite 3 × 3 matrix."""
+    unit = "kg*m^2"
+    if res.space.pose == 3:
+        if not isinstance(value, (str, int, float)):
+            res.problem(
+                path, "a planar stage's inertia is one number [kg m^2] (three values are for `space: 3d`)"
+            )
+            return math.nan
+        return res.number(value, path, unit, positive=True)
+    if isinstance(value, (str, int, float)):
+        res.problem(
+            path,
+            "in space a stage's inertia is three principal values [Ixx, Iyy, Izz] or a 3 x 3 matrix [kg m^2]",
+        )
+        return None
+    rows = list(value)
+    if len(rows) == 3 and all(isinstance(r, (str, int, float)) for r in rows):
+        J = np.diag([res.number(v, f"{path}.{i}", unit, positive=True) for i, v in enumerate(rows)])
+    elif len(rows) == 3 and all(not isinstance(r, (str, int, float)) and len(r) == 3 for r in rows):
+        J = np.array(
+            [[res.number(v, f"{path}.{i}.{j}", unit) for j, v in enumerate(r)] for i, r in enumerate(rows)]
+        )
+    else:
+        res.problem(path, "give three principal values [Ixx, Iyy, Izz] or a 3 x 3 matrix [kg m^2]")
+        return None
+    if np.all(np.isfinite(J)) and (
+        np.abs(J - J.T).max() > 1e-12 * np.abs(J).max() or np.linalg.eigvalsh(J).min() <= 0
+    ):
+        res.problem(path, "the inertia matrix must be symmetric and positive definite")
+    return tuple(tuple(float(v) for v in row) for row in J)
 
 
 def _graph(stages: Mapping[str, Stage], elements: list[Element]) -> nx.MultiGraph:
@@ -525,6 +647,7 @@ def build(
         Listing every problem found.
     """
     res = _Resolver(lines or {}, file, spec.stages)
+    res.space = space_of(spec.space)
     _resolve_parameters(spec, overrides or {}, res)
     stages = res.stages = _stages(spec, res)
     elements, sources, origins = _elements(spec, res)
@@ -570,6 +693,7 @@ def build(
         origins=origins,
         parameter_dimensions=res.dimensions,
         dimension_inputs=(tuple(res.definitions), tuple(res.uses)),
+        space=res.space,
     )
 
 
@@ -621,10 +745,11 @@ def _free_motions(group: set[str], stages: Mapping[str, Stage]) -> list[str]:
     holds, and, when a stage of it rotates, the rotation of the group unless a
     bearing holds a rotation or translations of two of its stages are held."""
     held = {axis for n in group for axis in stages[n].fixed}
-    free = [axis for axis in ("x", "y") if axis not in held]
+    space = next(iter(stages.values())).space
+    free = [axis for axis in space.translations if axis not in held]
     rotates = any(stages[n].rotates for n in group)
-    pinned = [n for n in group if set(stages[n].fixed) & {"x", "y"}]
-    if rotates and "theta" not in held and len(pinned) < 2:
+    pinned = [n for n in group if set(stages[n].fixed) & set(space.translations)]
+    if rotates and not set(space.rotations) <= held and len(pinned) < 2:
         free.append("rotation")
     return free
 
@@ -695,6 +820,7 @@ def operating_values_many(
     first = {k: float(v[0]) for k, v in varying.items()}
     targets0, _ = operating_values(spec, {**overrides, **first}, file)  # checks, raises
     res = _Resolver({}, file, spec.stages)
+    res.space = space_of(spec.space)
     _resolve_parameters(spec, {**overrides, **first}, res)
     values = _parameter_arrays(spec, overrides, varying, res.names, count)
     op = spec.operating_point
@@ -754,6 +880,7 @@ def operating_values(
     the mechanism.
     """
     res = _Resolver({}, file, spec.stages)
+    res.space = space_of(spec.space)
     _resolve_parameters(spec, overrides, res)
     op = spec.operating_point
     targets = [

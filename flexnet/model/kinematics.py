@@ -1,11 +1,14 @@
 """Assembly of element physics into the mechanism's coordinates.
 
 The coordinates q are the pose components of every stage that are not held
-by a bearing, in declaration order: ``STAGE.x``, ``STAGE.y`` [m] and, for a
-stage with an inertia, ``STAGE.theta`` [rad].  Every element sees its pose
-vector P = (x_a, y_a, θ_a, x_b, y_b, θ_b) (:mod:`flexnet.model.elements.base`):
-one incidence operator S (6E × n) gathers all of them, P = (S q) reshaped
-(E, 6), and scatters the elements' forces, constraint Jacobians, Hessians,
+by a bearing, in declaration order: in the plane ``STAGE.x``, ``STAGE.y`` [m]
+and, for a stage with an inertia, ``STAGE.theta`` [rad]; in space
+``STAGE.x .y .z`` [m] and ``.rx .ry .rz`` [rad] (the pose's components are
+data, :class:`~flexnet.model.elements.base.Space`, and nothing below depends
+on their number p).  Every element sees its pose vector, both ends' poses
+(in the plane P = (x_a, y_a, θ_a, x_b, y_b, θ_b), :mod:`flexnet.model.elements.base`):
+one incidence operator S (2pE × n) gathers all of them, P = (S q) reshaped
+(E, 2p), and scatters the elements' forces, constraint Jacobians, Hessians,
 stiffnesses and masses back (Sᵀ f, Sᵀ H S).
 """
 
@@ -16,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from flexnet.model.elements import ENDS, POSE, Element
-from flexnet.model.graph import AXES, Channel, MechanismData, coordinate_name
+from flexnet.model.elements import Element
+from flexnet.model.elements.rotations import left_jacobian, rotation_matrix
+from flexnet.model.graph import Channel, MechanismData, coordinate_name
 
 __all__ = ["Assembly", "StackedTerms", "SPARSE_FROM"]
 
@@ -60,7 +64,7 @@ class StackedTerms:
 def _stacked_constraints(grp: _Group, bank, Pg: np.ndarray, L: np.ndarray, out: tuple, count: int) -> None:
     """A constrained group's g, ∂g/∂P and Σλ∇²g at every configuration, into ``out``."""
     g, G_P, hess_g = out
-    k, c = len(grp.positions), grp.n_constraints
+    k, c, ENDS = len(grp.positions), grp.n_constraints, Pg.shape[1]
     g[:, grp.rows] = grp.cls.constraint_batch(bank, Pg).reshape(count, k, c)
     columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
     jac = grp.cls.constraint_jacobian_batch(bank, Pg).reshape(count, k, c, ENDS)
@@ -80,6 +84,9 @@ class Assembly:
 
     def __init__(self, data: MechanismData):
         self.data = data
+        #: Components of a stage's pose, and of an element's pose vector (both ends).
+        self.pose = data.space.pose
+        self.ends = 2 * self.pose
         self.coordinates: list[str] = [
             coordinate_name(s.name, axis) for s in data.stages.values() for axis in s.free_axes()
         ]
@@ -103,7 +110,7 @@ class Assembly:
 
     def _stage_indices(self, stage: str) -> list[int]:
         """Coordinate index of each pose component of ``stage`` (-1: held or ground)."""
-        return [self.index.get(coordinate_name(stage, axis), -1) for axis in AXES]
+        return [self.index.get(coordinate_name(stage, axis), -1) for axis in self.data.space.axes]
 
     def constraint_names(self) -> list[str]:
         """One name per scalar constraint (the element's name)."""
@@ -120,9 +127,9 @@ class Assembly:
             for end, stage in enumerate((e.a, e.b)):
                 for k, i in enumerate(self._stage_indices(stage)):
                     if i >= 0:
-                        rows.append(ENDS * p + POSE * end + k)
+                        rows.append(self.ends * p + self.pose * end + k)
                         cols.append(i)
-        shape = (ENDS * len(self.elements), self.n)
+        shape = (self.ends * len(self.elements), self.n)
         if self.n <= SPARSE_FROM:
             S = np.zeros(shape)
             S[np.array(rows, int), np.array(cols, int)] = 1.0
@@ -148,7 +155,7 @@ class Assembly:
 
     def poses(self, q: np.ndarray) -> np.ndarray:
         """Every element's pose vector P, shape (E, 6) [m, rad]."""
-        return np.asarray(self._incidence @ q).reshape(-1, ENDS)
+        return np.asarray(self._incidence @ q).reshape(-1, self.ends)
 
     def pose_of(self, q: np.ndarray, element: Element) -> np.ndarray:
         """The pose vector (6,) of one element."""
@@ -160,13 +167,17 @@ class Assembly:
         E = len(self.elements)
         S = self._incidence
         if isinstance(S, np.ndarray):
-            H = np.zeros((ENDS * E, ENDS * E))
-            idx = ENDS * np.arange(E)[:, None] + np.arange(ENDS)
+            H = np.zeros((self.ends * E, self.ends * E))
+            idx = self.ends * np.arange(E)[:, None] + np.arange(self.ends)
             H[idx[:, :, None], idx[:, None, :]] = blocks
             return S.T @ H @ S
-        i = np.repeat(ENDS * np.arange(E), ENDS * ENDS) + np.tile(np.repeat(np.arange(ENDS), ENDS), E)
-        j = np.repeat(ENDS * np.arange(E), ENDS * ENDS) + np.tile(np.tile(np.arange(ENDS), ENDS), E)
-        H = sparse.csr_matrix((blocks.reshape(-1), (i, j)), shape=(ENDS * E, ENDS * E))
+        i = np.repeat(self.ends * np.arange(E), self.ends * self.ends) + np.tile(
+            np.repeat(np.arange(self.ends), self.ends), E
+        )
+        j = np.repeat(self.ends * np.arange(E), self.ends * self.ends) + np.tile(
+            np.tile(np.arange(self.ends), self.ends), E
+        )
+        H = sparse.csr_matrix((blocks.reshape(-1), (i, j)), shape=(self.ends * E, self.ends * E))
         product = S.T @ H @ S
         return product if keep_sparse else product.toarray()
 
@@ -198,20 +209,20 @@ class Assembly:
                 if grp.n_constraints:
                     jac = grp.cls.constraint_jacobian_batch(grp.bank, P[grp.positions])
                     rows.append(np.broadcast_to(grp.rows[:, :, None], jac.shape).ravel())
-                    columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                    columns = self.ends * grp.positions[:, None] + np.arange(self.ends)
                     cols.append(np.broadcast_to(columns[:, None, :], jac.shape).ravel())
                     values.append(jac.ravel())
-            shape = (self.n_constraints, ENDS * len(self.elements))
+            shape = (self.n_constraints, self.ends * len(self.elements))
             if not rows:
                 return sparse.csr_matrix((self.n_constraints, self.n))
             G_P = sparse.csr_matrix(
                 (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=shape
             )
             return G_P @ self._incidence
-        G_P = np.zeros((self.n_constraints, ENDS * len(self.elements)))  # ∂g/∂P
+        G_P = np.zeros((self.n_constraints, self.ends * len(self.elements)))  # ∂g/∂P
         for grp in self._groups:
             if grp.n_constraints:
-                columns = ENDS * grp.positions[:, None] + np.arange(ENDS)
+                columns = self.ends * grp.positions[:, None] + np.arange(self.ends)
                 G_P[grp.rows[:, :, None], columns[:, None, :]] = grp.cls.constraint_jacobian_batch(
                     grp.bank, P[grp.positions]
                 )
@@ -221,7 +232,7 @@ class Assembly:
         """Σᵢ λᵢ ∇²gᵢ(q): the geometric (load) stiffness [N/m, N, N m]; a
         scipy.sparse matrix with ``keep_sparse`` when the incidence operator is sparse."""
         P = self.poses(q)
-        blocks = np.zeros((len(self.elements), ENDS, ENDS))
+        blocks = np.zeros((len(self.elements), self.ends, self.ends))
         for grp in self._groups:
             if grp.n_constraints:
                 hess = grp.cls.constraint_hessians_batch(grp.bank, P[grp.positions])
@@ -234,12 +245,12 @@ class Assembly:
 
     def energy_gradient(self, q: np.ndarray) -> np.ndarray:
         """∇V(q) [N, N m]."""
-        grad = self._each_group("energy_gradient_batch", self.poses(q), (ENDS,))
+        grad = self._each_group("energy_gradient_batch", self.poses(q), (self.ends,))
         return np.asarray(self._incidence.T @ grad.reshape(-1))
 
     def elastic_stiffness(self, q: np.ndarray, keep_sparse: bool = False):
         """∇²V(q); a scipy.sparse matrix with ``keep_sparse`` when the incidence operator is sparse."""
-        blocks = self._each_group("energy_hessian_batch", self.poses(q), (ENDS, ENDS))
+        blocks = self._each_group("energy_hessian_batch", self.poses(q), (self.ends, self.ends))
         return self._project(blocks, keep_sparse)
 
     def deflections(self, q: np.ndarray) -> dict[str, float]:
@@ -321,15 +332,17 @@ class Assembly:
         :meth:`elastic_stiffness` and :meth:`constraint_hessian_sum` at each
         (only where :meth:`stacks`)."""
         count, E = len(Q), len(self.elements)
-        P = (Q @ self._incidence.T).reshape(count, E, ENDS)
-        grad, hess_V = np.zeros((count, E, ENDS)), np.zeros((count, E, ENDS, ENDS))
-        hess_g, g = np.zeros((count, E, ENDS, ENDS)), np.zeros((count, self.n_constraints))
-        G_P = np.zeros((count, self.n_constraints, ENDS * E))
+        P = (Q @ self._incidence.T).reshape(count, E, self.ends)
+        grad, hess_V = np.zeros((count, E, self.ends)), np.zeros((count, E, self.ends, self.ends))
+        hess_g, g = np.zeros((count, E, self.ends, self.ends)), np.zeros((count, self.n_constraints))
+        G_P = np.zeros((count, self.n_constraints, self.ends * E))
         for grp, bank in zip(self._groups, self._stacked_banks(count)):
             k = len(grp.positions)
-            Pg = P[:, grp.positions].reshape(count * k, ENDS)
-            grad[:, grp.positions] = grp.cls.energy_gradient_batch(bank, Pg).reshape(count, k, ENDS)
-            hess_V[:, grp.positions] = grp.cls.energy_hessian_batch(bank, Pg).reshape(count, k, ENDS, ENDS)
+            Pg = P[:, grp.positions].reshape(count * k, self.ends)
+            grad[:, grp.positions] = grp.cls.energy_gradient_batch(bank, Pg).reshape(count, k, self.ends)
+            hess_V[:, grp.positions] = grp.cls.energy_hessian_batch(bank, Pg).reshape(
+                count, k, self.ends, self.ends
+            )
             if grp.n_constraints:
                 _stacked_constraints(grp, bank, Pg, L, (g, G_P, hess_g), count)
         S = self._incidence
@@ -344,32 +357,88 @@ class Assembly:
     def _stacked_projection(self, blocks: np.ndarray) -> np.ndarray:
         """Sᵀ H S for each configuration's 6 × 6 element blocks (count × E × 6 × 6)."""
         count, E = blocks.shape[:2]
-        H = np.zeros((count, ENDS * E, ENDS * E))
-        idx = ENDS * np.arange(E)[:, None] + np.arange(ENDS)
+        H = np.zeros((count, self.ends * E, self.ends * E))
+        idx = self.ends * np.arange(E)[:, None] + np.arange(self.ends)
         H[:, idx[:, :, None], idx[:, None, :]] = blocks
         S = self._incidence
         return S.T @ H @ S
 
     # --- inertia ----------------------------------------------------------
     def masses(self) -> np.ndarray:
-        """The stages' inertia on each coordinate: mass [kg] on x and y,
-        moment of inertia [kg m²] on θ (the diagonal of the stages' mass matrix)."""
+        """The stages' inertia on each coordinate: mass [kg] on translations,
+        moment of inertia [kg m²] on rotations (the diagonal of the stages' mass matrix)."""
         out = np.empty(self.n)
         for i, c in enumerate(self.coordinates):
             stage, _, axis = c.rpartition(".")
-            s = self.data.stages[stage]
-            out[i] = s.inertia if axis == "theta" else s.mass
+            out[i] = self.data.stages[stage].inertia_between(axis, axis)
         return out
+
+    def stage_mass_product(self, C: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """Cᵀ M_s C for the stages' mass matrix M_s (:meth:`stage_mass_matrix` at q)
+        and a velocity map C (n × k, or stacked: count × n × k)."""
+        Ct = C.swapaxes(-1, -2)
+        if self.data.space.pose == 3:
+            return Ct @ (self.masses()[:, None] * C)
+        return Ct @ self.stage_mass_matrix(q) @ C
+
+    def stage_mass_matrix(self, q: np.ndarray | None = None) -> np.ndarray:
+        """The stages' mass matrix over the coordinates [kg, kg m²] at q (default rest).
+
+        In the plane diag(:meth:`masses`).  In space a stage's kinetic energy is
+        ½ m|u̇|² + ½ ωᵀ R J Rᵀ ω with ω = T(ψ) ψ̇ (:func:`~flexnet.model.elements.rotations.left_jacobian`),
+        so its rotation block is Tᵀ R J Rᵀ T: the inertia J turned with the stage,
+        on the rates of its rotation vector."""
+        M = np.diag(self.masses())
+        if self.data.space.pose == 3:
+            return M
+        for stage, rows in self._rotation_blocks():
+            J = np.asarray(self.data.stages[stage].inertia, float)
+            if q is not None:
+                psi = self._rotation_vector(q, stage)
+                R, T = rotation_matrix(psi), left_jacobian(psi)
+                J = T.T @ R @ J @ R.T @ T
+            M[np.ix_(rows, rows)] = J[np.ix_(*[self._axes_of(rows)] * 2)]
+        return M
+
+    def _rotation_blocks(self) -> list[tuple[str, list[int]]]:
+        """(stage, coordinate indices of its free rotations) of every rotating stage in space."""
+        out = []
+        for name in self.data.stages:
+            rows = [i for i in self._stage_indices(name)[3:] if i >= 0]
+            if rows:
+                out.append((name, rows))
+        return out
+
+    def _axes_of(self, rows: list[int]) -> list[int]:
+        """Which of rx, ry, rz (0, 1, 2) each coordinate index is."""
+        return [self.data.space.rotations.index(self.coordinates[i].rpartition(".")[2]) for i in rows]
+
+    def _rotation_vector(self, q: np.ndarray, stage: str) -> np.ndarray:
+        """The stage's rotation vector ψ [rad] at q (held components zero)."""
+        idx = self._stage_indices(stage)[3:]
+        return np.array([q[i] if i >= 0 else 0.0 for i in idx])
+
+    def rotation_rates(self, q: np.ndarray) -> np.ndarray:
+        """T_q (n × n): the small global rotations δw = T_q δq the coordinates' change
+        δq makes (identity on translations and in the plane; T(ψ) on each stage's
+        rotation vector in space)."""
+        T = np.eye(self.n)
+        if self.data.space.pose == 3:
+            return T
+        for stage, rows in self._rotation_blocks():
+            axes = self._axes_of(rows)
+            T[np.ix_(rows, rows)] = left_jacobian(self._rotation_vector(q, stage))[np.ix_(axes, axes)]
+        return T
 
     def element_mass_blocks(self, q: np.ndarray) -> np.ndarray:
         """Each element's mass matrix on its pose velocities, per unit of its
         :attr:`~flexnet.model.elements.Element.mass_value`, shape (E, 6, 6)."""
-        return self._each_group("mass_batch", self.poses(q), (ENDS, ENDS))
+        return self._each_group("mass_batch", self.poses(q), (self.ends, self.ends))
 
     def element_mass_term(self, q: np.ndarray, blocks: np.ndarray, index: int) -> np.ndarray:
         """One element's mass matrix over the coordinates, Sₑᵀ Mₑ Sₑ, per unit of
         its mass value (``blocks`` from :meth:`element_mass_blocks`)."""
-        rows = self._incidence[ENDS * index : ENDS * (index + 1)]
+        rows = self._incidence[self.ends * index : self.ends * (index + 1)]
         S = rows.toarray() if sparse.issparse(rows) else rows
         return S.T @ blocks[index] @ S
 
@@ -385,11 +454,10 @@ class Assembly:
 
     def mass_matrix(self, q: np.ndarray, keep_sparse: bool = False):
         """Full mass matrix over the coordinates: stages plus elements."""
-        diagonal = self.masses()
         if keep_sparse and sparse.issparse(self._incidence):
-            M = sparse.diags(diagonal)
+            M = sparse.csr_matrix(self.stage_mass_matrix(q))
             return M + self.element_mass_matrix(q, keep_sparse=True) if self.has_element_mass() else M
-        M = np.diag(diagonal)
+        M = self.stage_mass_matrix(q)
         if self.has_element_mass():
             M = M + self.element_mass_matrix(q)
         return M

@@ -173,7 +173,7 @@ class Mechanism:
         C = velocity_maps(assembly, self.elimination, terms.jacobian)
         stiffness = terms.elastic + terms.geometric if self.data.geometric_stiffness else terms.elastic
         Ct = C.swapaxes(1, 2)
-        M = Ct @ (assembly.masses()[:, None] * C)
+        M = assembly.stage_mass_product(C)
         K = Ct @ stiffness @ C
         K = 0.5 * (K + K.swapaxes(1, 2))
         forces = {n: assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
@@ -212,21 +212,42 @@ class Mechanism:
             stiffness = stiffness + self.assembly.constraint_hessian_sum(
                 op.q, op.multipliers, keep_sparse=large
             )
-        masses = self.assembly.masses()
         if large:  # C couples only through deflected flexures: its products are sparse
             sparse_C = sparse.csr_matrix(C)
             M = (sparse_C.T @ self.assembly.mass_matrix(op.q, keep_sparse=True) @ sparse_C).toarray()
             K = (sparse_C.T @ stiffness @ sparse_C).toarray()
         else:
-            M = C.T @ (masses[:, None] * C)
+            M = self.assembly.stage_mass_product(C, op.q)
             if self.assembly.has_element_mass():  # the beams' own inertia
                 M = M + C.T @ self.assembly.element_mass_matrix(op.q) @ C
             K = C.T @ stiffness @ C
         M = 0.5 * (M + M.T) if self.assembly.has_element_mass() else M
         K = 0.5 * (K + K.T)
-        inputs = {n: C.T @ self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
-        outputs = {n: self.assembly.force_vector(ch) @ C for n, ch in self.data.outputs.items()}
+        forces = {n: self.assembly.force_vector(ch) for n, ch in self.data.inputs.items()}
+        rows = {n: self.assembly.force_vector(ch) for n, ch in self.data.outputs.items()}
+        if self.data.space.pose == 6:
+            M, K, C, inputs, outputs = self._in_global_rotations(M, K, C, forces, rows, op.q)
+            return self._linear_model(M, K, C, op, inputs, outputs)
+        inputs = {n: C.T @ f for n, f in forces.items()}
+        outputs = {n: r @ C for n, r in rows.items()}
         return self._linear_model(M, K, C, op, inputs, outputs)
+
+    def _in_global_rotations(self, M, K, C, forces: dict, rows: dict, q: np.ndarray):
+        """The linear model of a mechanism in space with its rotations taken as small
+        rotations about the global axes at q: with δw = T_q δq
+        (:meth:`~flexnet.model.kinematics.Assembly.rotation_rates`) and W = T_z⁻¹ on
+        the independent coordinates, M, K → WᵀMW, WᵀKW (exact at equilibrium, where
+        the second derivative of the change of coordinates meets a zero residual),
+        C → CW, a moment m does the work m·δw (Q = Wᵀ Cᵀ T_qᵀ m) and a rotation output
+        reads δw (c = dᵀ T_q C W)."""
+        T = self.assembly.rotation_rates(q)
+        position = {c: i for i, c in enumerate(self.coordinates)}
+        idx = [position[c] for c in self.independent]
+        W = np.linalg.inv(T[np.ix_(idx, idx)])
+        CW = C @ W
+        inputs = {n: CW.T @ (T.T @ f) for n, f in forces.items()}
+        outputs = {n: (r @ T) @ CW for n, r in rows.items()}
+        return W.T @ M @ W, W.T @ K @ W, CW, inputs, outputs
 
     def _linear_model(self, M, K, C, op: OperatingPoint, inputs: dict, outputs: dict) -> LinearModel:
         """The :class:`LinearModel` of matrices about ``op`` with this mechanism's names."""

@@ -310,5 +310,5 @@ def held_system(
     C, N = _held_basis(assembly, elimination, prescriptions, op if basis_of is None else basis_of)
     CN = C @ N
     K = CN.T @ (assembly.elastic_stiffness(op.q) + assembly.constraint_hessian_sum(op.q, op.multipliers)) @ CN
-    M = CN.T @ (assembly.masses()[:, None] * CN)
+    M = assembly.stage_mass_product(CN)
     return Held(0.5 * (K + K.T), 0.5 * (M + M.T), CN.T @ load_rate, CN)

@@ -52,13 +52,17 @@ TRANSLATION, ROTATION, FORCE, MOMENT = "m", "rad", "N", "N m"
 V = TypeVar("V")
 
 
+#: The suffixes of rotation coordinates: θ in the plane, rx, ry, rz in space.
+ROTATION_AXES = ("theta", "rx", "ry", "rz")
+
+
 def is_rotation(coordinate: str) -> bool:
-    """True for a rotation coordinate ``STAGE.theta``."""
-    return coordinate.endswith(".theta")
+    """True for a rotation coordinate (``STAGE.theta``; ``STAGE.rx .ry .rz`` in space)."""
+    return coordinate.rpartition(".")[2] in ROTATION_AXES
 
 
 def coordinate_unit(coordinate: str) -> str:
-    """``"rad"`` for ``STAGE.theta``, ``"m"`` for ``STAGE.x`` and ``STAGE.y``."""
+    """``"rad"`` for a rotation (``STAGE.theta``, ``.rx``, ``.ry``, ``.rz``), ``"m"`` for a translation."""
     return ROTATION if is_rotation(coordinate) else TRANSLATION
 
 

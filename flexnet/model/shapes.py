@@ -38,7 +38,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["DrawingGeometry", "BeamShape", "GuidedPair", "SpringShape", "hermite_curve", "GROUND"]
+__all__ = [
+    "DrawingGeometry",
+    "SpaceGeometry",
+    "BeamShape",
+    "SpaceBeamShape",
+    "GuidedPair",
+    "SpringShape",
+    "hermite_curve",
+    "GROUND",
+]
 
 #: The fixed reference (never moves).
 GROUND = "ground"
@@ -167,3 +176,58 @@ class SpringShape:
     element: str
     stages: tuple[str, str]
     axis: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class SpaceGeometry:
+    """What an element of a mechanism in space needs to describe itself: each
+    stage's rest position (x, y, z) [m] and displayed pose (x, y, z [m], rotation
+    vector rx, ry, rz [rad]); a stage not listed (and ground) is drawn at rest."""
+
+    positions: Mapping[str, np.ndarray] = field(default_factory=dict)
+    poses: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+    def pose(self, stage: str) -> np.ndarray:
+        """(x, y, z, rx, ry, rz) of ``stage``; zeros at rest and for ground."""
+        return np.asarray(self.poses.get(stage, np.zeros(6)), float)
+
+    def rotation(self, stage: str) -> np.ndarray:
+        """The stage's displayed rotation R (3 × 3)."""
+        from flexnet.model.elements.rotations import rotation_matrix
+
+        return rotation_matrix(self.pose(stage)[3:])
+
+    def moved(self, stage: str, point: np.ndarray, arm: np.ndarray) -> np.ndarray:
+        """Where a point fixed to ``stage`` is drawn: X + u + (R - I) arm [m]."""
+        point, arm = np.asarray(point, float), np.asarray(arm, float)
+        return point + self.pose(stage)[:3] + arm @ self.rotation(stage).T - arm
+
+
+@dataclass(frozen=True)
+class SpaceBeamShape:
+    """A real beam in space: its ends at rest and as drawn [m], its rest axis and
+    each end's displayed rotation (3 × 3), and its width [m] for the line."""
+
+    name: str
+    stages: tuple[str, str]
+    rest_start: np.ndarray
+    rest_end: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    turns: tuple[np.ndarray, np.ndarray]
+    width: float
+
+    def centreline(self, points: int = 41) -> np.ndarray:
+        """The cubic from ``start`` to ``end`` whose tangents are the rest axis turned
+        by each end's rotation (points × 3) [m]."""
+        axis = self.rest_end - self.rest_start
+        chord = float(np.linalg.norm(self.end - self.start))
+        axis = axis / np.linalg.norm(axis)
+        t0, t1 = self.turns[0] @ axis, self.turns[1] @ axis
+        xi = np.linspace(0.0, 1.0, points)[:, None]
+        return (
+            (2 * xi**3 - 3 * xi**2 + 1) * self.start
+            + (xi**3 - 2 * xi**2 + xi) * chord * t0
+            + (-2 * xi**3 + 3 * xi**2) * self.end
+            + (xi**3 - xi**2) * chord * t1
+        )

@@ -42,6 +42,7 @@ from scipy import sparse
 
 from flexnet.errors import BeyondModelError, ConvergenceError
 from flexnet.model.kinematics import SPARSE_FROM, Assembly
+from flexnet.model.quantities import is_rotation
 
 __all__ = [
     "OperatingPoint",
@@ -548,7 +549,7 @@ def _problem(assembly: Assembly, fun, load_scale: float) -> _Solve:
     n = assembly.n
     force_scale = max(1.0, float(load_scale))
     length = _length_scale(assembly)
-    step_scale = np.array([1.0 if c.endswith(".theta") else length for c in assembly.coordinates])
+    step_scale = np.array([1.0 if is_rotation(c) else length for c in assembly.coordinates])
     factor = _sparse_factor if assembly.n > SPARSE_FROM else _dense_factor
 
     def scaled(r, J):

@@ -1774,6 +1774,10 @@ def draw_mechanism(
     >>> ax.get_title().startswith("sr4dof — mode 3")
     True
     """
+    if mech.data.space.pose != 3:  # three orthographic views
+        from flexnet.viz.spatial_drawing import draw_spatial
+
+        return draw_spatial(mech, mode, model, ax, title, operating_point, exaggeration)
     if ax is None:
         fig = Figure(figsize=(7.5, 5.5))
         FigureCanvasAgg(fig)

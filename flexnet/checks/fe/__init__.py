@@ -1,7 +1,9 @@
 """Beam finite elements (OpenSeesPy): an independent check of the lumped model.
 
 :mod:`~flexnet.checks.fe.parts` describes a mechanism as FE parts,
-:mod:`~flexnet.checks.fe.model` builds the OpenSees model,
+:mod:`~flexnet.checks.fe.model` builds the OpenSees model, in the plane or
+in space (:mod:`~flexnet.checks.fe.spatial`: the geometry and mass of
+spatial beams),
 :mod:`~flexnet.checks.fe.statics` pushes it to its operating point,
 :mod:`~flexnet.checks.fe.linear` linearizes it there,
 :mod:`~flexnet.checks.fe.modes` takes its frequencies and zeros,
@@ -12,6 +14,7 @@
 from flexnet.checks.fe.linear import (
     FELinear,
     consistent_beam_mass,
+    coordinate_mass_matrix,
     coordinate_masses,
     linearize,
     mass_matrix,
@@ -38,6 +41,7 @@ from flexnet.checks.fe.sizing import (
     fe_range,
     fe_stage_compliance,
     fe_stresses,
+    stage_compliance,
 )
 from flexnet.checks.fe.statics import (
     LOAD_STEPS,
@@ -61,6 +65,7 @@ __all__ = [
     "FELinear",
     "consistent_beam_mass",
     "coordinate_masses",
+    "coordinate_mass_matrix",
     "linearize",
     "mass_matrix",
     "solve",
@@ -79,4 +84,5 @@ __all__ = [
     "fe_range",
     "fe_stage_compliance",
     "fe_stresses",
+    "stage_compliance",
 ]

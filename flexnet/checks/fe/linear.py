@@ -6,6 +6,11 @@ includes the geometric stiffness of the axial forces) is read from OpenSees
 mass and no force and are condensed out exactly, leaving K over the stage
 coordinates with the diagonal stage masses; with beam mass they cannot be,
 and the full pencil (K_t, M) over every free DOF is used.
+
+In space the stage masses are 6×6 blocks, mass on x, y, z and the full 3×3
+inertia on the rotations (:func:`coordinate_mass_matrix`), and a beam's
+consistent mass is that of a spatial Bernoulli beam with torsional rotary
+inertia (:func:`flexnet.checks.fe.spatial.element_mass`).
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ from flexnet.model.fe_description import (
 
 if TYPE_CHECKING:
     pass
-from flexnet.checks.fe.model import ELEMENTS_PER_BEAM, FEModel, _BeamElement, _split, build_fe_model, opensees
+from flexnet.checks.fe import spatial
+from flexnet.checks.fe.model import ELEMENTS_PER_BEAM, FEModel, _BeamElement, build_fe_model, opensees
 from flexnet.checks.fe.statics import (
     LOAD_STEPS,
     FEState,
@@ -34,7 +40,15 @@ from flexnet.checks.fe.statics import (
     tangent_stiffness,
 )
 
-__all__ = ["FELinear", "mass_matrix", "consistent_beam_mass", "coordinate_masses", "linearize", "solve"]
+__all__ = [
+    "FELinear",
+    "mass_matrix",
+    "consistent_beam_mass",
+    "coordinate_masses",
+    "coordinate_mass_matrix",
+    "linearize",
+    "solve",
+]
 
 
 @dataclass
@@ -67,18 +81,20 @@ class FELinear:
 
     def _vector(self, ch: FEChannel) -> np.ndarray:
         v = np.zeros(self.K.shape[0])
-        for axis, component in zip(("x", "y", "theta"), ch.direction):
+        for axis, component in zip(self.parts.axes, ch.direction):
             name = f"{ch.stage}.{axis}"
             if component and name in self.coordinates:  # a component on a bearing goes into it
                 v[self.index[self.coordinates.index(name)]] = component
         return v
 
     def input_vector(self, name: str) -> np.ndarray:
-        """Q of input ``name``: its unit force [N] and moment [N m] on the stage node."""
+        """Q of input ``name``: its unit force [N] and moment [N m] (in space:
+        forces and moments) on the stage node."""
         return self._vector(self.parts.channel("input", name))
 
     def output_row(self, name: str) -> np.ndarray:
-        """c of output ``name``: direction · (x, y, θ) of its stage node."""
+        """c of output ``name``: direction · (x, y, θ) of its stage node (in
+        space: · (x, y, z, rx, ry, rz))."""
         return self._vector(self.parts.channel("output", name))
 
     def with_stage_masses(self, parts: FEParts) -> FELinear:
@@ -89,8 +105,9 @@ class FELinear:
             raise ModelError("the parts differ in more than stage masses", file=parts.file)
         M = self.M.copy()
         rows = self.index
-        for k, (old, new) in enumerate(zip(coordinate_masses(self.parts), coordinate_masses(parts))):
-            M[rows[k], rows[k]] += new - old
+        change = coordinate_mass_matrix(parts) - coordinate_mass_matrix(self.parts)
+        for i, j in zip(*np.nonzero(change)):
+            M[rows[i], rows[j]] += change[i, j]
         return FELinear(
             K=self.K,
             M=M,
@@ -101,14 +118,35 @@ class FELinear:
         )
 
 
-def coordinate_masses(parts: FEParts) -> np.ndarray:
-    """Mass [kg] (or inertia [kg m²] for a rotation) of each coordinate's stage."""
+def _stage_axes(parts: FEParts) -> list[tuple[str, int]]:
+    """(stage, index of the suffix in ``parts.axes``) of each coordinate."""
     out = []
     for c in parts.coordinates:
-        stage, dof = _split(c)
-        s = parts.stage(stage)
-        out.append(s.inertia if dof == 3 else s.mass)
-    return np.array(out, float)
+        stage, _, axis = c.rpartition(".")
+        out.append((stage, parts.axes.index(axis)))
+    return out
+
+
+def coordinate_mass_matrix(parts: FEParts) -> np.ndarray:
+    """The stage mass matrix over the coordinates [kg, kg m²]: each stage's
+    :meth:`~flexnet.model.fe_description.FEStage.mass_matrix` (diagonal in
+    the plane; in space the full 3×3 inertia on the rotations), zero between
+    stages."""
+    blocks = {s.name: s.mass_matrix(parts.space) for s in parts.stages}
+    where = _stage_axes(parts)
+    M = np.zeros((len(where), len(where)))
+    for i, (stage_i, a) in enumerate(where):
+        for j, (stage_j, b) in enumerate(where):
+            if stage_i == stage_j:
+                M[i, j] = blocks[stage_i][a, b]
+    return M
+
+
+def coordinate_masses(parts: FEParts) -> np.ndarray:
+    """Mass [kg] (or inertia [kg m²] for a rotation; in space the diagonal
+    of the inertia matrix) of each coordinate's stage: the diagonal of
+    :func:`coordinate_mass_matrix`."""
+    return np.diag(coordinate_mass_matrix(parts)).copy()
 
 
 def consistent_beam_mass(mass_per_length: float, length: float) -> np.ndarray:
@@ -148,6 +186,13 @@ def _offset_map(offset) -> np.ndarray:
 
 def _element_mass(ops, e: _BeamElement) -> tuple[np.ndarray, list[int]]:
     """Global mass matrix of element ``e`` over its two nodes, and their equations."""
+    if len(e.offset_i) == 3:
+        ends = [
+            (ops.nodeCoord(node), ops.nodeDisp(node), np.asarray(offset, float))
+            for node, offset in ((e.i, e.offset_i), (e.j, e.offset_j))
+        ]
+        M = spatial.element_mass(ends, e.mass_per_length, e.polar_mass_per_length, e.length)
+        return M, [*ops.nodeDOFs(e.i), *ops.nodeDOFs(e.j)]
     ends = []
     for node, offset in ((e.i, e.offset_i), (e.j, e.offset_j)):
         u = np.array(ops.nodeDisp(node), float)
@@ -163,7 +208,8 @@ def _element_mass(ops, e: _BeamElement) -> tuple[np.ndarray, list[int]]:
 def mass_matrix(fe: FEModel) -> np.ndarray:
     """The mass matrix over every free DOF at the current state [kg, kg m, kg m²].
 
-    Stage masses on their nodes' X and Y and inertias on their rotations,
+    Stage masses on their nodes' X and Y (in space X, Y, Z) and inertias on
+    their rotations (:func:`coordinate_mass_matrix`),
     plus, for every beam element with mass, the consistent mass
     (:func:`consistent_beam_mass`) in the element's current chord frame,
     mapped to the nodes through the rigid offsets.  Assembled here rather
@@ -172,13 +218,15 @@ def mass_matrix(fe: FEModel) -> np.ndarray:
     beams' attachment points; where no offset rotates and the beams are
     straight the two are the same matrix (tests/test_fe_beam_mass.py).
     Call after :func:`tangent_stiffness` or :func:`linearize`, which number
-    the equations.
+    the equations.  In space the beam mass is that of
+    :func:`flexnet.checks.fe.spatial.element_mass`, mapped through the rigid
+    links onto the stage nodes.
     """
     ops = opensees()
     size = ops.systemSize()
     M = np.zeros((size, size))
     rows = _coordinate_equations(ops, fe)
-    M[rows, rows] += coordinate_masses(fe.parts)
+    M[np.ix_(rows, rows)] += coordinate_mass_matrix(fe.parts)
     for e in fe.elements:
         if e.mass_per_length <= 0:
             continue
@@ -197,8 +245,8 @@ def linearize(fe: FEModel, full: bool | None = None) -> FELinear:
         The model, at its operating point.
     full
         False: K condensed onto the stage coordinates
-        (:func:`tangent_stiffness`) with the diagonal stage masses, exact for
-        massless beams only.  True: the full tangent and :func:`mass_matrix`
+        (:func:`tangent_stiffness`) with the stage masses
+        (:func:`coordinate_mass_matrix`), exact for massless beams only.  True: the full tangent and :func:`mass_matrix`
         over every free DOF.  Default: condensed for massless beams, full
         when beams have mass.
 
@@ -219,7 +267,7 @@ def linearize(fe: FEModel, full: bool | None = None) -> FELinear:
         index = np.arange(len(coordinates))
         return FELinear(
             K=K,
-            M=np.diag(coordinate_masses(fe.parts)),
+            M=coordinate_mass_matrix(fe.parts),
             coordinates=coordinates,
             index=index,
             condensed=True,

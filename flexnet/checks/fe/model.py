@@ -46,6 +46,40 @@ The FE model (:func:`build_fe_model`)
   its axis or on the relative rotation; a rotation tie (:class:`FETie`) is a
   stiff rotational one.
 
+In space (``FEParts.space`` 3; :mod:`flexnet.checks.fe.spatial` holds the
+geometry and mass of spatial beams):
+
+* The model is ``-ndm 3 -ndf 6``; every stage is ONE node at its position
+  with its mass on x, y, z and the diagonal of its 3×3 inertia on the
+  rotations (OpenSees's ``mass`` takes no products of inertia; flexnet's own
+  mass matrices carry the full 3×3 inertia, and that is what the
+  frequencies use; OpenSees's eigen-solver,
+  ``fe_frequencies(method="opensees")``, is refused for a stage whose
+  inertia is not diagonal).  A stage without inertia has its three
+  rotations held.
+* Every beam is ``elements_per_beam`` corotational ``elasticBeamColumn``
+  elements with the transformation vector vecxz = its height axis, so that
+  OpenSees's Iz carries EI (bending across the thickness), Iy carries
+  EI_height and G·J the torsional stiffness GJ, with E = 1 and A = EA
+  (:func:`flexnet.checks.fe.spatial.elastic_section`).  OpenSeesPy 3.7's 3-D
+  corotational transformation has no joint offsets, so a beam end away from
+  its stage's position is an extra node tied to the stage node by a rigid
+  link (``rigidLink beam``, a linear multi-point constraint: the end moves
+  by u + θ × r, to first order in the stage rotations like the planar
+  offsets), enforced by the ``Transformation`` constraint handler, which
+  eliminates the end node from the equations.  Stiff corotational arms in
+  its place converge to the same frequencies at rest (2·10⁻⁷) and to
+  within 7·10⁻⁵ at 10 % stroke of the parallel leaf-spring guide, where
+  the linear link lacks the geometric stiffness of the rotating offset
+  (docs/validation-fe.md, "Three-dimensional beam FE").
+* With mass, a beam carries the consistent mass of a spatial Bernoulli
+  beam, its torsional rotary inertia ``polar_mass_per_length`` consistent
+  too (:func:`flexnet.checks.fe.spatial.spatial_beam_mass`), assembled by
+  :func:`mass_matrix` in each element's current frame and through the rigid
+  links onto the stage nodes; OpenSees gets the same ``-mass … -cMass``.
+* A spring is a ``zeroLength`` element along its axis, or a rotational one
+  about its ``rotation_axis``; a tie holds all three relative rotations.
+
 For a :class:`flexnet.Mechanism` (:func:`fe_parts`) every element describes
 itself (``Element.fe_parts``).  An ideal parallelogram is ONE equivalent
 beam of bending stiffness E'·(count·I): two beams whose ends cannot rotate
@@ -93,8 +127,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from flexnet.checks.fe import spatial
 from flexnet.errors import FlexnetError, ModelError
 from flexnet.model.fe_description import (
+    AXES_3D,
     GROUND,
     FEBeam,
     FEParts,
@@ -124,7 +160,8 @@ AXIAL_STIFFNESS_RATIO = 1e6
 #: (a real pair of beams a distance w apart resists rotation with
 #: ≈ 6 (w/T)² EI/L, some 10⁴ EI/L: the tie is ~10³ times stiffer).
 TIE_STIFFNESS_RATIO = 1e6
-_DOF = {"x": 1, "y": 2, "theta": 3}
+#: OpenSees DOF of each coordinate suffix (plane: x, y, theta; space: x … rz).
+_DOF = {"x": 1, "y": 2, "theta": 3, "z": 3, "rx": 4, "ry": 5, "rz": 6}
 
 
 class FEUnavailableError(FlexnetError, ImportError):
@@ -182,16 +219,19 @@ class _BeamElement:
     """One beam element as the mass assembly needs it: end nodes, rigid
     offsets from the nodes to the element ends at rest [m], rest length [m]
     and mass per length [kg/m]; and, for its forces, its OpenSees tag and the
-    name of the beam it belongs to."""
+    name of the beam it belongs to.  In space the nodes are the stage nodes
+    a rigid link ties the element's end to, the offsets are 3-vectors, and
+    ``polar_mass_per_length`` [kg m] is the torsional rotary mass."""
 
     i: int
     j: int
-    offset_i: tuple[float, float]
-    offset_j: tuple[float, float]
+    offset_i: tuple[float, ...]
+    offset_j: tuple[float, ...]
     length: float
     mass_per_length: float
     tag: int = 0
     beam: str = ""
+    polar_mass_per_length: float = 0.0
 
 
 @dataclass
@@ -220,7 +260,7 @@ class FEModel:
     elements: list[_BeamElement] = field(default_factory=list)
 
     def coordinate_dofs(self) -> list[tuple[int, int]]:
-        """(node tag, OpenSees DOF 1-3) of each coordinate of ``parts``."""
+        """(node tag, OpenSees DOF 1-3, in space 1-6) of each coordinate of ``parts``."""
         return [(self.stage_nodes[s], dof) for s, dof in map(_split, self.parts.coordinates)]
 
 
@@ -318,8 +358,13 @@ class _Builder:
         other = self.stages[b if a == GROUND else a]
         return tuple(self.ground_node(other.position) if s == GROUND else self.stage_nodes[s] for s in (a, b))
 
-    def spring(self, name: str, a: str, b: str, axis, stiffness: float) -> None:
-        """A zeroLength element of stiffness [N/m] along ``axis``, or [N m/rad] on the rotation."""
+    def tie(self, name: str, a: str, b: str, stiffness: float) -> None:
+        """A stiff rotational spring [N m/rad] on the relative rotation."""
+        self.spring(name, a, b, None, stiffness)
+
+    def spring(self, name: str, a: str, b: str, axis, stiffness: float, rotation_axis=None) -> None:
+        """A zeroLength element of stiffness [N/m] along ``axis``, or [N m/rad]
+        on the rotation (``rotation_axis`` is for space only)."""
         material = self.next_material
         self.next_material += 1
         self.ops.uniaxialMaterial("Elastic", material, float(stiffness))
@@ -328,11 +373,15 @@ class _Builder:
         else:
             direction, along = 1, (float(axis[0]), float(axis[1]))
         orient = [along[0], along[1], 0.0, -along[1], along[0], 0.0]
+        self.zero_length(self.spring_ends(a, b), material, direction, orient)
+
+    def zero_length(self, ends, material: int, direction: int, orient) -> None:
+        """A ``zeroLength`` element of ``material`` along local ``direction`` between two nodes."""
         with quiet():  # OpenSees warns when the two stage nodes are not coincident
             self.ops.element(
                 "zeroLength",
                 self.next_element,
-                *self.spring_ends(a, b),
+                *ends,
                 "-mat",
                 material,
                 "-dir",
@@ -343,13 +392,122 @@ class _Builder:
         self.next_element += 1
 
 
+class _SpatialBuilder(_Builder):
+    """The builder in space (``-ndm 3 -ndf 6``): rigid links in place of joint offsets."""
+
+    def __init__(self, ops, parts: FEParts):
+        self.ops = ops
+        self.parts = parts
+        self.stages = {s.name: s for s in parts.stages}
+        self.next_node = 1
+        self.next_element = 1
+        self.next_transf = 1
+        self.next_material = 1
+        self.stage_nodes: dict[str, int] = {}
+        self.elements: list[_BeamElement] = []
+
+    def node(self, x: float, y: float, z: float) -> int:
+        tag = self.next_node
+        self.next_node += 1
+        self.ops.node(tag, float(x), float(y), float(z))
+        return tag
+
+    def ground_node(self, point) -> int:
+        """A fixed node at ``point``."""
+        tag = self.node(*point)
+        self.ops.fix(tag, 1, 1, 1, 1, 1, 1)
+        return tag
+
+    def stage(self, stage: FEStage) -> int:
+        """A node with the stage's mass and the diagonal of its inertia (or held rotations)."""
+        tag = self.node(*stage.position)
+        self.ops.fix(tag, *(int(stage.holds(axis)) for axis in AXES_3D))
+        self.ops.mass(tag, *spatial.opensees_stage_mass(stage))
+        self.stage_nodes[stage.name] = tag
+        return tag
+
+    def end(self, name: str, point) -> tuple[int, int, tuple[float, ...]]:
+        """(node the element ends at, node it moves with, offset [m] between
+        them at rest): a beam end away from its stage's position is a node
+        rigidly linked to the stage node."""
+        if name == GROUND:
+            tag = self.ground_node(point)
+            return tag, tag, (0.0, 0.0, 0.0)
+        stage = self.stages[name]
+        master = self.stage_nodes[name]
+        offset = tuple(float(p - q) for p, q in zip(point, stage.position))
+        if not any(offset):
+            return master, master, offset
+        tag = self.node(*point)
+        self.ops.rigidLink("beam", master, tag)
+        return tag, master, offset
+
+    def beam(self, b: FEBeam, n: int) -> list[int]:
+        """``n`` corotational elements along ``b`` (vecxz = its height axis),
+        their end nodes rigidly linked to the stage nodes."""
+        start, end = np.asarray(b.start, float), np.asarray(b.end, float)
+        (ea, ma, oa), (eb, mb, ob) = self.end(b.a, start), self.end(b.b, end)
+        transf = self.next_transf
+        self.next_transf += 1
+        self.ops.geomTransf("Corotational", transf, *(float(v) for v in spatial.section_axes(b)[2]))
+        interior = [self.node(*(start + (end - start) * k / n)) for k in range(1, n)]
+        nodes = [ea, *interior, eb]
+        moves_with = [ma, *interior, mb]
+        zero = (0.0, 0.0, 0.0)
+        offsets = [oa, *[zero] * (n - 1), ob]
+        mass = ["-mass", float(b.mass_per_length), "-cMass"] if b.mass_per_length > 0 else []
+        for k in range(n):
+            tag = self.next_element
+            self.next_element += 1
+            self.ops.element(
+                "elasticBeamColumn", tag, nodes[k], nodes[k + 1], *spatial.elastic_section(b), transf, *mass
+            )
+            self.elements.append(
+                _BeamElement(
+                    moves_with[k],
+                    moves_with[k + 1],
+                    offsets[k],
+                    offsets[k + 1],
+                    b.length / n,
+                    b.mass_per_length,
+                    tag=tag,
+                    beam=b.name,
+                    polar_mass_per_length=b.polar_mass_per_length or 0.0,
+                )
+            )
+        return moves_with
+
+    def tie(self, name: str, a: str, b: str, stiffness: float) -> None:
+        """Three stiff rotational springs [N m/rad] on the relative rotations about x, y and z."""
+        material = self.next_material
+        self.next_material += 1
+        self.ops.uniaxialMaterial("Elastic", material, float(stiffness))
+        ends = self.spring_ends(a, b)
+        with quiet():  # OpenSees warns when the two stage nodes are not coincident
+            self.ops.element("zeroLength", self.next_element, *ends, "-mat", *[material] * 3, "-dir", 4, 5, 6)
+        self.next_element += 1
+
+    def spring(self, name: str, a: str, b: str, axis, stiffness: float, rotation_axis=None) -> None:
+        """A zeroLength element of stiffness [N/m] along ``axis``, or [N m/rad]
+        on the relative rotation about ``rotation_axis``."""
+        material = self.next_material
+        self.next_material += 1
+        self.ops.uniaxialMaterial("Elastic", material, float(stiffness))
+        along = np.asarray(rotation_axis if axis is None else axis, float)
+        across = np.cross(along, np.eye(3)[int(np.argmin(np.abs(along)))])
+        orient = [float(v) for v in (*along, *(across / np.linalg.norm(across)))]
+        direction = 4 if axis is None else 1
+        self.zero_length(self.spring_ends(a, b), material, direction, orient)
+
+
 def build_fe_model(parts: FEParts, elements_per_beam: int = ELEMENTS_PER_BEAM) -> FEModel:
     """Build the OpenSees model of ``parts`` (wiping any previous model).
 
     Parameters
     ----------
     parts
-        The FE description (:func:`fe_parts` makes one from a mechanism).
+        The FE description (:func:`fe_parts` makes one from a mechanism),
+        in the plane or in space (``parts.space``).
     elements_per_beam
         Corotational elements per beam (≥ 1).
 
@@ -363,7 +521,7 @@ def build_fe_model(parts: FEParts, elements_per_beam: int = ELEMENTS_PER_BEAM) -
     FEUnavailableError
         If OpenSeesPy cannot be imported.
     FEUnsupportedError
-        For a one-element beam between two rotating stages with offsets.
+        For a one-element beam between two rotating stages with offsets (plane).
     """
     if not isinstance(parts, FEParts):
         raise TypeError(f"build_fe_model takes FEParts (see fe_parts), got {type(parts).__name__}")
@@ -371,15 +529,19 @@ def build_fe_model(parts: FEParts, elements_per_beam: int = ELEMENTS_PER_BEAM) -
         raise ModelError(f"elements per beam must be at least 1, got {elements_per_beam}", file=parts.file)
     ops = opensees()
     ops.wipe()
-    ops.model("basic", "-ndm", 2, "-ndf", 3)
-    build = _Builder(ops, parts)
+    if parts.space == 3:
+        ops.model("basic", "-ndm", 3, "-ndf", 6)
+        build = _SpatialBuilder(ops, parts)
+    else:
+        ops.model("basic", "-ndm", 2, "-ndf", 3)
+        build = _Builder(ops, parts)
     for stage in parts.stages:
         build.stage(stage)
     beams = {b.name: build.beam(b, elements_per_beam) for b in parts.beams}
     for s in parts.springs:
-        build.spring(s.name, s.a, s.b, s.axis, s.stiffness)
+        build.spring(s.name, s.a, s.b, s.axis, s.stiffness, s.rotation_axis)
     for t in parts.ties:
-        build.spring(t.name, t.a, t.b, None, t.stiffness)
+        build.tie(t.name, t.a, t.b, t.stiffness)
     return FEModel(
         parts=parts,
         stage_nodes=build.stage_nodes,

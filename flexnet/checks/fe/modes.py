@@ -27,8 +27,9 @@ import numpy as np
 import scipy.linalg
 
 from flexnet import analysis
+from flexnet.checks.fe import spatial
 from flexnet.checks.fe.linear import FELinear, coordinate_masses, linearize
-from flexnet.checks.fe.model import FEModel, opensees, quiet
+from flexnet.checks.fe.model import FEModel, FEUnsupportedError, opensees, quiet
 from flexnet.errors import ModelError
 
 __all__ = ["FEZeros", "lowest_modes", "fe_frequencies", "fe_zeros", "both_roots_hz", "INTERNAL_ZERO_LIMIT"]
@@ -109,7 +110,11 @@ def fe_frequencies(
         over every DOF.  ``"opensees"``: OpenSees's ``eigen -fullGenLapack``
         on the full model (dense; a check).  Default: condensed for massless
         beams, full otherwise.  OpenSees's default ARPACK solver fails on
-        massless beams: the mass matrix then has rank ``n_coordinates``.
+        massless beams: the mass matrix then has rank ``n_coordinates``.  In
+        space ``"opensees"`` is refused (FEUnsupportedError) where OpenSees's
+        own mass differs from flexnet's: a stage inertia that is not
+        diagonal in global axes, or a beam with torsional rotary inertia but
+        no mass per length.
     count
         Number of modes (default: the number of coordinates).
 
@@ -131,7 +136,25 @@ def fe_frequencies(
     return np.sqrt(w2) / (2 * np.pi), shapes[lin.index]
 
 
+def _check_opensees_mass(fe: FEModel) -> None:
+    """FEUnsupportedError where OpenSees's node and element masses are not flexnet's (space)."""
+    if fe.parts.space != 3:
+        return
+    stages = [s.name for s in fe.parts.stages if not spatial.has_diagonal_inertia(s)]
+    beams = [b.name for b in fe.parts.beams if (b.polar_mass_per_length or 0) > 0 and b.mass_per_length <= 0]
+    if stages or beams:
+        raise FEUnsupportedError(
+            "OpenSees's eigen-solver cannot have the mass of "
+            + ", ".join(
+                [f"stage `{n}` (products of inertia)" for n in stages] + [f"beam `{n}`" for n in beams]
+            )
+            + "; use the condensed or full method",
+            file=fe.parts.file,
+        )
+
+
 def _opensees_frequencies(fe: FEModel, count: int) -> tuple[np.ndarray, np.ndarray]:
+    _check_opensees_mass(fe)
     ops = opensees()
     with quiet():
         eigenvalues = np.asarray(ops.eigen("-fullGenLapack", count), dtype=float)

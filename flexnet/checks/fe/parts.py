@@ -31,9 +31,12 @@ __all__ = ["fe_parts"]
 # --- the adapter from a Mechanism ------------------------------------------------
 
 
-def _wrench(direction) -> tuple[float, float, float]:
-    """A 2- or 3-component direction as (fx, fy, moment)."""
+def _wrench(direction) -> tuple[float, ...]:
+    """A direction over a pose as a force pattern: (fx, fy, moment) in the plane,
+    (fx, fy, fz, mx, my, mz) in space."""
     values = [float(v) for v in direction]
+    if len(values) == 6:
+        return tuple(values)
     return (values[0], values[1], values[2] if len(values) > 2 else 0.0)
 
 
@@ -42,14 +45,13 @@ def _fe_channel(ch) -> FEChannel:
 
 
 def _fe_stage(stage) -> FEStage:
-    position = stage.position if stage.position is not None else (0.0, 0.0)
-    return FEStage(
-        stage.name,
-        float(stage.mass),
-        None if stage.inertia is None else float(stage.inertia),
-        (float(position[0]), float(position[1])),
-        tuple(stage.fixed),
-    )
+    dim = stage.space.dim
+    position = stage.position if stage.position is not None else (0.0,) * dim
+    if stage.inertia is None or dim == 2:
+        inertia = None if stage.inertia is None else float(stage.inertia)
+    else:
+        inertia = tuple(tuple(float(v) for v in row) for row in stage.inertia)
+    return FEStage(stage.name, float(stage.mass), inertia, tuple(float(v) for v in position), tuple(stage.fixed))
 
 
 def fe_parts(
@@ -98,8 +100,10 @@ def fe_parts(
     rotating = context.rotating
     pieces = [part for e in mech.elements for part in e.fe_parts(context)]
     beams, springs, ties = ([p for p in pieces if isinstance(p, kind)] for kind in (FEBeam, FESpring, FETie))
-    thetas = tuple(f"{s}.theta" for s in sorted(rotating) if f"{s}.theta" not in mech.coordinates)
     data = mech.data
+    thetas = ()
+    if data.space.pose == 3:
+        thetas = tuple(f"{s}.theta" for s in sorted(rotating) if f"{s}.theta" not in mech.coordinates)
     return FEParts(
         name=mech.name,
         stages=stages,
@@ -114,4 +118,5 @@ def fe_parts(
         inputs=tuple(_fe_channel(ch) for ch in data.inputs.values()),
         outputs=tuple(_fe_channel(ch) for ch in data.outputs.values()),
         file=data.file,
+        space=data.space.dim,
     )

@@ -13,10 +13,12 @@ of them is thread-safe and each leaves no model behind.
 * Stresses (:func:`fe_stresses`): σ_max = max over the element ends of
   |N|/A + |M| c/I from the elements' ``basicForce``
   (:func:`~flexnet.checks.fe.beam_forces`) at the operating point.
-* Stage compliance (:func:`fe_stage_compliance`): the inverse of the
-  condensed tangent (:func:`~flexnet.checks.fe.tangent_stiffness`, geometric
-  stiffness included) at the operating point, where the holding forces are
-  dead loads: the prescribed coordinates are free, as in the lumped Φ.
+* Stage compliance (:func:`fe_stage_compliance` of a mechanism,
+  :func:`stage_compliance` of FE parts, in the plane or in space): the
+  inverse of the condensed tangent
+  (:func:`~flexnet.checks.fe.tangent_stiffness`, geometric stiffness
+  included) at the operating point, where the holding forces are dead
+  loads: the prescribed coordinates are free, as in the lumped Φ.
 * Buckling (:func:`fe_buckling_factor`): the prescribed coordinates are held
   at their values by non-homogeneous single-point constraints (``ops.sp``,
   ramped in by load control) under OpenSees's ``Transformation`` constraint
@@ -58,6 +60,7 @@ from flexnet.checks.fe.statics import (
 )
 from flexnet.errors import ConvergenceError, ModelError
 from flexnet.model.fe_description import FEParts
+from flexnet.model.quantities import is_rotation
 
 if TYPE_CHECKING:
     from flexnet.model.mechanism import Mechanism
@@ -68,6 +71,7 @@ __all__ = [
     "FERange",
     "fe_stresses",
     "fe_stage_compliance",
+    "stage_compliance",
     "fe_load_deflection",
     "fe_buckling_factor",
     "fe_range",
@@ -116,6 +120,55 @@ def fe_stresses(mech: Mechanism, elements_per_beam: int = ELEMENTS_PER_BEAM) -> 
         return beam_forces(fe)
 
 
+def stage_compliance(
+    parts: FEParts, stage: str, elements_per_beam: int = ELEMENTS_PER_BEAM, steps: int = LOAD_STEPS
+) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The stiffness and compliance of ``stage`` at the operating point of FE parts.
+
+    Method: the model of ``parts`` is pushed to its operating point
+    (:func:`~flexnet.checks.fe.solve_operating_point`) and its tangent
+    stiffness (geometric stiffness included) condensed onto the stage
+    coordinates, K_c (:func:`~flexnet.checks.fe.tangent_stiffness`); then
+    C = (K_c⁻¹)_SS, S the rows of ``stage``, and K = C⁻¹: the stage's
+    stiffness with every other coordinate free.  The holding forces are dead
+    loads, so the prescribed coordinates are free.  The OpenSees model is
+    wiped afterwards.
+
+    Parameters
+    ----------
+    parts
+        FE parts, in the plane or in space.
+    stage
+        The stage's name.
+    elements_per_beam, steps
+        Corotational elements per beam; load- and displacement-control steps.
+
+    Returns
+    -------
+    (coordinates, K, C)
+        The stage's free coordinates (``S.x``, ``S.y``, ``S.theta``; in space
+        ``S.x`` … ``S.rz``; 3×3 and 6×6 when all are free), its stiffness K
+        [N/m, N/rad, N m/rad] and compliance C = K⁻¹ [m/N, rad/N, rad/(N m)],
+        both symmetric.
+
+    Raises
+    ------
+    ModelError
+        When ``stage`` has no coordinates in the FE model.
+    """
+    names = [c for c in parts.coordinates if c.rpartition(".")[0] == stage]
+    if not names:
+        raise ModelError(f"no stage `{stage}` with coordinates in the FE model", file=parts.file)
+    rows = [parts.coordinates.index(c) for c in names]
+    with _model(parts, elements_per_beam) as fe:
+        solve_operating_point(fe, steps)
+        K = tangent_stiffness(fe)
+    compliance = np.linalg.inv(K)[np.ix_(rows, rows)]
+    compliance = 0.5 * (compliance + compliance.T)
+    stiffness = np.linalg.inv(compliance)
+    return names, 0.5 * (stiffness + stiffness.T), compliance
+
+
 def fe_stage_compliance(
     mech: Mechanism, stage: str, elements_per_beam: int = ELEMENTS_PER_BEAM
 ) -> tuple[list[str], np.ndarray]:
@@ -124,9 +177,9 @@ def fe_stage_compliance(
     Method: Φ = (K_c⁻¹)_SS, K_c the FE tangent stiffness (geometric stiffness
     included) condensed onto the stage coordinates
     (:func:`~flexnet.checks.fe.tangent_stiffness`) and S the rows of
-    ``stage``.  The holding forces are dead loads in the FE, so the
-    prescribed coordinates are free, as in
-    :func:`flexnet.analysis.stiffness.stage_stiffness`.
+    ``stage`` (:func:`stage_compliance` of the mechanism's FE parts).  The
+    holding forces are dead loads in the FE, so the prescribed coordinates
+    are free, as in :func:`flexnet.analysis.stiffness.stage_stiffness`.
 
     Returns
     -------
@@ -139,16 +192,8 @@ def fe_stage_compliance(
     ModelError
         When ``stage`` has no coordinates in the FE model.
     """
-    parts = fe_parts(mech)
-    names = [c for c in parts.coordinates if c.rpartition(".")[0] == stage]
-    if not names:
-        raise ModelError(f"no stage `{stage}` with coordinates in the FE model", file=parts.file)
-    rows = [parts.coordinates.index(c) for c in names]
-    with _model(parts, elements_per_beam) as fe:
-        solve_operating_point(fe)
-        K = tangent_stiffness(fe)
-    compliance = np.linalg.inv(K)[np.ix_(rows, rows)]
-    return names, 0.5 * (compliance + compliance.T)
+    names, _, compliance = stage_compliance(fe_parts(mech), stage, elements_per_beam)
+    return names, compliance
 
 
 def fe_load_deflection(
@@ -467,7 +512,7 @@ def fe_range(
         raise ModelError(f"the strength must be a positive stress in Pa, got {strength:g}", file=parts.file)
     if not any(b.stress_per_moment is not None for b in parts.beams):
         raise ModelError("no beam of the FE model has a known section (stress)", file=parts.file)
-    rotation = coordinate.endswith(".theta")
+    rotation = is_rotation(coordinate)
     lengths = [b.length for b in parts.beams]
     first = RANGE_FIRST_STEP * (1.0 if rotation else min(lengths))
     reach = 2 * math.pi if rotation else RANGE_REACH * max(lengths)

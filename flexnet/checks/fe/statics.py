@@ -13,6 +13,12 @@ together by a Newton iteration on their holding forces
 The tangent stiffness K_t (for corotational elements it includes the
 geometric stiffness of the axial forces) is read from OpenSees at that state
 (:func:`tangent_stiffness`, condensed onto the stage coordinates).
+
+In space the same functions apply: the coordinates are a stage node's six
+(x, y, z, rx, ry, rz), the holders and loads have six components, and the
+``Transformation`` constraint handler enforces the rigid links of the beam
+ends (:mod:`flexnet.checks.fe.model`), eliminating the linked end nodes from
+the equations and so from the tangent.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from flexnet.model.fe_description import (
 
 if TYPE_CHECKING:
     pass
-from flexnet.checks.fe.model import _DOF, FEModel, _split, opensees, quiet
+from flexnet.checks.fe.model import FEModel, _split, opensees, quiet
 
 __all__ = [
     "FEState",
@@ -74,7 +80,7 @@ def _shortest_beam(fe: FEModel) -> float:
 
 
 def _static_analysis(ops, fe: FEModel) -> None:
-    ops.constraints("Plain")
+    ops.constraints("Transformation" if fe.parts.space == 3 else "Plain")  # space: the rigid links
     ops.numberer("RCM")
     ops.system("UmfPack")
     ops.test("NormDispIncr", _TOLERANCE * _shortest_beam(fe), _MAX_ITERATIONS)
@@ -139,7 +145,7 @@ def _holder_matrix(fe: FEModel, prescriptions) -> np.ndarray:
     index = {c: i for i, c in enumerate(fe.parts.coordinates)}
     H = np.zeros((len(index), len(prescriptions)))
     for k, p in enumerate(prescriptions):
-        for axis, component in zip(_DOF, p.holder.direction):
+        for axis, component in zip(fe.parts.axes, p.holder.direction):
             row = index.get(f"{p.holder.stage}.{axis}")
             if row is not None:  # a component on a bearing goes into the bearing
                 H[row, k] = component
@@ -255,22 +261,33 @@ class FEBeamForces:
     axial_force_n
         Mean axial force of its elements [N], tension positive.
     max_moment_n_m
-        The largest |M| at any element end [N m].
+        The largest |M| at any element end [N m]; in space the moment across
+        the thickness (of ``EI``).
     max_stress_pa
         max over the element ends of |N|/A + |M| c/I [Pa]; NaN when the beam's
         section is not known (:class:`~flexnet.model.fe_description.FEBeam`).
+        In space M is the moment across the thickness only: the moment across
+        the height and the torque are reported apart and are not in it.
+    max_height_moment_n_m
+        Space only (0 in the plane): the largest |M| across the height [N m].
+    max_torque_n_m
+        Space only (0 in the plane): the largest |T| [N m].
     """
 
     axial_force_n: float
     max_moment_n_m: float
     max_stress_pa: float
+    max_height_moment_n_m: float = 0.0
+    max_torque_n_m: float = 0.0
 
 
 def beam_forces(fe: FEModel) -> dict[str, FEBeamForces]:
     """Every beam's axial force, largest moment and largest stress at the
     current state, from its corotational elements' end forces (OpenSees's
-    ``basicForce``: N, Mᵢ, Mⱼ in each element's chord frame).  An ideal
-    parallelogram's equivalent beam reports the sums over its beams."""
+    ``basicForce``: N, Mᵢ, Mⱼ in each element's chord frame; in space N,
+    Mzᵢ, Mzⱼ, Myᵢ, Myⱼ, T, with z the section's height so that Mz bends
+    across the thickness).  An ideal parallelogram's equivalent beam
+    reports the sums over its beams."""
     ops = opensees()
     by_beam: dict[str, list[np.ndarray]] = {}
     for element in fe.elements:
@@ -278,14 +295,21 @@ def beam_forces(fe: FEModel) -> dict[str, FEBeamForces]:
     beams = {b.name: b for b in fe.parts.beams}
     out = {}
     for name, forces in by_beam.items():
-        N, Mi, Mj = np.asarray(forces).T
+        forces = np.asarray(forces)
+        N, Mi, Mj = forces[:, :3].T
         moment = np.maximum(np.abs(Mi), np.abs(Mj))
         b = beams[name]
         if b.stress_per_force is None or b.stress_per_moment is None:
             stress = np.nan
         else:
             stress = float(np.max(np.abs(N) * b.stress_per_force + moment * b.stress_per_moment))
-        out[name] = FEBeamForces(float(N.mean()), float(moment.max()), stress)
+        spatial = {}
+        if fe.parts.space == 3:
+            spatial = {
+                "max_height_moment_n_m": float(np.abs(forces[:, 3:5]).max()),
+                "max_torque_n_m": float(np.abs(forces[:, 5]).max()),
+            }
+        out[name] = FEBeamForces(float(N.mean()), float(moment.max()), stress, **spatial)
     return out
 
 

@@ -18,11 +18,15 @@ from flexnet.model.elements import registry
 from flexnet.model.elements.base import (
     CAPABILITIES,
     ENDS,
+    PLANE,
     POSE,
+    SPACE,
     Element,
+    Space,
     attachment_motion,
     relative_motion,
     rotation,
+    space_of,
 )
 from flexnet.model.elements.beam import BEAM, SEGMENTS, Beam, BeamElementSpec, build_beam
 from flexnet.model.elements.parallelogram import (
@@ -70,6 +74,10 @@ __all__ = [
     "FlexureSpec",
     "SectionSpec",
     "CAPABILITIES",
+    "Space",
+    "PLANE",
+    "SPACE",
+    "space_of",
     "ARC_LENGTH_COEFFICIENT",
     "BEAM_MASS_AXIAL",
     "BEAM_MASS_TRANSVERSE",

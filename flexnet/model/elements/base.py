@@ -48,16 +48,70 @@ __all__ = [
     "relative_motion",
     "CAPABILITIES",
     "CLAMPED_CLAMPED",
+    "Space",
+    "PLANE",
+    "SPACE",
+    "space_of",
+    "CondensedState",
 ]
 
 #: Components of one end's pose: x [m], y [m], θ [rad].
 POSE = 3
 #: Components of an element's pose vector P.
 ENDS = 2 * POSE
+
+
+@dataclass(frozen=True)
+class Space:
+    """Where a mechanism lives: the components of a stage's pose, as data.
+
+    The plane (``space: 2d``, the default) has x, y [m] and θ [rad]; space
+    (``space: 3d``) has x, y, z [m] and rx, ry, rz [rad], small rotations
+    about the global axes in the linear model and the components of the
+    rotation vector in statics (:mod:`flexnet.model.elements.rotations`).
+    Everything that gathers poses (:class:`~flexnet.model.kinematics.Assembly`)
+    reads its sizes from here; an element class states its own
+    (:attr:`Element.pose_size`) and whether it acts in space (``"space"`` in
+    :attr:`Element.supports`)."""
+
+    name: str
+    axes: tuple[str, ...]
+    rotations: tuple[str, ...]
+
+    @property
+    def pose(self) -> int:
+        """Components of one stage's pose."""
+        return len(self.axes)
+
+    @property
+    def dim(self) -> int:
+        """Dimension of points and translations (2 or 3)."""
+        return len(self.axes) - len(self.rotations)
+
+    @property
+    def translations(self) -> tuple[str, ...]:
+        return self.axes[: self.dim]
+
+
+#: The plane: x, y [m], θ [rad] (counterclockwise).
+PLANE = Space("2d", ("x", "y", "theta"), ("theta",))
+#: Space: x, y, z [m], rx, ry, rz [rad] about the global axes.
+SPACE = Space("3d", ("x", "y", "z", "rx", "ry", "rz"), ("rx", "ry", "rz"))
+
+
+def space_of(name: str) -> Space:
+    """The :class:`Space` of a file's ``space`` field (``2d`` or ``3d``)."""
+    return SPACE if name == "3d" else PLANE
+
+
 #: What an element class may declare it supports.
 #: ``points``: the batched methods may be given a bank of the elements repeated
 #: over many configurations at once (the class keeps no state between calls).
-CAPABILITIES = frozenset({"drawing", "fe", "symbolic", "tolerance", "deflection", "stress", "points"})
+#: ``space``: the class acts in a three-dimensional file (its pose vector has
+#: :attr:`Element.pose_size` = 6 components per end); without it, the plane only.
+CAPABILITIES = frozenset(
+    {"drawing", "fe", "symbolic", "tolerance", "deflection", "stress", "points", "space"}
+)
 
 #: λ₁ of the first bending mode of a uniform beam clamped at both ends
 #: (cos λ cosh λ = 1): ω₁ = λ₁²√(EI/(ρA))/L².
@@ -147,6 +201,28 @@ def relative_motion(P: np.ndarray, arm_a: np.ndarray, arm_b: np.ndarray, span: n
     return r, Jr, Hr
 
 
+class CondensedState:
+    """A mixin for element classes whose energy, end forces and tangent come from
+    one state per poses (a chain condensed on its ends, cached): the class gives
+    :meth:`state`, a mapping with ``V`` [J], ``gradient`` [N, N m] and ``hessian``."""
+
+    @classmethod
+    def state(cls, bank, P: np.ndarray) -> dict:
+        raise NotImplementedError
+
+    @classmethod
+    def energy_batch(cls, bank, P: np.ndarray) -> np.ndarray:
+        return cls.state(bank, P)["V"]
+
+    @classmethod
+    def energy_gradient_batch(cls, bank, P: np.ndarray) -> np.ndarray:
+        return cls.state(bank, P)["gradient"]
+
+    @classmethod
+    def energy_hessian_batch(cls, bank, P: np.ndarray) -> np.ndarray:
+        return cls.state(bank, P)["hessian"]
+
+
 @dataclass(frozen=True)
 class Element:
     """Base class: an element joining stages ``a`` and ``b`` with no
@@ -173,6 +249,8 @@ class Element:
     mass_unit: ClassVar[str | None] = None
     #: How descriptions name several elements of the class (``"flexures"``, ``"beams"``).
     noun: ClassVar[str] = "elements"
+    #: Components of one end's pose the class sees (3 in the plane, 6 in space).
+    pose_size: ClassVar[int] = POSE
 
     @property
     def strength(self) -> float | None:
@@ -251,12 +329,12 @@ class Element:
     @classmethod
     def constraint_jacobian_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """∂g/∂P, shape (E, n_constraints, 6)."""
-        return np.zeros((len(P), 0, ENDS))
+        return np.zeros((len(P), 0, 2 * cls.pose_size))
 
     @classmethod
     def constraint_hessians_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """∂²g/∂P², shape (E, n_constraints, 6, 6)."""
-        return np.zeros((len(P), 0, ENDS, ENDS))
+        return np.zeros((len(P), 0, 2 * cls.pose_size, 2 * cls.pose_size))
 
     @classmethod
     def energy_batch(cls, bank, P: np.ndarray) -> np.ndarray:
@@ -266,17 +344,17 @@ class Element:
     @classmethod
     def energy_gradient_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """∂V/∂P [N, N m], shape (E, 6)."""
-        return np.zeros((len(P), ENDS))
+        return np.zeros((len(P), 2 * cls.pose_size))
 
     @classmethod
     def energy_hessian_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """∂²V/∂P², shape (E, 6, 6)."""
-        return np.zeros((len(P), ENDS, ENDS))
+        return np.zeros((len(P), 2 * cls.pose_size, 2 * cls.pose_size))
 
     @classmethod
     def mass_batch(cls, bank, P: np.ndarray) -> np.ndarray:
         """Mass matrix on the pose velocities per unit :attr:`mass_value`, (E, 6, 6)."""
-        return np.zeros((len(P), ENDS, ENDS))
+        return np.zeros((len(P), 2 * cls.pose_size, 2 * cls.pose_size))
 
     @classmethod
     def deflection_batch(cls, bank, P: np.ndarray) -> np.ndarray:
@@ -323,7 +401,8 @@ class Element:
 
     # --- one element -----------------------------------------------------
     def _one(self, method: str, pose: np.ndarray) -> np.ndarray:
-        return getattr(type(self), method)(type(self).bank([self]), np.asarray(pose, float).reshape(1, ENDS))[
+        cls = type(self)
+        return getattr(cls, method)(cls.bank([self]), np.asarray(pose, float).reshape(1, 2 * cls.pose_size))[
             0
         ]
 

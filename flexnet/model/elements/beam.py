@@ -52,12 +52,14 @@ from flexnet.model.elements.base import (
     CLAMPED_CLAMPED,
     ENDS,
     POSE,
+    CondensedState,
     Element,
     attachment_motion,
     relative_motion,
 )
 from flexnet.model.elements.registry import ElementType
 from flexnet.model.elements.section import SectionSpec, strength_of
+from flexnet.model.elements.spatial_beam import SpatialBeam
 
 __all__ = ["Beam", "SEGMENTS", "build_beam", "beam_pair", "sub_element"]
 
@@ -88,12 +90,22 @@ class BeamElementSpec(SectionSpec):
     name: Name | None = Field(default=None, description="Element name (default: generated, `b1`, `b2`, ...).")
     from_: Name = Field(alias="from", description="Stage the beam is clamped to at `start`.")
     to: Name = Field(description="Stage the beam is clamped to at `end`.")
-    start: tuple[Number, Number] = Field(description="Attachment point on `from`, global, at rest [m].")
-    end: tuple[Number, Number] = Field(description="Attachment point on `to`, global, at rest [m].")
-    thickness: Number = Field(description="In-plane beam thickness T [m].")
-    height: Number = Field(description="Out-of-plane beam height H [m].")
+    start: tuple[Number, Number] | tuple[Number, Number, Number] = Field(
+        description="Attachment point on `from`, global, at rest [m] ([x, y, z] in space)."
+    )
+    end: tuple[Number, Number] | tuple[Number, Number, Number] = Field(
+        description="Attachment point on `to`, global, at rest [m] ([x, y, z] in space)."
+    )
+    thickness: Number | None = Field(default=None, description="In-plane beam thickness T [m].")
+    height: Number | None = Field(default=None, description="Out-of-plane beam height H [m].")
+    diameter: Number | None = Field(
+        default=None,
+        description="In space: the diameter of a round beam (a wire flexure) [m], instead of T and H.",
+    )
     modulus: Number = Field(description="Young's modulus E [Pa], for bending and stretching.")
-    segments: int = Field(default=8, ge=1, le=64, description="Corotational sub-elements.")
+    segments: int = Field(
+        default=8, ge=1, le=64, description="Corotational sub-elements (default 8; 24 in a file in space)."
+    )
 
 
 def sub_element(xi, xj, phii, phij, l0, c0, EA, EI):
@@ -234,7 +246,7 @@ class _Bank:
 
 
 @dataclass(frozen=True)
-class Beam(Element):
+class Beam(CondensedState, Element):
     """A slender beam clamped at ``start`` on stage ``a`` and ``end`` on stage ``b``.
 
     Parameters
@@ -413,16 +425,9 @@ class Beam(Element):
         )
 
     @classmethod
-    def energy_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
-        return _state(bank, P)["V"]
-
-    @classmethod
-    def energy_gradient_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
-        return _state(bank, P)["gradient"]
-
-    @classmethod
-    def energy_hessian_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
-        return _state(bank, P)["hessian"]
+    def state(cls, bank: _Bank, P: np.ndarray) -> dict:
+        """The condensed chain at poses P (energy, end forces, tangent and what the mass needs)."""
+        return _state(bank, P)
 
     @classmethod
     def mass_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
@@ -670,8 +675,21 @@ def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
 # --------------------------------------------------------------- building
 def _section(spec, path: str, ctx) -> tuple[float, float, float, float, float | None]:
     """(T [m], H [m], E [Pa], ρ [kg/m³], strength [Pa] or None) of an entry of real beams."""
-    thickness = ctx.number(spec.thickness, f"{path}.thickness", "m", positive=True)
-    height = ctx.number(spec.height, f"{path}.height", "m", positive=True)
+    for name in ("thickness", "height"):
+        if getattr(spec, name) is None:
+            ctx.problem(f"{path}.{name}", f"real beams need their `{name}` [m]")
+    if getattr(spec, "diameter", None) is not None:
+        ctx.problem(
+            f"{path}.diameter",
+            "a round beam is for files in space (`space: 3d`); give `thickness` and `height`",
+        )
+    for name in ("height_axis",):
+        if getattr(spec, name, None) is not None:
+            ctx.problem(f"{path}.{name}", f"`{name}` is for files in space (`space: 3d`)")
+    thickness = ctx.number(
+        spec.thickness if spec.thickness is not None else 1.0, f"{path}.thickness", "m", positive=True
+    )
+    height = ctx.number(spec.height if spec.height is not None else 1.0, f"{path}.height", "m", positive=True)
     modulus = ctx.number(spec.modulus, f"{path}.modulus", "Pa", positive=True)
     density = ctx.number(spec.density, f"{path}.density", "kg/m^3")
     if math.isfinite(density) and density < 0:
@@ -683,11 +701,16 @@ def _arm(ctx, stage: str, point: np.ndarray) -> np.ndarray:
     """``point`` minus the stage's reference point, for stages that rotate."""
     position = ctx.position(stage)
     if not ctx.rotates(stage) or position is None:  # a missing position is reported with the stage
-        return np.zeros(2)
+        return np.zeros(len(point))
     return point - position
 
 
-def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:
+def _beam(name, a, b, start, end, section, segments, ctx, path: str = "") -> Element:
+    if ctx.space.pose == 6:
+        from flexnet.model.elements.spatial_beam import spatial_beam
+
+        arms = (_arm(ctx, a, start), _arm(ctx, b, end))
+        return spatial_beam(name, a, b, start, end, section, segments, arms, ctx, path)
     thickness, height, modulus, density, strength = section
     return Beam(
         name,
@@ -707,16 +730,37 @@ def _beam(name, a, b, start, end, section, segments, ctx) -> Beam:
 
 
 def build_beam(spec, name: str, path: str, ctx) -> list[Element]:
-    """The element of a ``beam`` entry."""
+    """The element of a ``beam`` entry (a :class:`~flexnet.model.elements.spatial_beam.SpatialBeam`
+    in a file in space)."""
     a = ctx.stage(spec.from_, f"{path}.from")
     b = ctx.stage(spec.to, f"{path}.to")
     start = ctx.point(spec.start, f"{path}.start")
     end = ctx.point(spec.end, f"{path}.end")
-    section = _section(spec, path, ctx)
-    if np.all(np.isfinite(start)) and np.all(np.isfinite(end)) and not np.hypot(*(end - start)) > 0:
+    section = _section_of(spec, path, ctx)
+    if np.all(np.isfinite(start)) and np.all(np.isfinite(end)) and not np.linalg.norm(end - start) > 0:
         ctx.problem(f"{path}.end", "the beam has zero length: `end` equals `start`")
         return []
-    return [_beam(name, a, b, start, end, section, spec.segments, ctx)]
+    return [_beam(name, a, b, start, end, section, _segments(spec, ctx), ctx, path)]
+
+
+def _segments(spec, ctx) -> int:
+    """The entry's ``segments``, or the default of the file's space (docs/validation-fe.md)."""
+    if "segments" in spec.model_fields_set:
+        return spec.segments
+    if ctx.space.pose == 6:
+        from flexnet.model.elements.spatial_beam import SPATIAL_SEGMENTS
+
+        return SPATIAL_SEGMENTS
+    return SEGMENTS
+
+
+def _section_of(spec, path: str, ctx):
+    """The section and material of an entry of real beams, for the file's space."""
+    if ctx.space.pose == 6:
+        from flexnet.model.elements.spatial_beam import spatial_section
+
+        return spatial_section(spec, path, ctx)
+    return _section(spec, path, ctx)
 
 
 def beam_pair(
@@ -727,7 +771,7 @@ def beam_pair(
     entry's ``at`` point or stage b's position, or (b ground or without a
     position) their `from` ends on a's."""
     separation = ctx.number(spec.separation, f"{path}.separation", "m", positive=True)
-    section = _section(spec, path, ctx)
+    section = _section_of(spec, path, ctx)
     pb, pa = ctx.position(b), ctx.position(a)
     if at is not None:
         near = ctx.point(at, f"{path}.at") - length * d
@@ -736,12 +780,17 @@ def beam_pair(
     elif pa is not None:
         near = pa
     else:
-        near = np.zeros(2)
+        near = np.zeros(len(d))
     for stage, position in ((a, pa), (b, pb)):
         if ctx.rotates(stage) and position is None:
             ctx.problem(path, f"stage `{stage}` rotates and needs a `position` for the beams' geometry")
             return []
-    n = np.array([-d[1], d[0]])
+    n = _separation_direction(d, section, ctx)
+    if not np.all(np.isfinite(n)):
+        ctx.problem(
+            f"{path}.height_axis", "the section's height axis lies along the beams; give one across them"
+        )
+        return []
     return [
         _beam(
             f"{name}.{k}",
@@ -750,12 +799,23 @@ def beam_pair(
             near + side * n,
             near + side * n + length * d,
             section,
-            getattr(spec, "segments", SEGMENTS),
+            _segments(spec, ctx),
             ctx,
+            path,
         )
         for k, side in ((1, 0.5 * separation), (2, -0.5 * separation))
     ]
 
 
+def _separation_direction(d: np.ndarray, section, ctx) -> np.ndarray:
+    """Where a parallelogram's beams lie side by side: along their thickness, the
+    normal of ``d`` in the plane, or height_axis × d in space."""
+    if ctx.space.pose == 6:
+        t = np.cross(section.height_axis, d)
+        size = np.linalg.norm(t)
+        return t / size if size > 1e-9 else np.full(3, np.nan)
+    return np.array([-d[1], d[0]])
+
+
 #: The ``beam`` entry (registered in :mod:`flexnet.model.elements`).
-BEAM = ElementType(BeamElementSpec, build_beam, prefix="b", classes=(Beam,))
+BEAM = ElementType(BeamElementSpec, build_beam, prefix="b", classes=(Beam,), space_classes=(SpatialBeam,))

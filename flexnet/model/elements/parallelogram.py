@@ -111,7 +111,18 @@ class BeamSpec(Spec):
 
 
 _IDEAL_ONLY = ("stiffness", "beam", "beam_mass")
-_BEAMS_ONLY = ("separation", "thickness", "height", "modulus", "density", "segments", "at")
+_BEAMS_ONLY = (
+    "separation",
+    "thickness",
+    "height",
+    "modulus",
+    "density",
+    "segments",
+    "at",
+    "poisson",
+    "shear_modulus",
+    "height_axis",
+)
 
 
 class FlexureSpec(SectionSpec):
@@ -136,7 +147,9 @@ class FlexureSpec(SectionSpec):
         description="Centre of the beams' `to` ends at rest [m] (beams; parallelogram only); default: the "
         "`to` stage's position, or with `to` ground the `from` ends centred on the `from` stage's position.",
     )
-    segments: int = Field(default=8, ge=1, le=64, description="Sub-elements per beam (beams).")
+    segments: int = Field(
+        default=8, ge=1, le=64, description="Sub-elements per beam (beams; default 8, 24 in a file in space)."
+    )
 
     @model_validator(mode="after")
     def _fields_of_the_model(self):
@@ -648,8 +661,22 @@ def _ideal_fields(spec, length, path, ctx):
     return k, section, beam_mass, strength_of(spec, path, ctx)
 
 
+def _refused_in_space(spec, path: str, ctx) -> bool:
+    """True (and the problem reported) for an ideal flexure in a file in space."""
+    if ctx.space.pose == 6 and spec.model != "beams":
+        ctx.problem(
+            f"{path}.model",
+            "an ideal flexure acts in its plane only; in a file in space (`space: 3d`) give it "
+            "`model: beams` with its leaves' `thickness`, `height`, `modulus` and `poisson`",
+        )
+        return True
+    return False
+
+
 def build_parallelogram(spec, name: str, path: str, ctx) -> list[Element]:
     """The elements of a ``parallelogram`` entry."""
+    if _refused_in_space(spec, path, ctx):
+        return []
     a = ctx.stage(spec.from_, f"{path}.from")
     b = ctx.stage(spec.to, f"{path}.to")
     length, d = _common(spec, path, ctx)
@@ -663,6 +690,8 @@ def build_parallelogram(spec, name: str, path: str, ctx) -> list[Element]:
 def build_dpfm(spec, name: str, path: str, ctx) -> list[Element]:
     """A DPFM's two parallelograms ``NAME.ps`` (primary→secondary along d) and
     ``NAME.sr`` (secondary→reference along -d)."""
+    if _refused_in_space(spec, path, ctx):
+        return []
     p = ctx.stage(spec.primary, f"{path}.primary")
     s = ctx.stage(spec.secondary, f"{path}.secondary", allow_ground=False)
     r = ctx.stage(spec.reference, f"{path}.reference")

@@ -79,6 +79,9 @@ class ElementType:
         The :class:`~flexnet.model.elements.base.Element` classes ``build`` makes.
     sampler
         How random mechanisms draw it (None: they do not).
+    space_classes
+        The classes ``build`` makes in a file in space (``space: 3d``); none: the
+        type is planar only, and its builder refuses a file in space.
     """
 
     spec: type[BaseModel]
@@ -86,6 +89,7 @@ class ElementType:
     prefix: str
     classes: tuple[type[Element], ...]
     sampler: Sampler | None = None
+    space_classes: tuple[type[Element], ...] = ()
 
     @property
     def tag(self) -> str:

@@ -26,6 +26,19 @@ class SectionSpec(Spec):
         description="Allowed stress of the beams' material [Pa] (yield or fatigue strength): the limit "
         "`flexnet range` and the safety factor use; `--strength` overrides it.",
     )
+    poisson: Number | None = Field(
+        default=None,
+        description="Poisson's ratio nu [-]: the shear modulus G = E/(2(1+nu)) of the beams' torsion "
+        "in a file in space (or give `shear_modulus`).",
+    )
+    shear_modulus: Number | None = Field(
+        default=None, description="Shear modulus G [Pa] of the beams' torsion in a file in space."
+    )
+    height_axis: tuple[Number, Number, Number] | None = Field(
+        default=None,
+        description="In space: the direction of the section's height H at rest (default +z); the "
+        "thickness lies along height_axis x beam axis.",
+    )
 
 
 @dataclass(frozen=True)

@@ -114,6 +114,11 @@ class Spring(Element):
 
 def build_spring(spec, name: str, path: str, ctx) -> list[Element]:
     """The element of a ``spring`` entry."""
+    if ctx.space.pose == 6:
+        ctx.problem(
+            path, "springs act in the plane only; in a file in space (`space: 3d`) use `beam` elements"
+        )
+        return []
     a = ctx.stage(spec.from_, f"{path}.from")
     b = ctx.stage(spec.to, f"{path}.to")
     torsional = spec.axis == "theta"

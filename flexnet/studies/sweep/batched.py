@@ -90,17 +90,35 @@ def _stage_fields(mech: Mechanism) -> tuple[list[Any], list[str], np.ndarray]:
     names = list(mech.stages)
     fields = [mech.spec.stages[n].mass for n in names]
     units = ["kg"] * len(names)
-    inertia = {}
+    inertia: dict[tuple[str, str], int] = {}
     for n in names:
         if mech.stages[n].rotates:
-            inertia[n] = len(fields)
-            fields.append(mech.spec.stages[n].inertia)
-            units.append("kg*m^2")
+            for axis, value in _inertia_fields(mech, n):
+                inertia[n, axis] = len(fields)
+                fields.append(value)
+                units.append("kg*m^2")
     index = []
     for coordinate in mech.coordinates:
         stage, _, axis = coordinate.rpartition(".")
-        index.append(inertia[stage] if axis == "theta" else names.index(stage))
+        index.append(inertia[stage, axis] if (stage, axis) in inertia else names.index(stage))
     return fields, units, np.array(index, int)
+
+
+def _inertia_fields(mech: Mechanism, stage: str) -> list[tuple[str, Any]]:
+    """(rotation axis, inertia field) of a rotating stage: its one inertia in the
+    plane, its principal values in space (a sweep's mass matrix is diagonal over
+    the stages' coordinates, so products of inertia are refused)."""
+    raw, rotations = mech.spec.stages[stage].inertia, mech.data.space.rotations
+    if len(rotations) == 1:
+        return [(rotations[0], raw)]
+    J = mech.stages[stage].inertia
+    if any(J[i][j] for i in range(3) for j in range(3) if i != j):
+        raise ModelError(
+            f"stage `{stage}`: sweeps take a stage's inertia as three principal values about x, y, z; "
+            "its inertia matrix has products of inertia"
+        )
+    diagonal = [raw[k] if isinstance(raw[k], (int, float, str)) else raw[k][k] for k in range(3)]
+    return list(zip(rotations, diagonal))
 
 
 def _mass_elements(mech: Mechanism, swept: set[str]) -> list[tuple[int, Any, str]]:

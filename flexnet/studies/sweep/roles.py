@@ -28,7 +28,6 @@ _NOT_NUMERIC = {
     "fixed",
     "label",
     "model",
-    "modulus",
     "description",
     "independent",
     "count",
@@ -62,8 +61,10 @@ _MASS_FIELDS = {"stages": ("mass", "inertia"), "elements": ("beam_mass", "densit
 
 
 def _is_mass_field(path: str) -> bool:
-    section, _, rest = path.partition(".")
-    return section in _MASS_FIELDS and rest.rpartition(".")[2] in _MASS_FIELDS[section]
+    """``stages.NAME.mass``, ``stages.NAME.inertia`` (and its entries ``.inertia.0``,
+    ``.inertia.0.1`` in space), ``elements.K.beam_mass`` and ``elements.K.density``."""
+    section, *rest = path.split(".")
+    return section in _MASS_FIELDS and len(rest) >= 2 and rest[1] in _MASS_FIELDS[section]
 
 
 def _parameter_roles(mech: Mechanism) -> dict[str, set[str]]:

@@ -1,0 +1,114 @@
+"""Finite rotations in space: the rotation vector ψ and R = exp(ψ̂).
+
+A stage's finite rotation in a three-dimensional file is its rotation vector
+ψ [rad]: R(ψ) = exp(ψ̂) turns the stage by |ψ| about ψ/|ψ|, both in global
+axes.  Rodrigues' formula, with every coefficient an even function of θ = |ψ|,
+
+    R = cos θ · I + (sin θ/θ) ψ̂ + ((1 - cos θ)/θ²) ψ ψᵀ,
+
+is evaluated from its power series in s = θ² = ψ·ψ (:data:`SERIES_TERMS`
+terms: exact to roundoff up to θ = π), so it has no singularity at rest and
+carries jets (:mod:`flexnet.model.elements.jets`) for exact derivatives.
+
+A small rotation w about the global axes on top of R is exp(ŵ)R; to second
+order in w the increment between two rotations R and R* near each other is
+
+    w = vee(skew(R R*ᵀ)),   skew(Q) = (Q - Qᵀ)/2,
+
+exact in its first and second derivatives at R = R* (the symmetric ŵ²/2 of
+exp(ŵ) drops out of the skew part), which is all a tangent needs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from flexnet.model.elements.jets import Jet
+
+__all__ = [
+    "rotation_matrix",
+    "rotation_jets",
+    "increment_jets",
+    "turn",
+    "SERIES_TERMS",
+    "skew_matrix",
+    "left_jacobian",
+]
+
+#: Terms of the power series of Rodrigues' coefficients in s = θ²: the first
+#: term left out is below 10⁻¹⁸ of the leading one for θ ≤ π.
+SERIES_TERMS = 22
+
+
+def _coefficients(s: np.ndarray):
+    """(cos θ, sin θ/θ, (1 - cos θ)/θ²) with their first and second derivatives in s."""
+    return tuple(_series_with_derivatives(s, offset) for offset in (0, 1, 2))
+
+
+def _series_with_derivatives(s: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """f(s) = Σₖ cₖ sᵏ, cₖ = (-1)ᵏ/(2k + offset)!, and f', f'' by Horner's rule."""
+    c = np.array([(-1.0) ** k / math.factorial(2 * k + offset) for k in range(SERIES_TERMS)])
+    k = np.arange(SERIES_TERMS)
+    f = np.polynomial.polynomial.polyval(s, c)
+    f1 = np.polynomial.polynomial.polyval(s, (k * c)[1:])
+    f2 = np.polynomial.polynomial.polyval(s, (k * (k - 1) * c)[2:])
+    return f, f1, f2
+
+
+def rotation_matrix(psi: np.ndarray) -> np.ndarray:
+    """R(ψ) for rotation vectors ψ (..., 3) [rad], shape (..., 3, 3)."""
+    psi = np.asarray(psi, float)
+    return Rotation.from_rotvec(psi.reshape(-1, 3)).as_matrix().reshape(psi.shape + (3,))
+
+
+def turn(w: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """exp(ŵ) R: the rotations R (E, 3, 3) turned further by the rotation vectors w (E, 3) [rad]."""
+    return rotation_matrix(w) @ R
+
+
+def left_jacobian(psi: np.ndarray) -> np.ndarray:
+    """T(ψ) (3 × 3) with ω = T(ψ) ψ̇ the angular velocity, global axes, of R(ψ):
+
+        T = I + ((1 - cos θ)/θ²) ψ̂ + ((θ - sin θ)/θ³) ψ̂²   (θ = |ψ|).
+
+    Also the map from a change δψ of the rotation vector to the small global
+    rotation δw it makes: δw = T δψ."""
+    psi = np.asarray(psi, float)
+    s = float(psi @ psi)
+    hat = skew_matrix(psi)
+    vers, _, _ = _series_with_derivatives(np.array(s), 2)
+    third, _, _ = _series_with_derivatives(np.array(s), 3)
+    return np.eye(3) + float(vers) * hat + float(third) * hat @ hat
+
+
+def skew_matrix(v: np.ndarray) -> np.ndarray:
+    """v̂ (..., 3, 3): v̂ a = v × a."""
+    out = np.zeros(v.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def rotation_jets(psi: list[Jet]) -> list[list[Jet]]:
+    """R(ψ) as a 3 × 3 nested list of jets, for a rotation vector of jets:
+    R_ij = cos θ δᵢⱼ + (sin θ/θ) ψ̂ᵢⱼ + ((1 - cos θ)/θ²) ψᵢψⱼ."""
+    s = psi[0] * psi[0] + psi[1] * psi[1] + psi[2] * psi[2]
+    cos_t, sinc_t, vers_t = (s.apply(*c) for c in _coefficients(s.value))
+    hat = [[None, -psi[2], psi[1]], [psi[2], None, -psi[0]], [-psi[1], psi[0], None]]
+    R = [[None] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(3):
+            entry = vers_t * (psi[i] * psi[j])
+            R[i][j] = entry + cos_t if i == j else entry + sinc_t * hat[i][j]
+    return R
+
+
+def increment_jets(R: list[list[Jet]], base: np.ndarray) -> list[Jet]:
+    """w = vee(skew(R R*ᵀ)) for jets R and the rotations ``base`` R* (B, 3, 3): the
+    small global rotation from R* to R, exact to second order at R = R*."""
+    Q = [[sum((R[i][k] * base[:, j, k] for k in range(3)), 0.0) for j in range(3)] for i in range(3)]
+    return [0.5 * (Q[2][1] - Q[1][2]), 0.5 * (Q[0][2] - Q[2][0]), 0.5 * (Q[1][0] - Q[0][1])]
