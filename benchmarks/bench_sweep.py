@@ -35,11 +35,12 @@ ROOT = Path(__file__).resolve().parent.parent
 SR4DOF = ROOT / "mechanisms" / "sr4dof.yaml"
 XY_STAGE = ROOT / "mechanisms" / "xy_stage.yaml"
 SR4DOF_BEAMS = ROOT / "mechanisms" / "sr4dof_beams.yaml"
+SR4DOF_3D = ROOT / "mechanisms" / "sr4dof_3d.yaml"
 SECONDARY_MASSES = [f"dm{c}" for c in "abcdefgh"]
 MEMORY_LIMIT_BYTES = 2 * 1024**3
 
-FULL = {"map": 201, "loop": 1000, "xy": 100_000, "memory": 1_000_000}
-SMOKE = {"map": 11, "loop": 20, "xy": 2_000, "memory": 20_000}
+FULL = {"map": 201, "loop": 1000, "xy": 100_000, "memory": 1_000_000, "space_path": 11}
+SMOKE = {"map": 11, "loop": 20, "xy": 2_000, "memory": 20_000, "space_path": 2}
 
 TARGETS = {
     "loop_ratio": 100.0,  # sweep at least this many times faster than the per-point loop
@@ -47,6 +48,7 @@ TARGETS = {
     "map_s": 2.0,  # the 201 × 201 map
     "xy_s": 15.0,  # 1e5 XY tolerance samples
     "beams_ratio": 3.0,  # the sr4dof_beams map within this factor of the ideal SR4DOF map
+    "space_ratio": 3.0,  # the sr4dof_3d map within this factor of the sr4dof_beams map (issue 17)
 }
 
 
@@ -120,6 +122,23 @@ def memory_child(count: int) -> None:
     print(f"{peak} {base} {elapsed} {int(np.count_nonzero(result.data['cnmp']))}")
 
 
+def space_map(grid: dict[str, np.ndarray], path_points: int, t_beams: float) -> float:
+    """The map of sr4dof_3d (the SR4DOF in space, 24 sub-elements per leaf), timed on
+    ``path_points`` of the grid's operating points (Y1o) and every dm23 value, and
+    extrapolated in proportion to the operating points [s]: each one is a nonlinear
+    solve of the spatial chains, and they are the map's whole cost."""
+    space = flexnet.load(SR4DOF_3D)
+    sub = {"Y1o": np.linspace(grid["Y1o"][0], grid["Y1o"][-1], path_points), "dm23": grid["dm23"]}
+    t_sub, result = timed(lambda: sweep(space, "P", "X1", grid=sub, progress=False))
+    t_space = t_sub * len(grid["Y1o"]) / path_points
+    print(
+        f"    the map of sr4dof_3d ({space.dof} DOF in space): {t_sub:.2f} s for {path_points} x {len(grid['dm23'])}"
+        f" points ({int(np.count_nonzero(result.data['cnmp']))} with CNMP zeros), so {t_space:.0f} s"
+        f" for the whole map, {t_space / t_beams:.0f}x the sr4dof_beams map"
+    )
+    return t_space
+
+
 def run(sizes: dict[str, int]) -> int:
     print("Sweep benchmark" + (" (smoke sizes)" if sizes is SMOKE else ""))
     for key, value in machine().items():
@@ -148,6 +167,8 @@ def run(sizes: dict[str, int]) -> int:
         f"    the same map of sr4dof_beams ({beams.dof} DOF: stages rotate on 16 real beams): {t_beams:.3f} s"
         f"  ({int(np.count_nonzero(beams_result.data['cnmp']))} points with CNMP zeros)"
     )
+
+    t_space = space_map(grid, sizes["space_path"], t_beams)
 
     k = min(sizes["loop"], points)
     rng = np.random.default_rng(6)
@@ -222,6 +243,12 @@ def run(sizes: dict[str, int]) -> int:
             f"{t_beams / t_map:.2f}x",
             f"<= {TARGETS['beams_ratio']:.0f}x",
             t_beams / t_map <= TARGETS["beams_ratio"],
+        ),
+        (
+            "3-D map vs beams map",
+            f"{t_space / t_beams:.1f}x",
+            f"<= {TARGETS['space_ratio']:.0f}x",
+            t_space / t_beams <= TARGETS["space_ratio"],
         ),
         (f"{sizes['xy']} XY samples", f"{t_xy:.3f} s", f"< {TARGETS['xy_s']:.0f} s", t_xy < TARGETS["xy_s"]),
         (

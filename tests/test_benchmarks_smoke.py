@@ -46,10 +46,12 @@ def test_sweep_benchmark_smoke_run_prints_all_figures():
         "peak RSS",
         "sweep vs per-point loop",
         "sweep vs floor",
+        "the map of sr4dof_3d",
+        "3-D map vs beams map",
     ):
         assert figure in out, figure
     ratios = out.split("Ratios and targets", 1)[1]
-    assert ratios.count(" target ") == 6  # one row per target (diagnostic rows have none)
+    assert ratios.count(" target ") == 7  # one row per target (diagnostic rows have none)
 
 
 def test_scale_benchmark_smoke_run():

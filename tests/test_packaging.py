@@ -44,7 +44,7 @@ def test_an_unknown_name_lists_the_shipped_ones(tmp_path, monkeypatch, run_cli):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(
         SchemaError,
-        match="shipped: cross_pivot, dpfm, leaf_guide, leaf_guide_3d, lever_amplifier, sr4dof, sr4dof_beams, xy_stage, xy_stage_beams",
+        match="shipped: cross_pivot, dpfm, leaf_guide, leaf_guide_3d, lever_amplifier, sr4dof, sr4dof_3d, sr4dof_beams, xy_stage, xy_stage_3d, xy_stage_beams",
     ):
         flexnet.load("sr5dof")
     code, _, err = run_cli("info", "sr5dof")

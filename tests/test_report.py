@@ -28,6 +28,7 @@ REPRODUCE_SECTIONS = [
     "beam_mass",
     "rotating_beams",
     "control",
+    "out_of_plane",
 ]
 
 

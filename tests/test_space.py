@@ -372,3 +372,13 @@ def test_a_leaf_beyond_what_was_measured_in_space_is_warned_of():
     assert any(
         "leaves.1 deflects 15.0% of its length" in w and "accurate up to 10%" in w for w in op.warnings
     )
+
+
+def test_a_parallelogram_in_space_is_placed_by_at():
+    doc = yaml.safe_load(LEAF_GUIDE_3D.read_text())
+    plain = _modes_of(flexnet.loads(yaml.safe_dump(doc)))[0]
+    doc["elements"][0]["at"] = ["L", 0, 0]  # where the stage's position puts the leaves' ends anyway
+    np.testing.assert_array_equal(_modes_of(flexnet.loads(yaml.safe_dump(doc)))[0], plain)
+    doc["elements"][0]["at"] = ["L", 0, "1 mm"]  # 1 mm above the stage's reference point
+    raised = _modes_of(flexnet.loads(yaml.safe_dump(doc)))[0]
+    assert raised[1] < plain[1]  # the stage now hangs below the leaves: the z-ry mode softens

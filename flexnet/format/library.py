@@ -6,7 +6,7 @@ files.  A path that exists always wins over a shipped name.
 
 >>> from flexnet.format.library import names, resolve
 >>> names()
-['cross_pivot', 'dpfm', 'leaf_guide', 'leaf_guide_3d', 'lever_amplifier', 'sr4dof', 'sr4dof_beams', 'xy_stage', 'xy_stage_beams']
+['cross_pivot', 'dpfm', 'leaf_guide', 'leaf_guide_3d', 'lever_amplifier', 'sr4dof', 'sr4dof_3d', 'sr4dof_beams', 'xy_stage', 'xy_stage_3d', 'xy_stage_beams']
 >>> resolve("sr4dof").name
 'sr4dof.yaml'
 """

@@ -3,8 +3,9 @@
 :mod:`~flexnet.paper.published` holds the paper's numbers as data,
 :mod:`~flexnet.paper.table2` its Table 2 evaluated on the model,
 :mod:`~flexnet.paper.reproduce` the results of ``flexnet reproduce`` and
-:mod:`~flexnet.paper.beyond` its sections beyond the paper; ``cached/`` holds
-the cached finite-element results they quote.
+:mod:`~flexnet.paper.beyond` its sections beyond the paper,
+:mod:`~flexnet.paper.out_of_plane` the cached out-of-plane study; ``cached/``
+holds the cached finite-element and study results they quote.
 """
 
 from flexnet.paper.published import (

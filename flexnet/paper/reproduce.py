@@ -363,8 +363,10 @@ def reproduce(progress: Callable[[str], None] | None = None) -> Findings:
 
 def beyond_the_paper(fig6_study, step: Callable[[str], None]) -> list[Section]:
     """The sections beyond the paper (:mod:`flexnet.paper.beyond`) on the shipped
-    mechanisms; ``fig6_study`` is the paper model's CNMP map on :data:`FIG6_GRID`."""
+    mechanisms, and the cached out-of-plane study (:mod:`flexnet.paper.out_of_plane`);
+    ``fig6_study`` is the paper model's CNMP map on :data:`FIG6_GRID`."""
     from flexnet.paper import beyond
+    from flexnet.paper.out_of_plane import out_of_plane_section
 
     sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")
     xy_beams = resolve("xy_stage_beams")
@@ -381,4 +383,5 @@ def beyond_the_paper(fig6_study, step: Callable[[str], None]) -> list[Section]:
             step,
         ),
         beyond.control_section(sr4dof, xy, xy_beams, FIG6_GRID, step),
+        out_of_plane_section(),  # cached (benchmarks/out_of_plane_study.py): read, not recomputed
     ]

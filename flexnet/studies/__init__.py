@@ -3,8 +3,9 @@
 :mod:`~flexnet.studies.sweep` is the batched engine; each study has its module:
 :mod:`~flexnet.studies.maps` (CNMP maps), :mod:`~flexnet.studies.mode_tracking`
 (veering), :mod:`~flexnet.studies.monte_carlo` (tolerance),
-:mod:`~flexnet.studies.asymmetry` (asymmetry design) and
-:mod:`~flexnet.studies.onset` (does CNMP onset coincide with veering?).
+:mod:`~flexnet.studies.asymmetry` (asymmetry design),
+:mod:`~flexnet.studies.onset` (does CNMP onset coincide with veering?) and
+:mod:`~flexnet.studies.out_of_plane` (is out-of-plane motion negligible?).
 """
 
 from flexnet.studies.asymmetry import AsymmetryDesign, design_asymmetry

@@ -51,7 +51,9 @@ def _fe_stage(stage) -> FEStage:
         inertia = None if stage.inertia is None else float(stage.inertia)
     else:
         inertia = tuple(tuple(float(v) for v in row) for row in stage.inertia)
-    return FEStage(stage.name, float(stage.mass), inertia, tuple(float(v) for v in position), tuple(stage.fixed))
+    return FEStage(
+        stage.name, float(stage.mass), inertia, tuple(float(v) for v in position), tuple(stage.fixed)
+    )
 
 
 def fe_parts(

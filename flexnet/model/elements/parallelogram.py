@@ -142,9 +142,10 @@ class FlexureSpec(SectionSpec):
         default=0.0, description="Mass of one parallelogram's beams [kg] (ideal; 0: massless)."
     )
     separation: Number | None = Field(default=None, description="Distance between the two beams [m] (beams).")
-    at: tuple[Number, Number] | None = Field(
+    at: tuple[Number, Number] | tuple[Number, Number, Number] | None = Field(
         default=None,
-        description="Centre of the beams' `to` ends at rest [m] (beams; parallelogram only); default: the "
+        description="Centre of the beams' `to` ends at rest [m] ([x, y, z] in space; beams; parallelogram "
+        "only); default: the "
         "`to` stage's position, or with `to` ground the `from` ends centred on the `from` stage's position.",
     )
     segments: int = Field(
