@@ -382,3 +382,20 @@ def test_a_parallelogram_in_space_is_placed_by_at():
     doc["elements"][0]["at"] = ["L", 0, "1 mm"]  # 1 mm above the stage's reference point
     raised = _modes_of(flexnet.loads(yaml.safe_dump(doc)))[0]
     assert raised[1] < plain[1]  # the stage now hangs below the leaves: the z-ry mode softens
+
+
+def test_a_leaf_past_its_lateral_torsional_buckling_is_reported_unstable():
+    doc = yaml.safe_load(LEAF_GUIDE_3D.read_text())
+    margins = []
+    for force in (-200.0, -400.0):  # along the leaves: each carries half
+        doc["operating_point"] = {"loads": [{"stage": "stage", "direction": "x", "force": force}]}
+        mech = flexnet.loads(yaml.safe_dump(doc))
+        margins.append(mech.assembly.interior_margins(mech.operating_point().q)["leaves.1"])
+    # the margin of a straight leaf falls linearly with its compression (to the
+    # interior's own bowing, 0.2 %)
+    assert margins[1] == pytest.approx(2 * margins[0] - 1, abs=2e-3)
+    # rolled by 50 N m the leaves bend across their height by some 25 N m, far past
+    # their lateral-torsional buckling moment (π/L)√(E I_t G J) ≈ 3.4 N m
+    doc["operating_point"] = {"loads": [{"stage": "stage", "direction": "rx", "force": 50.0}]}
+    op = flexnet.loads(yaml.safe_dump(doc)).operating_point()
+    assert any("leaves.1 is beyond its own buckling" in w for w in op.warnings), op.warnings

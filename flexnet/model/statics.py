@@ -609,7 +609,8 @@ def operating_point_of(
     deflections = assembly.deflections(q)
     axial = _axial_forces(assembly, q, lam)
     warnings = _check_deflections(assembly, deflections) + [
-        f"{name} is compressed beyond its own buckling load between its ends: this equilibrium is unstable"
+        f"{name} is beyond its own buckling between its ends (compressed past its Euler load, or in space "
+        "bent across its height past its lateral-torsional buckling moment): this equilibrium is unstable"
         for name in assembly.unstable_interiors(q)
     ]
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(problem.prescriptions)}

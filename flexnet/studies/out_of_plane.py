@@ -38,6 +38,7 @@ from scipy.optimize import linear_sum_assignment
 from flexnet import analysis
 from flexnet.format.library import resolve
 from flexnet.format.source import read_yaml
+from flexnet.model.elements import element_type
 from flexnet.model.graph import build
 from flexnet.model.linear import LinearModel
 from flexnet.model.mechanism import Mechanism, load, validate_file
@@ -134,7 +135,8 @@ def load_with_segments(path: str | PathLike, segments: int | None = None, **para
     data, lines = read_yaml(resolve(path))
     data = copy.deepcopy(data)
     for entry in data.get("elements", []):
-        if entry.get("type") == "beam" or entry.get("model") == "beams":
+        fields = element_type(entry.get("type")).spec.model_fields
+        if "segments" in fields and ("model" not in fields or entry.get("model") == "beams"):
             entry["segments"] = int(segments)
     spec = validate_file(data, lines, str(path))
     return Mechanism(build(spec, parameters, lines, str(path)), spec, parameters)

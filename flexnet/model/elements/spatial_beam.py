@@ -36,6 +36,7 @@ from flexnet.model.elements.rotations import increment_jets, rotation_jets, rota
 from flexnet.model.elements.spatial_chain import (
     NODE,
     assemble_matrix,
+    chain,
     consistent_mass,
     end_indices,
     equilibrium,
@@ -118,6 +119,7 @@ class _Bank:
     sub: tuple  # (E, N) each: l0, EA, EI_t, EI_h, GJ
     area: np.ndarray
     polar: np.ndarray  # I_t + I_h [m⁴]
+    fixed: dict = field(default_factory=dict)  # what depends on the rest geometry alone
     fibres: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (E, 4): c_t, c_h, I_t, I_h
     round: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # round sections
     cache: dict = field(default_factory=dict)
@@ -330,6 +332,22 @@ class SpatialBeam(CondensedState, Element):
         return np.linalg.norm(r - np.einsum("ei,ei->e", r, axis)[:, None] * axis, axis=1)
 
     @classmethod
+    def interior_margin_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """The lowest eigenvalue of each chain's interior Hessian K_ii, Jacobi-scaled by
+        its diagonal at rest (D K_ii D, D = diag(K_ii,rest)^(-1/2)), over its value at
+        rest [-]: 1 at rest, 0 where the leaf buckles between its ends (compressed
+        beyond its Euler load, or bent across its height beyond its lateral-torsional
+        buckling moment), negative beyond."""
+        st = _state(bank, P)
+        N = bank.segments
+        if N == 1:
+            return np.ones(len(P))
+        D, lowest = _rest_interior_scale(bank)
+        K_ii = st["K_ii"]
+        scaled = D[:, :, None] * 0.5 * (K_ii + K_ii.swapaxes(1, 2)) * D[:, None, :]
+        return np.linalg.eigvalsh(scaled)[:, 0] / lowest
+
+    @classmethod
     def axial_force_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
         """Mean axial force of the sub-elements [N], tension positive (N = EA·ε with
         the shallow-arch strain of both planes)."""
@@ -372,6 +390,19 @@ class SpatialBeam(CondensedState, Element):
         T[:, interior(N), :] = -st["X"]
         J = st["J"]
         return J.swapaxes(1, 2) @ (T.swapaxes(1, 2) @ M @ T) @ J
+
+
+def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
+    """D = diag(K_ii)^(-1/2) of the unloaded chains at rest and the lowest eigenvalue of
+    D K_ii D there (computed once)."""
+    if "rest_scale" not in bank.fixed:
+        rest_triads = np.broadcast_to(bank.triad[:, None], bank.rest.shape[:2] + (3, 3))
+        _, _, K = chain(bank.rest, rest_triads, bank.sub)
+        inner = interior(bank.segments)
+        K_ii = K[:, inner][:, :, inner]
+        D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
+        bank.fixed["rest_scale"] = (D, np.linalg.eigvalsh(D[:, :, None] * K_ii * D[:, None, :])[:, 0])
+    return bank.fixed["rest_scale"]
 
 
 def _end_jets(bank: _Bank, P: np.ndarray):
@@ -435,6 +466,7 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
         "J": J,
         "x": x,
         "A": A,
+        "K_ii": K[:, inner][:, :, inner],
     }
     bank.cache.clear()
     bank.cache["last"] = {"x": x, "A": A, "X": X}
