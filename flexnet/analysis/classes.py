@@ -23,6 +23,7 @@ __all__ = [
     "cubic_discriminant",
     "discriminant",
     "discriminant_batch",
+    "discriminant_terms",
     "ZERO_CLASSES",
     "REAL_TOLERANCE",
     "ORIGIN_TOLERANCE",
@@ -183,17 +184,24 @@ def discriminant_batch(residue: np.ndarray, w2: np.ndarray) -> tuple[np.ndarray,
     with np.errstate(invalid="ignore", divide="ignore"):  # a silent channel: D undefined (NaN)
         b = residue / np.abs(residue).max(axis=1, keepdims=True)
         w = w2 / w2.max(axis=1, keepdims=True)
+    terms = discriminant_terms(b, w)
+    value = terms.sum(axis=0)
+    reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
+    return value, reliable
+
+
+def discriminant_terms(b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The five terms of the cubic's discriminant (eq. 8), 5 × points, from scaled
+    residues b and poles w (points × 4; see :func:`discriminant_batch`).  Plain
+    arithmetic, so that complex arguments carry a complex-step derivative."""
     others = np.stack([np.delete(w, i, axis=1) for i in range(4)], axis=1)  # points × 4 × 3
     e1 = others.sum(axis=2)
     e2 = others[..., 0] * others[..., 1] + others[..., 0] * others[..., 2] + others[..., 1] * others[..., 2]
     e3 = others.prod(axis=2)
     b3, b2, b1, b0 = b.sum(axis=1), (b * e1).sum(axis=1), (b * e2).sum(axis=1), (b * e3).sum(axis=1)
-    terms = np.stack(
+    return np.stack(
         [18 * b3 * b2 * b1 * b0, -4 * b2**3 * b0, b2**2 * b1**2, -4 * b3 * b1**3, -27 * b3**2 * b0**2]
     )
-    value = terms.sum(axis=0)
-    reliable = np.abs(value) > 1e3 * np.finfo(float).eps * np.abs(terms).sum(axis=0)
-    return value, reliable
 
 
 def discriminant(residue: np.ndarray, w2: np.ndarray) -> tuple[float | None, bool]:

@@ -512,13 +512,19 @@ def _signed_factor(expr: sp.Expr) -> sp.Expr:
 _FACTOR_TERMS = 12
 
 
+def _stages_rotate(names: list[str]) -> str:
+    """'stage `a` rotates' or 'stages `a`, `b` rotate'."""
+    listed = ", ".join(f"`{n}`" for n in names)
+    return f"stage {listed} rotates" if len(names) == 1 else f"stages {listed} rotate"
+
+
 def _check_symbolic(mech) -> None:
     """The closed form covers the paper's model: stages that translate, elements with a symbolic form."""
     rotating = [name for name, stage in mech.stages.items() if stage.rotates]
     if rotating:
         raise ModelError(
-            f"the closed form covers stages that translate (the paper's model); {', '.join(rotating)} "
-            "rotate (they have an `inertia`): use the numeric model (flexnet modes, zeros, matrices)",
+            f"the closed form covers stages that translate (the paper's model); "
+            f"{_stages_rotate(rotating)} (an `inertia`): use the numeric model (flexnet modes, zeros, matrices)",
             file=mech.data.file,
         )
     for e in mech.elements:

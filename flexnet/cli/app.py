@@ -40,6 +40,8 @@ _ORDER = [
     "veering",
     "tolerance",
     "design-asymmetry",
+    "sensitivity",
+    "identify",
     "symbolic",
     "fe-check",
 ]
@@ -56,6 +58,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     from flexnet.cli import (  # noqa: F401
         authoring,
         control,
+        design,
         dynamics,
         fe_check,
         report,

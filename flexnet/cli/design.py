@@ -1,0 +1,302 @@
+"""Design commands: ``sensitivity`` (exact derivatives of a channel's frequencies,
+zeros, D and band with respect to file parameters)."""
+
+from __future__ import annotations
+
+from flexnet.cli.common import UsageError, command, emit
+from flexnet.cli.options import add_channel, add_common, load_from_args
+
+__all__ = ["parameter_list", "sensitivity_record"]
+
+
+def parameter_list(text: str, flag: str, mech) -> list[str]:
+    """``p1,p2,…`` → names, each a parameter of ``mech``'s file, none twice."""
+    names = [n.strip() for n in text.split(",")]
+    if not text.strip() or any(not n for n in names):
+        raise UsageError(f"{flag} expects comma-separated parameter names, got `{text}`")
+    unknown = [n for n in names if n not in mech.parameters]
+    if unknown:
+        raise UsageError(
+            f"{flag}: no parameter {', '.join(f'`{n}`' for n in unknown)} "
+            f"(the file's parameters: {', '.join(mech.parameters)})"
+        )
+    if len(set(names)) != len(names):
+        raise UsageError(f"{flag} names a parameter twice: `{text}`")
+    return names
+
+
+def _pairs(values) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in values]
+
+
+def sensitivity_record(s, units) -> dict:
+    """The JSON of ``flexnet sensitivity``: derivatives under the quantities' names
+    (rows: modes or zeros; columns: ``parameters``), the values they are taken at
+    under ``at``."""
+    per = {p: units.parameter(p) for p in s.parameters}
+    return {
+        "input": s.input,
+        "output": s.output,
+        "parameters": s.parameters,
+        "values": dict(zip(s.parameters, s.values)),
+        "frequencies_hz": s.d_frequencies_hz.tolist(),
+        "zeros_hz": [_pairs(row) for row in s.d_zeros_hz],
+        "discriminant": None if s.d_discriminant is None else s.d_discriminant.tolist(),
+        "band_hz": None if s.d_band_hz is None else s.d_band_hz.tolist(),
+        "residues": None if s.d_residues is None else s.d_residues.tolist(),
+        "at": {
+            "frequencies_hz": s.frequencies_hz.tolist(),
+            "zeros_hz": _pairs(s.zeros_hz),
+            "discriminant": s.discriminant,
+            "band_hz": s.band_hz,
+            "peak": s.peak,
+            "epsilon": s.epsilon,
+            "residues": s.residues.tolist(),
+        },
+        "repeated_modes": s.repeated,
+        "notes": s.notes,
+        "units": {
+            "parameters": per,
+            "frequencies_hz": "Hz per unit of the parameter",
+            "zeros_hz": "Hz per unit of the parameter, [re, im]",
+            "discriminant": "scaled D (dimensionless) per unit of the parameter",
+            "band_hz": "Hz per unit of the parameter",
+            "residues": "m/(N s^2) per unit of the parameter (channel units for rotations)",
+        },
+    }
+
+
+def _unit(units, p: str) -> str:
+    u = units.parameter(p)
+    return "1" if not u else u
+
+
+def _sensitivity_text(name: str, s, units) -> str:
+    heads = [f"d/d{p} [per {_unit(units, p)}]" for p in s.parameters]
+    width = max(16, *(len(h) + 2 for h in heads))
+    values = "  ".join(
+        f"{p} = {v:.6g} {units.parameter(p) or ''}".rstrip() for p, v in zip(s.parameters, s.values)
+    )
+    lines = [f"{name}: sensitivities of {s.input} -> {s.output} at {values}", ""]
+    lines.append("mode  f [Hz]        " + "".join(h.rjust(width) for h in heads))
+    for i, (f, row) in enumerate(zip(s.frequencies_hz, s.d_frequencies_hz), 1):
+        lines.append(f"{i:>4}  {f:<12.6g}  " + "".join(f"{x:>{width}.6g}" for x in row))
+    upper = [k for k, z in enumerate(s.zeros_hz) if z.imag >= 0]
+    if upper:
+        lines += ["", "zero s/2pi [Hz]         " + "".join(h.rjust(width + 4) for h in heads)]
+        for k in upper:
+            z = s.zeros_hz[k]
+            cells = "".join(f"{x.real:.4g}{x.imag:+.4g}j".rjust(width + 4) for x in s.d_zeros_hz[k])
+            lines.append(f"{z.real:.5g}{z.imag:+.7g}j".ljust(24) + cells)
+    if s.d_discriminant is not None:
+        lines += [
+            "",
+            f"D = {s.discriminant:.6g}: "
+            + ", ".join(f"dD/d{p} = {x:.6g}" for p, x in zip(s.parameters, s.d_discriminant)),
+        ]
+    if s.d_band_hz is not None:
+        lines.append(
+            f"band {s.band_hz:.6g} Hz (peak {s.peak:g}, epsilon {s.epsilon:g}): "
+            + ", ".join(f"df1/d{p} = {x:.6g}" for p, x in zip(s.parameters, s.d_band_hz))
+        )
+    lines += [f"note: {n}" for n in s.notes]
+    return "\n".join(lines)
+
+
+@command("sensitivity", "exact derivatives of frequencies, zeros, D and band with respect to parameters")
+def _sensitivity(parser):
+    add_common(parser)
+    add_channel(parser)
+    parser.add_argument(
+        "--wrt", required=True, metavar="P1,P2", help="file parameters to differentiate with respect to"
+    )
+    parser.add_argument(
+        "--peak", type=float, metavar="MS", help="also the Freudenberg-Looze band this peak ||S||inf allows"
+    )
+    parser.add_argument(
+        "--epsilon", type=float, default=0.5, metavar="E", help="|S| <= E on the band (default 0.5)"
+    )
+
+    def run(args):
+        from flexnet.analysis.sensitivity import channel_sensitivity
+        from flexnet.cli.control import check_epsilon, check_peak
+
+        check_epsilon(args.epsilon)
+        if args.peak is not None:
+            check_peak(args.peak, "--peak")
+        for flag, name in (("--input", args.input), ("--output", args.output)):
+            if "," in name:
+                raise UsageError(f"{flag}: sensitivity takes one channel, got `{name}`")
+        mech = load_from_args(args)
+        wrt = parameter_list(args.wrt, "--wrt", mech)
+        s = channel_sensitivity(mech, args.input, args.output, wrt, args.peak, args.epsilon)
+        emit(args, sensitivity_record(s, mech.units), lambda: _sensitivity_text(mech.name, s, mech.units))
+
+    return run
+
+
+# ------------------------------------------------------------- identify
+def fit_list(text: str, flag: str, mech) -> tuple[list[str], list]:
+    """``p1,p2=LO:HI,…`` → names and the :class:`~flexnet.cli.options.Range` of those
+    with a search box (LO and HI bare [SI] or with units)."""
+    import numpy as np
+
+    from flexnet.cli.options import Range, _pair
+
+    names, boxes = [], []
+    for item in text.split(","):
+        name, sep, box = item.partition("=")
+        name = name.strip()
+        if sep:
+            parts = box.split(":")
+            if len(parts) != 2:
+                raise UsageError(f"{flag} expects NAME or NAME=LO:HI, got `{item}`")
+            lo, hi, dimension = _pair(parts[0], parts[1], flag, item)
+            if not lo < hi:
+                raise UsageError(f"{flag}: LO must be below HI in `{item}`")
+            boxes.append(Range(name, np.array([lo, hi]), dimension, f"{flag} {item.strip()}"))
+        names.append(name)
+    parameter_list(",".join(names), flag, mech)
+    return names, boxes
+
+
+def _measurement_spec(text: str) -> tuple[str, dict]:
+    """``data.csv@NAME=VALUE@…`` → the path and its operating-point overrides."""
+    from flexnet.cli.options import parse_assignments
+
+    path, *points = text.split("@")
+    if not path.strip():
+        raise UsageError(f"--frf expects FILE.csv or FILE.csv@NAME=VALUE, got `{text}`")
+    return path.strip(), parse_assignments(points, "--frf")
+
+
+def _measurements(args, mech) -> list:
+    from flexnet.format.frf import read_frf
+    from flexnet.studies.identify import Measurement
+
+    unit = mech.units.channel(args.input, args.output)
+    out = []
+    for item in args.frf:
+        path, operating = _measurement_spec(item)
+        unknown = [n for n in operating if n not in mech.parameters]
+        if unknown:
+            raise UsageError(f"--frf {item}: no parameter `{unknown[0]}` in {mech.data.file}")
+        data = read_frf(path)
+        if data.unit != unit:
+            raise UsageError(
+                f"--frf {path}: the data are in {data.unit}, the channel {args.input} -> {args.output} in {unit}"
+            )
+        label = path + "".join(f" @ {k}={v}" for k, v in operating.items())
+        out.append(Measurement(data.frequency_hz, data.response, operating, label))
+    return out
+
+
+def identify_record(result, units) -> dict:
+    """The JSON of ``flexnet identify`` (``--frf``)."""
+    return {
+        "parameters": result.parameters,
+        "start": result.start,
+        "std": result.std,
+        "correlation": {"names": result.names, "matrix": result.correlation.tolist()},
+        "damping": {"model": "modal", "ratios": result.damping, "std": result.damping_std},
+        "residual_rms": result.residual_rms,
+        "rank": result.rank,
+        "unknowns": len(result.names),
+        "condition": result.condition,
+        "determined": result.determined,
+        "converged": result.converged,
+        "message": result.message,
+        "evaluations": result.evaluations,
+        "measurements": [m.label for m in result.measurements],
+        "notes": result.notes,
+        "units": {
+            "parameters": {p: units.parameter(p) for p in result.parameters},
+            "residual_rms": "-",
+            "damping": "-",
+        },
+    }
+
+
+def _identify_text(name: str, result, units) -> str:
+    lines = [
+        f"{name}: fitted to {len(result.measurements)} measurement(s), RMS misfit {result.residual_rms:.3g}",
+        "",
+    ]
+    lines.append(f"{'parameter':<14}{'start':>14}{'fitted':>14}{'std':>12}  determined")
+    for p, v in result.parameters.items():
+        unit = units.parameter(p) or ""
+        lines.append(
+            f"{p:<14}{result.start[p]:>14.6g}{v:>14.6g}{result.std[p]:>12.3g}  {'yes' if result.determined[p] else 'NO'}  {unit}"
+        )
+    for zname, z, s in zip(result.names[len(result.parameters) :], result.damping, result.damping_std):
+        lines.append(
+            f"{zname:<14}{'':>14}{z:>14.6g}{s:>12.3g}  {'yes' if result.determined[zname] else 'NO'}"
+        )
+    lines += ["", f"rank {result.rank} of {len(result.names)}, condition {result.condition:.3g}"]
+    lines.append("correlation: " + ", ".join(
+        f"{a}/{b} {result.correlation[i, j]:+.3f}"
+        for i, a in enumerate(result.names) for j, b in enumerate(result.names) if j > i
+    ))  # fmt: skip
+    if not result.converged:
+        lines.append(f"note: the fit stopped before converging: {result.message}")
+    lines += [f"note: {n}" for n in result.notes]
+    return "\n".join(lines)
+
+
+def _identify_plot(result, path: str, unit: str) -> None:
+    from flexnet.viz.figures import save
+    from flexnet.viz.identify_figures import FitCurve, fit_figure
+
+    curves = [
+        FitCurve(m.label, m.frequency_hz, m.response, g, unit)
+        for m, g in zip(result.measurements, result.fitted)
+    ]
+    save(fit_figure(curves, title="measured and fitted"), path)
+
+
+@command("identify", "fit file parameters and modal damping to measured frequency responses")
+def _identify(parser):
+    add_common(parser)
+    add_channel(parser)
+    parser.add_argument(
+        "--frf", action="append", default=[], metavar="DATA.csv[@NAME=VALUE]",
+        help="measured response (columns frequency_hz and real,imag or magnitude,phase_deg; m/N unless "
+        "the header says, e.g. real [um/N]); @NAME=VALUE: the operating point it was taken at (repeatable)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--fit", required=True, metavar="P1,P2=LO:HI",
+        help="parameters to fit; with LO:HI for every one, the misfit is screened over the box first",
+    )  # fmt: skip
+    parser.add_argument(
+        "--damping", choices=["one", "per-mode"], default="one", help="one modal ratio, or one per mode"
+    )
+    parser.add_argument(
+        "--starts", type=int, default=64, metavar="N", help="screened starts in the box (default 64)"
+    )
+    parser.add_argument("--plot", metavar="PNG", help="measured against fitted Bode plot and residual")
+
+    def run(args):
+        from flexnet.studies.identify import identify
+
+        for flag, name in (("--input", args.input), ("--output", args.output)):
+            if "," in name:
+                raise UsageError(f"{flag}: identify takes one channel, got `{name}`")
+        if not args.frf:
+            raise UsageError("identify needs --frf DATA.csv (repeatable)")
+        if args.starts < 0:
+            raise UsageError(f"--starts must be non-negative, got {args.starts}")
+        mech = load_from_args(args)
+        names, boxes = fit_list(args.fit, "--fit", mech)
+        from flexnet.cli.options import check_given
+
+        check_given(args, mech, boxes, "--fit")
+        bounds = {b.name: (float(b.values[0]), float(b.values[1])) for b in boxes}
+        result = identify(
+            mech, args.input, args.output, names, _measurements(args, mech),
+            per_mode_damping=args.damping == "per-mode", bounds=bounds, starts=args.starts,
+        )  # fmt: skip
+        if args.plot:
+            _identify_plot(result, args.plot, mech.units.channel(args.input, args.output))
+        emit(args, identify_record(result, mech.units), lambda: _identify_text(mech.name, result, mech.units))
+
+    return run
