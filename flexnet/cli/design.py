@@ -1,5 +1,7 @@
 """Design commands: ``sensitivity`` (exact derivatives of a channel's frequencies,
-zeros, D and band with respect to file parameters)."""
+zeros, D and band with respect to file parameters), ``identify`` (parameters and
+damping fitted to measured responses, or mass deviations found from observed
+phase drops)."""
 
 from __future__ import annotations
 
@@ -274,22 +276,39 @@ def _identify(parser):
         "--starts", type=int, default=64, metavar="N", help="screened starts in the box (default 64)"
     )
     parser.add_argument("--plot", metavar="PNG", help="measured against fitted Bode plot and residual")
+    parser.add_argument(
+        "--phase-drops", metavar="NAME=VALUE:DEG,…",
+        help="instead of --frf: observed phase drops at operating points (Ymso=0:0,Ymso=0.0316:360); "
+        "finds the smallest deviations of the --fit mass parameters that reproduce them",
+    )  # fmt: skip
+    parser.add_argument(
+        "--rays", type=int, default=400, metavar="N", help="--phase-drops: random rays searched"
+    )
+    parser.add_argument(
+        "--max-deviation",
+        type=float,
+        default=0.3,
+        metavar="D",
+        help="--phase-drops: largest |deviation| searched",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="--phase-drops: seed of the rays")
 
     def run(args):
+        from flexnet.cli.options import check_given
         from flexnet.studies.identify import identify
 
         for flag, name in (("--input", args.input), ("--output", args.output)):
             if "," in name:
                 raise UsageError(f"{flag}: identify takes one channel, got `{name}`")
-        if not args.frf:
-            raise UsageError("identify needs --frf DATA.csv (repeatable)")
+        if bool(args.frf) == bool(args.phase_drops):
+            raise UsageError("identify needs either --frf DATA.csv (repeatable) or --phase-drops")
         if args.starts < 0:
             raise UsageError(f"--starts must be non-negative, got {args.starts}")
         mech = load_from_args(args)
         names, boxes = fit_list(args.fit, "--fit", mech)
-        from flexnet.cli.options import check_given
-
         check_given(args, mech, boxes, "--fit")
+        if args.phase_drops:
+            return _run_phase_drops(args, mech, names)
         bounds = {b.name: (float(b.values[0]), float(b.values[1])) for b in boxes}
         result = identify(
             mech, args.input, args.output, names, _measurements(args, mech),
@@ -300,3 +319,93 @@ def _identify(parser):
         emit(args, identify_record(result, mech.units), lambda: _identify_text(mech.name, result, mech.units))
 
     return run
+
+
+def parse_observations(text: str, flag: str) -> list:
+    """``NAME=VALUE:DROP,…`` → :class:`~flexnet.studies.phase_drops.Observation` (VALUE
+    bare [SI] or with units, DROP in degrees)."""
+    from flexnet.cli.options import flag_number
+    from flexnet.studies.phase_drops import Observation
+
+    out = []
+    for item in text.split(","):
+        name, sep, rest = item.partition("=")
+        value, colon, drop = rest.rpartition(":")
+        if not sep or not colon or not name.strip() or not value.strip():
+            raise UsageError(f"{flag} expects NAME=VALUE:DROP_DEG,…, got `{item}`")
+        number, dimension = flag_number(value.strip(), flag, item)
+        try:
+            degrees = float(drop)
+        except ValueError:
+            raise UsageError(
+                f"{flag}: the drop must be a number of degrees, got `{drop}` in `{item}`"
+            ) from None
+        if degrees < 0 or abs(degrees / 180 - round(degrees / 180)) > 1e-9:
+            raise UsageError(
+                f"{flag}: a phase drop is a non-negative multiple of 180 deg, got `{drop}` in `{item}`"
+            )
+        given = value.strip() if dimension is not None else number
+        out.append(Observation({name.strip(): given}, degrees))
+    return out
+
+
+def phase_drop_record(result) -> dict:
+    """The JSON of ``flexnet identify --phase-drops``."""
+
+    def pattern(p):
+        return {"deviations": p.deviations, "norm": p.norm, "drops_deg": p.drops_deg}
+
+    return {
+        "parameters": result.parameters,
+        "observations": [{"operating": o.operating, "drop_deg": o.drop_deg} for o in result.observations],
+        "best": pattern(result.best) if result.best else None,
+        "patterns": [pattern(p) for p in result.patterns],
+        "distinct_patterns": len(result.patterns),
+        "rays": result.rays,
+        "reproducing_rays": result.reproducing_rays,
+        "max_deviation": result.max_deviation,
+        "notes": result.notes,
+        "units": {
+            "deviations": "fraction of each parameter's value (the parameter itself where it is 0)",
+            "drops_deg": "deg",
+        },
+    }
+
+
+def _phase_drop_text(name: str, result) -> str:
+    obs = ", ".join(
+        f"{next(iter(o.operating.items()))[0]}={next(iter(o.operating.values()))}: {o.drop_deg:g} deg"
+        for o in result.observations
+    )
+    lines = [f"{name}: smallest deviations reproducing {obs}", ""]
+    if not result.patterns:
+        return "\n".join(lines + [f"note: {n}" for n in result.notes])
+    lines.append("pattern  |d| [%]  " + "".join(f"{p:>8}" for p in result.parameters))
+    for k, p in enumerate(result.patterns, 1):
+        lines.append(
+            f"{k:>7}  {100 * p.norm:>6.2f}   " + "".join(f"{100 * v:>8.2f}" for v in p.deviations.values())
+        )
+    lines += [
+        "",
+        f"{len(result.patterns)} distinct local minima; {result.reproducing_rays} of {result.rays} random rays "
+        f"meet a reproducing pattern within |d| <= {100 * result.max_deviation:g} %",
+        "deviations in % of each parameter's value (of 1 where the file's value is 0)",
+    ]
+    return "\n".join(lines + [f"note: {n}" for n in result.notes])
+
+
+def _run_phase_drops(args, mech, names: list[str]) -> None:
+    from flexnet.studies.phase_drops import explain_phase_drops
+
+    if args.rays < 1:
+        raise UsageError(f"--rays must be at least 1, got {args.rays}")
+    if not args.max_deviation > 0:
+        raise UsageError(f"--max-deviation must be positive, got {args.max_deviation:g}")
+    observations = parse_observations(args.phase_drops, "--phase-drops")
+    for obs in observations:
+        parameter_list(",".join(obs.operating), "--phase-drops", mech)
+    result = explain_phase_drops(
+        mech, args.input, args.output, names, observations,
+        rays=args.rays, max_deviation=args.max_deviation, seed=args.seed,
+    )  # fmt: skip
+    emit(args, phase_drop_record(result), lambda: _phase_drop_text(mech.name, result))
