@@ -16,6 +16,7 @@ parameters:
   k: "24*E/(1-nu**2)*I/L**3"   # parallelogram transverse stiffness, plate modulus [N/m]
   rho: 0                        # beam density [kg/m^3]: 0 massless (the paper), 2700 aluminium
   m_secondary: 0.018            # nominal secondary stage mass [kg]
+  Xmso: 0.0                     # operating point: X of the motion stage as a fraction of L
   Ymso: 0.0                     # operating point: Y of the motion stage as a fraction of L
   dma: 0.0                      # fractional deviation of secondary mass a
   dmb: 0.0                      # fractional deviation of secondary mass b
@@ -61,4 +62,5 @@ outputs:
 
 operating_point:
   prescribed:
+    - {coordinate: ms.x, value: "Xmso*L", held_by: Fx}
     - {coordinate: ms.y, value: "Ymso*L", held_by: Fy}

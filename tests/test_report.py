@@ -29,6 +29,7 @@ REPRODUCE_SECTIONS = [
     "rotating_beams",
     "control",
     "out_of_plane",
+    "workspace_tolerance",
 ]
 
 

@@ -56,10 +56,15 @@ def _sweep(parser):
     parser.add_argument(
         "--limit-plot", metavar="PNG", help="with --limit-peak: map of the band limit (2-D grid)"
     )
-    parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
-    parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
+    _add_backend(parser)
 
     return _run_sweep
+
+
+def _add_backend(parser) -> None:
+    """``--backend`` and ``--scheduler``: where the batched chunks run (sweep, tolerance)."""
+    parser.add_argument("--backend", choices=["local", "dask"], default="local", help="where chunks run")
+    parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address (with --backend dask)")
 
 
 def _sweep_flags(args, grid, randoms) -> None:
@@ -312,13 +317,16 @@ def _veering_text(v, unit: str | None = None) -> str:
 
 
 # ------------------------------------------------------------- tolerance
-def _add_tolerance(parser, samples_default: int) -> None:
+def _add_tolerance(parser, samples_default: int, grid: bool = False) -> None:
+    """The tolerance flags; with ``grid`` ``--operating`` may be given twice."""
     add_channel(parser)
+    twice = " (twice: P(CNMP) over the grid of both, first flag first)" if grid else ""
     parser.add_argument(
         "--operating",
         required=True,
+        action="append" if grid else "store",
         metavar="NAME=START:STOP:N",
-        help=f"operating-point parameter and its range; {BARE_IS_SI}",
+        help=f"operating-point parameter and its range{twice}; {BARE_IS_SI}",
     )
     parser.add_argument(
         "--mass-sigma",
@@ -359,15 +367,50 @@ def _tolerance_options(args):
     )
 
 
-def _check_tolerance(args) -> Range:
-    operating = parse_range(args.operating, "--operating")
+def _check_sampling(args) -> None:
+    """The tolerance and sampling flags, checked (exit 2, one message)."""
     if args.mass_sigma < 0 or args.stiffness_sigma < 0:
         raise UsageError("--mass-sigma and --stiffness-sigma must be non-negative")
     if not 0 < args.confidence < 1:
         raise UsageError(f"--confidence must be between 0 and 1, got {args.confidence}")
     if args.samples < 1:
         raise UsageError(f"--samples must be at least 1, got {args.samples}")
+
+
+def _check_tolerance(args) -> Range:
+    operating = parse_range(args.operating, "--operating")
+    _check_sampling(args)
     return operating
+
+
+def _tolerance_ranges(args) -> list[Range]:
+    """The one or two ``--operating`` ranges of ``flexnet tolerance``, in the order given."""
+    if len(args.operating) > 2:
+        raise UsageError(
+            f"--operating: give it once, or twice for a grid of two parameters; got it {len(args.operating)} times"
+        )
+    ranges = list(parse_ranges(args.operating, "--operating").values())
+    _check_sampling(args)
+    if args.scheduler and args.backend != "dask":
+        raise UsageError("--scheduler needs --backend dask")
+    if args.stiffness_sigma and args.backend == "dask":
+        raise UsageError(
+            "--backend dask batches mass deviations only; --stiffness-sigma is solved per sample in-process"
+        )
+    return ranges
+
+
+def _check_operating_point(mech, ranges: list[Range]) -> None:
+    """Every ``--operating`` parameter of a grid moves only the operating point."""
+    from flexnet.studies.sweep import operating_only_parameters
+
+    allowed = operating_only_parameters(mech)
+    for r in ranges:
+        if r.name not in allowed:
+            raise UsageError(
+                f"--operating: `{r.name}` is not an operating-point parameter of {mech.name} "
+                f"(parameters only its operating_point section uses: {', '.join(sorted(allowed)) or 'none'})"
+            )
 
 
 def tolerance_record(t: studies.Tolerance, unit: str | None = None) -> dict:
@@ -377,6 +420,14 @@ def tolerance_record(t: studies.Tolerance, unit: str | None = None) -> dict:
     return {
         "operating_param": t.operating_param,
         "operating_values": t.operating_values,
+        **_sampled_record(t),
+        **units,
+    }
+
+
+def _sampled_record(t) -> dict:
+    """The keys a one-parameter and a grid tolerance result share."""
+    return {
         "probability": t.probability,
         "lower": t.lower,
         "upper": t.upper,
@@ -389,35 +440,88 @@ def tolerance_record(t: studies.Tolerance, unit: str | None = None) -> dict:
         "seed": t.seed,
         "elapsed_s": t.elapsed_s,
         "notes": t.notes,
-        **units,
     }
 
 
-@command("tolerance", "P(CNMP) versus operating point under random mass/stiffness deviations")
+def tolerance_grid_record(t: studies.ToleranceGrid, units: list[str | None]) -> dict:
+    """The JSON of ``flexnet tolerance`` with two ``--operating``: ``probability``,
+    ``lower``, ``upper`` and ``counts`` nested in the order of ``operating_params``
+    (outer = first); ``units`` when the unit of any parameter is known (None: not)."""
+    known = {"units": {"operating_values": units}} if any(u is not None for u in units) else {}
+    return {
+        "operating_params": t.operating_params,
+        "operating_values": t.operating_values,
+        **_sampled_record(t),
+        **known,
+    }
+
+
+def _sigma_label(args) -> str:
+    return f"σ_m = {100 * args.mass_sigma:g} %" + (
+        f", σ_k = {100 * args.stiffness_sigma:g} %" if args.stiffness_sigma else ""
+    )
+
+
+@command(
+    "tolerance",
+    "P(CNMP) versus one operating-point parameter, or over a grid of two, under random mass/stiffness deviations",
+)
 def _tolerance(parser):
     add_common(parser)
-    _add_tolerance(parser, 2000)
-    parser.add_argument("--plot", metavar="PNG", help="write P(CNMP) with its confidence band")
+    _add_tolerance(parser, 2000, grid=True)
+    _add_backend(parser)
+    parser.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="write P(CNMP) with its confidence band (one --operating) or its map (two)",
+    )
+    return _run_tolerance
 
-    def run(args):
-        from flexnet import studies
 
-        operating = _check_tolerance(args)
-        name, values = operating.name, operating.values
-        mech = load_from_args(args)
-        check_given(args, mech, [operating], "--operating")
-        t = studies.tolerance(mech, args.input, args.output, name, values, _tolerance_options(args))
-        unit = mech.units.parameter(name)
-        if args.plot:
-            from flexnet.viz.figures import save, tolerance_figure
+def _run_tolerance(args) -> None:
+    from flexnet import studies
 
-            label = f"σ_m = {100 * args.mass_sigma:g} %" + (
-                f", σ_k = {100 * args.stiffness_sigma:g} %" if args.stiffness_sigma else ""
-            )
-            save(tolerance_figure([(label, t)], unit=unit), args.plot)
-        emit(args, {**tolerance_record(t, unit), "plot": args.plot}, lambda: _tolerance_text(t, unit))
+    ranges = _tolerance_ranges(args)
+    if args.backend == "dask":
+        from flexnet.errors import require
 
-    return run
+        require("dask.distributed", "--backend dask")
+    mech = load_from_args(args)
+    check_given(args, mech, ranges, "--operating")
+    units = [mech.units.parameter(r.name) for r in ranges]
+    if len(ranges) == 1 and args.backend == "local":  # today's study, point by point
+        (r,) = ranges
+        t = studies.tolerance(mech, args.input, args.output, r.name, r.values, _tolerance_options(args))
+        return _emit_tolerance_line(args, t, units[0])
+    _check_operating_point(mech, ranges)
+    grid = studies.tolerance_grid(
+        mech,
+        args.input,
+        args.output,
+        {r.name: r.values for r in ranges},
+        _tolerance_options(args),
+        backend=args.backend,
+        scheduler=args.scheduler,
+        progress=None if getattr(args, "verbose", False) else False,
+    )
+    if len(ranges) == 1:
+        return _emit_tolerance_line(args, grid.line(), units[0])
+    if args.plot:
+        from flexnet.viz.figures import save, tolerance_map_figure
+
+        named = dict(zip((r.name for r in ranges), units))
+        title = f"{mech.name}: P(CNMP) of {args.input} → {args.output}, {_sigma_label(args)}"
+        save(tolerance_map_figure([("", grid)], title=title, units=named), args.plot)
+    record = {**tolerance_grid_record(grid, units), "plot": args.plot}
+    emit(args, record, lambda: _tolerance_grid_text(grid, units))
+
+
+def _emit_tolerance_line(args, t, unit: str | None) -> None:
+    if args.plot:
+        from flexnet.viz.figures import save, tolerance_figure
+
+        save(tolerance_figure([(_sigma_label(args), t)], unit=unit), args.plot)
+    emit(args, {**tolerance_record(t, unit), "plot": args.plot}, lambda: _tolerance_text(t, unit))
 
 
 def _tolerance_text(t, unit: str | None = None) -> str:
@@ -428,6 +532,28 @@ def _tolerance_text(t, unit: str | None = None) -> str:
     ]
     for x, p, lo, hi in zip(t.operating_values, t.probability, t.lower, t.upper):
         lines.append(f"{x:>12.6g}  {p:>8.4f}  {lo:>8.4f}  {hi:>8.4f}")
+    return "\n".join(lines)
+
+
+def _tolerance_grid_text(t, units: list[str | None]) -> str:
+    """P(CNMP) [%] as a table: one row per value of the first parameter, one column per
+    value of the second, and where it is largest with its interval."""
+    import numpy as np
+
+    (a, b), (x, y) = t.operating_params, t.operating_values
+    named = [n if u is None else f"{n} [{u or '-'}]" for n, u in zip((a, b), units)]
+    k = np.unravel_index(int(np.argmax(t.probability)), t.shape)
+    width = max(8, *(len(f"{v:.6g}") + 1 for v in y))
+    lines = [
+        f"P(CNMP) [%], {t.samples} samples per point; rows {named[0]}, columns {named[1]}",
+        f"{'':>10}" + "".join(f"{v:>{width}.6g}" for v in y),
+    ]
+    for v, row in zip(x, t.probability):
+        lines.append(f"{v:>10.6g}" + "".join(f"{100 * p:>{width}.2f}" for p in row))
+    lines.append(
+        f"largest P(CNMP) = {t.probability[k]:.4f} ({100 * t.confidence:.0f} % Wilson interval "
+        f"{t.lower[k]:.4f}–{t.upper[k]:.4f}) at {a} = {x[k[0]]:g}, {b} = {y[k[1]]:g}"
+    )
     return "\n".join(lines)
 
 

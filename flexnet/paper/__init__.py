@@ -4,7 +4,9 @@
 :mod:`~flexnet.paper.table2` its Table 2 evaluated on the model,
 :mod:`~flexnet.paper.reproduce` the results of ``flexnet reproduce`` and
 :mod:`~flexnet.paper.beyond` its sections beyond the paper,
-:mod:`~flexnet.paper.out_of_plane` the cached out-of-plane study; ``cached/``
+:mod:`~flexnet.paper.out_of_plane` the cached out-of-plane study,
+:mod:`~flexnet.paper.workspace_tolerance` the cached map of P(CNMP) over the XY
+stage's workspace; ``cached/``
 holds the cached finite-element and study results they quote.
 """
 

@@ -363,10 +363,12 @@ def reproduce(progress: Callable[[str], None] | None = None) -> Findings:
 
 def beyond_the_paper(fig6_study, step: Callable[[str], None]) -> list[Section]:
     """The sections beyond the paper (:mod:`flexnet.paper.beyond`) on the shipped
-    mechanisms, and the cached out-of-plane study (:mod:`flexnet.paper.out_of_plane`);
+    mechanisms, the cached out-of-plane study (:mod:`flexnet.paper.out_of_plane`) and
+    the cached workspace map of P(CNMP) (:mod:`flexnet.paper.workspace_tolerance`);
     ``fig6_study`` is the paper model's CNMP map on :data:`FIG6_GRID`."""
     from flexnet.paper import beyond
     from flexnet.paper.out_of_plane import out_of_plane_section
+    from flexnet.paper.workspace_tolerance import workspace_tolerance_section
 
     sr4dof, xy = resolve("sr4dof"), resolve("xy_stage")
     xy_beams = resolve("xy_stage_beams")
@@ -384,4 +386,5 @@ def beyond_the_paper(fig6_study, step: Callable[[str], None]) -> list[Section]:
         ),
         beyond.control_section(sr4dof, xy, xy_beams, FIG6_GRID, step),
         out_of_plane_section(),  # cached (benchmarks/out_of_plane_study.py): read, not recomputed
+        workspace_tolerance_section(),  # cached (benchmarks/workspace_tolerance_study.py): read, not recomputed
     ]

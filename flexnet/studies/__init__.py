@@ -2,7 +2,8 @@
 
 :mod:`~flexnet.studies.sweep` is the batched engine; each study has its module:
 :mod:`~flexnet.studies.maps` (CNMP maps), :mod:`~flexnet.studies.mode_tracking`
-(veering), :mod:`~flexnet.studies.monte_carlo` (tolerance),
+(veering), :mod:`~flexnet.studies.monte_carlo` (tolerance, over one operating
+parameter or a grid of them),
 :mod:`~flexnet.studies.asymmetry` (asymmetry design),
 :mod:`~flexnet.studies.onset` (does CNMP onset coincide with veering?) and
 :mod:`~flexnet.studies.out_of_plane` (is out-of-plane motion negligible?).
@@ -13,8 +14,10 @@ from flexnet.studies.maps import CnmpMap, cnmp_map
 from flexnet.studies.mode_tracking import Veering, mac, veering
 from flexnet.studies.monte_carlo import (
     Tolerance,
+    ToleranceGrid,
     ToleranceOptions,
     tolerance,
+    tolerance_grid,
     toleranced_flexures,
     wilson_interval,
     with_flexure_stiffness,
@@ -28,6 +31,8 @@ __all__ = [
     "cnmp_map",
     "Tolerance",
     "tolerance",
+    "ToleranceGrid",
+    "tolerance_grid",
     "toleranced_flexures",
     "wilson_interval",
     "with_flexure_stiffness",

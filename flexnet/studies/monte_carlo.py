@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -23,12 +24,17 @@ from flexnet.studies.sweep import (
     mass_matrices,
     stage_masses,
 )
-from flexnet.studies.sweep.batched import _group
+from flexnet.studies.sweep.batched import _chunk_size, _group
+from flexnet.studies.sweep.driver import _Batch, _path_groups, _Runner
+from flexnet.studies.sweep.progress import Plan, plan_points, progress_bar
+from flexnet.studies.sweep.roles import operating_only_parameters
 
 __all__ = [
     "ToleranceOptions",
     "Tolerance",
     "tolerance",
+    "ToleranceGrid",
+    "tolerance_grid",
     "wilson_interval",
     "with_flexure_stiffness",
     "toleranced_flexures",
@@ -124,8 +130,38 @@ class ToleranceOptions:
         return dataclasses.replace(self, seed=None if self.seed is None else self.seed + 1)
 
 
+class _Sampled:
+    """The sampling of a tolerance result, read from its ``options``."""
+
+    options: ToleranceOptions
+
+    @property
+    def samples(self) -> int:
+        return self.options.samples
+
+    @property
+    def confidence(self) -> float:
+        return self.options.confidence
+
+    @property
+    def mass_sigma(self) -> float:
+        return self.options.mass_sigma
+
+    @property
+    def stiffness_sigma(self) -> float:
+        return self.options.stiffness_sigma
+
+    @property
+    def distribution(self) -> str:
+        return self.options.distribution
+
+    @property
+    def seed(self) -> int | None:
+        return self.options.seed
+
+
 @dataclass
-class Tolerance:
+class Tolerance(_Sampled):
     """P(CNMP) versus operating point under random manufacturing deviations.
 
     Attributes
@@ -151,30 +187,6 @@ class Tolerance:
     options: ToleranceOptions
     elapsed_s: float
     notes: list[str] = field(default_factory=list)
-
-    @property
-    def samples(self) -> int:
-        return self.options.samples
-
-    @property
-    def confidence(self) -> float:
-        return self.options.confidence
-
-    @property
-    def mass_sigma(self) -> float:
-        return self.options.mass_sigma
-
-    @property
-    def stiffness_sigma(self) -> float:
-        return self.options.stiffness_sigma
-
-    @property
-    def distribution(self) -> str:
-        return self.options.distribution
-
-    @property
-    def seed(self) -> int | None:
-        return self.options.seed
 
 
 def _cnmp_counts(
@@ -287,4 +299,230 @@ def tolerance(
         options=options,
         elapsed_s=time.perf_counter() - t0,
         notes=_method_notes(options),
+    )
+
+
+# ------------------------------------------------------------- tolerance over a grid
+@dataclass
+class ToleranceGrid(_Sampled):
+    """P(CNMP) over a grid of operating points under random manufacturing deviations.
+
+    Attributes
+    ----------
+    operating_params, operating_values
+        The operating-point parameters (one grid axis each, first axis first)
+        and their values, in the file's units (fractions of L for ``Ymso``).
+    probability, lower, upper
+        Estimated P(CNMP) [-] and its confidence interval (Wilson), shape
+        ``tuple(len(v) for v in operating_values)``.
+    counts
+        Samples with CNMP zeros, same shape.
+    options
+        The tolerance and its sampling (samples per point, seed, confidence).
+    elapsed_s, notes
+        Wall time [s] and remarks (method, batching).
+    """
+
+    operating_params: list[str]
+    operating_values: list[np.ndarray]
+    probability: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    counts: np.ndarray
+    options: ToleranceOptions
+    elapsed_s: float
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The grid's shape: one entry per operating-point parameter, in the order given."""
+        return tuple(v.size for v in self.operating_values)
+
+    def line(self) -> Tolerance:
+        """A grid of one operating-point parameter as a :class:`Tolerance`."""
+        if len(self.operating_params) != 1:
+            raise ModelError(f"a grid of {len(self.operating_params)} parameters is not a line")
+        return Tolerance(
+            operating_param=self.operating_params[0],
+            operating_values=self.operating_values[0],
+            probability=self.probability,
+            lower=self.lower,
+            upper=self.upper,
+            counts=self.counts,
+            options=self.options,
+            elapsed_s=self.elapsed_s,
+            notes=list(self.notes),
+        )
+
+
+#: Options of the sweep's chunk task: counts only, no shapes or band limit.
+_CHUNK_OPTIONS: dict[str, Any] = {"shapes": False, "limit": None}
+#: Chunks in flight on Dask at once: each carries its stacked M and K (about
+#: 13 MB for the XY stage), so a whole 41 × 41 map submitted at once would
+#: hold gigabytes on the client.
+DASK_WINDOW = 8
+
+
+def _check_operating(mech: Mechanism, operating: Mapping[str, Sequence[float]]) -> dict[str, np.ndarray]:
+    """The grid's axes, each an operating-point parameter of ``mech`` (ModelError otherwise)."""
+    if not operating:
+        raise ModelError("give at least one operating-point parameter")
+    allowed = operating_only_parameters(mech)
+    for name in operating:
+        if name not in mech.parameters:
+            raise ModelError(f"no parameter `{name}` (declared: {', '.join(sorted(mech.parameters))})")
+        if name not in allowed:
+            raise ModelError(
+                f"`{name}` is not an operating-point parameter of {mech.name} (those only the "
+                f"operating_point section uses: {', '.join(sorted(allowed)) or 'none'})"
+            )
+    axes = {name: np.asarray(list(values), float) for name, values in operating.items()}
+    if any(v.size == 0 for v in axes.values()):
+        raise ModelError("every operating-point parameter needs at least one value")
+    return axes
+
+
+def _grid_counts(
+    mech: Mechanism, input: str, output: str, plan: Plan, masses: np.ndarray, runner: _Runner, chunk: int, bar
+) -> np.ndarray:
+    """Samples with CNMP zeros at each grid point (flat), mass deviations only.
+
+    The equilibria come from the sweep's path (:func:`_path_groups`: solved once,
+    stacked in blocks); each point's ``masses`` (samples × stages [kg]) give
+    its mass matrices, and the sweep's :class:`_Batch` packs the models of
+    several points into chunks of at most ``chunk`` models for the runner.
+    """
+    samples = masses.shape[0]
+    counts = np.zeros(plan.total, int)
+    batch, pending = _Batch(), []
+
+    def store(idx: np.ndarray, part: dict) -> None:
+        np.add.at(counts, idx // samples, part["cnmp"] > 0)
+        if bar is not None:
+            bar.update(idx.size)
+
+    def submit() -> None:
+        idx, handle = batch.submit(runner, _CHUNK_OPTIONS)
+        if runner.local:
+            return store(idx, handle)
+        pending.append((idx, handle))
+        if len(pending) >= DASK_WINDOW:
+            for done in runner.gather(pending):
+                store(*done)
+            pending.clear()
+
+    for index, at, group in _path_groups(mech, input, output, plan, np.zeros(plan.total, bool)):
+        M = mass_matrices(group, fields_from_stage_masses(at, group, masses))
+        for point in index:
+            start = 0
+            while start < samples:
+                stop = min(samples, start + chunk - batch.size)
+                batch.add(point * samples + np.arange(start, stop), group, M[start:stop])
+                start = stop
+                if batch.size >= chunk:
+                    submit()
+    if batch.size:
+        submit()
+    for done in runner.gather(pending):
+        store(*done)
+    return counts
+
+
+def _structural_counts(
+    mech: Mechanism, input: str, output: str, plan: Plan, mass_dev: np.ndarray, factors: np.ndarray, bar
+) -> np.ndarray:
+    """Samples with CNMP zeros at each grid point (flat) with stiffness deviations:
+    each sample is a new structure, solved point by point as :func:`tolerance` does."""
+    counts = np.zeros(plan.total, int)
+    for p in range(plan.total):
+        at = mech.with_parameters(**{k: float(v[p]) for k, v in plan.points.items()})
+        counts[p] = _cnmp_counts(at, input, output, stage_masses(at), mass_dev, factors)[0]
+        if bar is not None:
+            bar.update(mass_dev.shape[0])
+    return counts
+
+
+def _grid_notes(options: ToleranceOptions, plan: Plan, backend: str, chunk: int) -> list[str]:
+    notes = _method_notes(options)
+    if not options.stiffness_sigma:
+        notes.append(
+            f"the {plan.total} equilibria are solved once, along the grid in stacked blocks; the zeros of "
+            f"the {plan.total * options.samples} sampled models are computed in batched chunks of up to "
+            f"{chunk} ({backend} backend)"
+        )
+    return notes
+
+
+def tolerance_grid(
+    mech: Mechanism,
+    input: str,
+    output: str,
+    operating: Mapping[str, Sequence[float]],
+    options: ToleranceOptions,
+    backend: str = "local",
+    scheduler: str | None = None,
+    client: Any = None,
+    progress: bool | None = False,
+    chunk_size: int | None = None,
+) -> ToleranceGrid:
+    """P(CNMP) over a grid of operating points, e.g. ``{"Xmso": …, "Ymso": …}``.
+
+    The tolerance model and its draws are those of :func:`tolerance` (the
+    same deviations at every point, so each grid point's counts equal
+    ``tolerance`` at that operating point with the same seed, up to the
+    solver's tolerance on the equilibrium).  Every parameter must be an
+    operating-point parameter (:func:`flexnet.studies.sweep.operating_only_parameters`):
+    then the mechanism is built once, its equilibria are solved once along
+    the grid (stacked where the assembly stacks), and mass deviations are
+    batched over samples and points in the sweep's chunks, run in-process or
+    on Dask (``backend``, ``scheduler``, ``client`` as in
+    :func:`flexnet.studies.sweep.sweep`).  Stiffness deviations are
+    structural: solved per sample and point, in-process only.  ``chunk_size``
+    bounds the models per chunk (default: the sweep's memory budget).
+
+    Examples
+    --------
+    >>> import flexnet
+    >>> from flexnet.studies import ToleranceOptions, tolerance_grid
+    >>> mech = flexnet.load("mechanisms/xy_stage.yaml")
+    >>> grid = {"Xmso": [0.0, 0.05], "Ymso": [0.0, 0.05]}
+    >>> t = tolerance_grid(mech, "Fx", "Xms", grid, ToleranceOptions(mass_sigma=0.02, samples=50))
+    >>> t.probability.shape
+    (2, 2)
+    """
+    t0 = time.perf_counter()
+    axes = _check_operating(mech, operating)
+    plan = plan_points(mech, axes, None)
+    mass_dev, factors = _draws(mech, options)
+    if factors is not None and backend != "local":
+        raise ModelError("stiffness deviations are solved per sample in-process: use the local backend")
+    chunk = chunk_size or _chunk_size(mech.dof)
+    bar = progress_bar(plan.total * options.samples, progress)
+    try:
+        if factors is not None:
+            counts = _structural_counts(mech, input, output, plan, mass_dev, factors, bar)
+        else:
+            masses = stage_masses(mech) * (1.0 + mass_dev)
+            if not np.all(masses > 0):
+                raise ModelError("some mass samples are not positive")
+            runner = _Runner(backend, scheduler, client)
+            try:
+                counts = _grid_counts(mech, input, output, plan, masses, runner, chunk, bar)
+            finally:
+                runner.close()
+    finally:
+        if bar is not None:
+            bar.close()
+    counts = counts.reshape(plan.shape)
+    lower, upper = wilson_interval(counts, options.samples, options.confidence)
+    return ToleranceGrid(
+        operating_params=list(axes),
+        operating_values=list(axes.values()),
+        probability=counts / options.samples,
+        lower=lower,
+        upper=upper,
+        counts=counts,
+        options=options,
+        elapsed_s=time.perf_counter() - t0,
+        notes=_grid_notes(options, plan, backend, chunk),
     )

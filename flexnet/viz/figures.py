@@ -30,6 +30,7 @@ __all__ = [
     "cnmp_comparison_figure",
     "veering_figure",
     "tolerance_figure",
+    "tolerance_map_figure",
     "parameter_label",
     "save",
 ]
@@ -139,6 +140,7 @@ def pole_zero_figure(poles_hz: np.ndarray, zeros_hz: np.ndarray, labels: Sequenc
 #: and mass asymmetries, both shown in %.
 PARAMETER_LABELS = {
     "Y1o": ("operating point Y1o [% of L]", 100.0),
+    "Xmso": ("operating point Xmso [% of L]", 100.0),
     "Ymso": ("operating point Ymso [% of L]", 100.0),
     "Yo": ("operating point Yo [% of L]", 100.0),
     "dm23": ("mass asymmetry Δm23 = m2/m3 − 1 [%]", 100.0),
@@ -417,4 +419,41 @@ def tolerance_figure(studies, title: str = "", unit: str | None = None):
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     ax.set_title(title or "probability of CNMP zeros under manufacturing tolerances")
+    return fig
+
+
+def tolerance_map_figure(panels, title: str = "", units: Mapping[str, str | None] | None = None):
+    """P(CNMP) [%] over a grid of two operating-point parameters, one panel per study.
+
+    ``panels`` is a sequence of ``(label, ToleranceGrid)`` pairs
+    (:class:`flexnet.studies.ToleranceGrid` of two parameters, the first on
+    x), drawn side by side on one colour scale; the P(CNMP) = 1 % and 50 %
+    contours are drawn where the grid is fine enough, and the largest value is
+    marked.  ``units`` gives the SI unit of a parameter where it is known (see
+    :func:`parameter_label`).
+    """
+    from matplotlib.colors import Normalize
+
+    units = units or {}
+    fig = new_figure((5.2 * len(panels) + 1.2, 4.6))
+    axes = np.atleast_1d(fig.subplots(1, len(panels), sharey=True, squeeze=False)[0])
+    norm = Normalize(0.0, max(100.0 * max(float(t.probability.max()) for _, t in panels), 1.0))
+    for ax, (label, t) in zip(axes, panels):
+        if len(t.operating_params) != 2:
+            raise ValueError("a tolerance map needs a grid of two operating-point parameters")
+        (xl, xs), (yl, ys) = (parameter_label(n, units.get(n)) for n in t.operating_params)
+        x, y = t.operating_values[0] * xs, t.operating_values[1] * ys
+        P = 100.0 * t.probability.T
+        cells = _cells(ax, x, y, P, cmap="magma", norm=norm)
+        if min(x.size, y.size) >= 3 and P.max() > 1.0:
+            lines = ax.contour(x, y, P, levels=[v for v in (1.0, 50.0) if v < P.max()], colors="cyan")
+            ax.clabel(lines, fmt="%g %%", fontsize="small")
+        j, i = np.unravel_index(int(np.argmax(P)), P.shape)
+        ax.plot(x[i], y[j], "c+", ms=10, mew=1.5)
+        ax.set_title(f"{label}: largest {P[j, i]:.1f} %" if label else f"largest {P[j, i]:.1f} %")
+        ax.set_xlabel(xl)
+        ax.set_aspect("auto")
+    axes[0].set_ylabel(yl)
+    fig.colorbar(cells, ax=list(axes), label=f"P(CNMP zeros) [%], {panels[0][1].samples} samples per point")
+    fig.suptitle(title or "probability of CNMP zeros under manufacturing tolerances")
     return fig
