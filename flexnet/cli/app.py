@@ -42,6 +42,7 @@ _ORDER = [
     "design-asymmetry",
     "sensitivity",
     "identify",
+    "optimize",
     "symbolic",
     "fe-check",
 ]

@@ -1,9 +1,11 @@
 """Design commands: ``sensitivity`` (exact derivatives of a channel's frequencies,
 zeros, D and band with respect to file parameters), ``identify`` (parameters and
 damping fitted to measured responses, or mass deviations found from observed
-phase drops)."""
+phase drops), ``optimize`` (gradient-based design)."""
 
 from __future__ import annotations
+
+import re
 
 from flexnet.cli.common import UsageError, command, emit
 from flexnet.cli.options import add_channel, add_common, load_from_args
@@ -409,3 +411,128 @@ def _run_phase_drops(args, mech, names: list[str]) -> None:
         rays=args.rays, max_deviation=args.max_deviation, seed=args.seed,
     )  # fmt: skip
     emit(args, phase_drop_record(result), lambda: _phase_drop_text(mech.name, result))
+
+
+# ------------------------------------------------------------- optimize
+_GOAL = re.compile(r"^\s*([a-z-]+(?::[0-9.eE+-]+)?)\s*(<=|>=)\s*(\S+)\s*$")
+
+
+def parse_goal(text: str, flag: str):
+    """``QUANTITY<=BOUND`` or ``>=`` → :class:`~flexnet.studies.optimize.Goal` (BOUND
+    bare [SI] or with units: ``stress<=200MPa``, ``frequency:1>=20Hz``)."""
+    from flexnet.cli.options import flag_number
+    from flexnet.studies.optimize import Goal
+
+    match = _GOAL.match(text)
+    if match is None:
+        raise UsageError(
+            f"{flag} expects QUANTITY<=BOUND or QUANTITY>=BOUND (e.g. p-cnmp<=0.01), got `{text}`"
+        )
+    bound, _ = flag_number(match.group(3), flag, text)
+    return Goal(match.group(1), match.group(2), bound)
+
+
+def optimize_record(design, units) -> dict:
+    """The JSON of ``flexnet optimize``."""
+    return {
+        "variables": design.variables,
+        "start": design.start,
+        "objective": {"name": design.objective, "sense": design.sense, "value": design.objective_value},
+        "constraints": design.constraints,
+        "feasible": design.feasible,
+        "message": design.message,
+        "steps": design.steps,
+        "starts": design.starts,
+        "effective_samples": design.effective_samples,
+        "check": design.check,
+        "notes": design.notes,
+        "units": {"variables": {p: units.parameter(p) for p in design.variables}},
+    }
+
+
+def _optimize_text(name: str, design, units) -> str:
+    state = "feasible" if design.feasible else "NOT feasible"
+    lines = [f"{name}: {design.sense} {design.objective} = {design.objective_value:.6g} ({state})", ""]
+    for p, v in design.variables.items():
+        lines.append(f"  {p:<14} {v:>12.6g}  (start {design.start[p]:.6g}) {units.parameter(p) or ''}")
+    lines.append("")
+    for c in design.constraints:
+        worst = max(c["values"]) if c["sense"] == "<=" else min(c["values"])
+        lines.append(
+            f"  {c['quantity']} {c['sense']} {c['bound']:g}: {'met' if c['met'] else 'NOT met'} (worst {worst:.4g})"
+        )
+    if design.check is not None:
+        lines.append(
+            f"  check: plain Monte Carlo, {design.check['samples']} fresh samples: worst P(CNMP) "
+            f"{design.check['worst']:.4g} (95 % upper bound {design.check['worst_upper']:.4g})"
+        )
+    lines.append(f"  {design.starts} run(s), {design.steps} step(s) in the best; {design.message}")
+    return "\n".join(lines + [f"note: {n}" for n in design.notes])
+
+
+def _channel_pairs(items: list[str]) -> list[tuple[str, str]]:
+    out = []
+    for item in items:
+        inp, sep, outp = item.partition(":")
+        if not sep or not inp.strip() or not outp.strip():
+            raise UsageError(f"--channel expects IN:OUT, got `{item}`")
+        out.append((inp.strip(), outp.strip()))
+    return out
+
+
+@command("optimize", "gradient-based design: file parameters within bounds, an objective, constraints")
+def _optimize(parser):
+    add_common(parser)
+    parser.add_argument(
+        "--vary", required=True, metavar="P=LO:HI,…", help="design variables and their bounds"
+    )
+    parser.add_argument(
+        "--objective", required=True, metavar="Q",
+        help="added-mass (min), frequency:N (max), band:MS (max, the first --channel) or stress (min)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--constraint", action="append", default=[], metavar="Q<=B",
+        help="a bound on added-mass, frequency:N, band:MS, stress or p-cnmp (repeatable)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--channel", action="append", default=[], metavar="IN:OUT", help="channel for band and p-cnmp"
+    )
+    parser.add_argument(
+        "--workspace", action="append", default=[], metavar="NAME=START:STOP:N",
+        help="operating-point grid of p-cnmp (repeatable)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--mass-sigma", type=float, default=0.02, metavar="S", help="p-cnmp: relative σ of every stage mass"
+    )
+    parser.add_argument("--samples", type=int, default=500, metavar="N", help="p-cnmp: samples per design")
+    parser.add_argument(
+        "--check-samples", type=int, default=10_000, metavar="N", help="p-cnmp: samples of the final check"
+    )
+    parser.add_argument(
+        "--starts", type=int, default=0, metavar="N", help="extra runs from Sobol points of the box"
+    )
+    parser.add_argument("--seed", type=int, default=0)
+
+    def run(args):
+        from flexnet.cli.options import check_given, parse_ranges
+        from flexnet.studies.optimize import optimize
+
+        if args.samples < 1 or args.check_samples < 0 or args.starts < 0:
+            raise UsageError("--samples must be at least 1, --check-samples and --starts non-negative")
+        mech = load_from_args(args)
+        names, boxes = fit_list(args.vary, "--vary", mech)
+        if len(boxes) != len(names):
+            raise UsageError("--vary: give every design variable its bounds, NAME=LO:HI")
+        check_given(args, mech, boxes, "--vary")
+        goals = [parse_goal(c, "--constraint") for c in args.constraint]
+        workspace = parse_ranges(args.workspace, "--workspace")
+        check_given(args, mech, list(workspace.values()), "--workspace")
+        design = optimize(
+            mech, {b.name: (float(b.values[0]), float(b.values[1])) for b in boxes}, args.objective, goals,
+            channels=_channel_pairs(args.channel), workspace={k: r.values for k, r in workspace.items()},
+            mass_sigma=args.mass_sigma, samples=args.samples, seed=args.seed, starts=args.starts,
+            check_samples=args.check_samples,
+        )  # fmt: skip
+        emit(args, optimize_record(design, mech.units), lambda: _optimize_text(mech.name, design, mech.units))
+
+    return run

@@ -42,6 +42,8 @@ from flexnet.model.statics import Affine, OperatingPoint, load_vector, static_pr
 
 __all__ = [
     "ModelDerivative",
+    "Tangent",
+    "equilibrium_tangent",
     "model_derivative",
     "parameter_step",
     "RELATIVE_STEP",
@@ -165,9 +167,34 @@ def _linear_terms(model: LinearModel, inputs, outputs) -> dict:
     }
 
 
-def model_derivative(mech, parameter: str, model: LinearModel | None = None) -> ModelDerivative:
-    """d(M, K, Q, c)/dp of ``mech``'s linear model about its operating point, p the
-    file parameter ``parameter`` (module docstring); derivatives per SI unit of p.
+@dataclass
+class Tangent:
+    """The equilibrium's tangent for one parameter: dz*/dp and the mechanism rebuilt
+    at p ± h, p ± h/2, along which any quantity of the state is differentiated
+    (:meth:`derivative`)."""
+
+    parameter: str
+    value: float
+    step: float
+    operating_point: OperatingPoint
+    dz: np.ndarray
+    rebuilt: list
+    condition: float
+    notes: list[str]
+
+    def derivative(self, quantity):
+        """d/dp of ``quantity(mechanism, operating point)`` (an array or a dict of
+        arrays) along the tangent: Richardson's extrapolation over the rebuilt
+        mechanisms at the states z* + δ dz*/dp."""
+        h, op = self.step, self.operating_point
+        z = unknowns_of(op)
+        offsets = (h, -h, h / 2, -h / 2)
+        values = [quantity(m, _state(op, z + d * self.dz)) for m, d in zip(self.rebuilt, offsets)]
+        return _richardson(*values, h)
+
+
+def equilibrium_tangent(mech, parameter: str) -> Tangent:
+    """dz*/dp = −(∂R/∂z)⁻¹ ∂R/∂p at ``mech``'s operating point (module docstring).
 
     Raises
     ------
@@ -180,39 +207,48 @@ def model_derivative(mech, parameter: str, model: LinearModel | None = None) -> 
             f"no parameter `{parameter}` (parameters: {', '.join(mech.parameters)})", file=mech.data.file
         )
     op = mech.operating_point()
-    model = model or mech.linearize()
     value = float(mech.parameters[parameter])
     h = parameter_step(value)
-    offsets = (h, -h, h / 2, -h / 2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the files' own warnings were given at load
-        rebuilt = [mech.with_parameters(**{parameter: value + d}) for d in offsets]
+        rebuilt = [mech.with_parameters(**{parameter: value + d}) for d in (h, -h, h / 2, -h / 2)]
     for other in rebuilt:
         _same_structure(mech, other, parameter)
     z = unknowns_of(op)
     dR = _richardson(*(equilibrium_system(m, z)[0] for m in rebuilt), h)
-    J = equilibrium_system(mech, z)[1]
-    dz, condition = _solve_tangent(J, -dR)
+    dz, condition = _solve_tangent(equilibrium_system(mech, z)[1], -dR)
     notes = []
     if not condition < CONDITION_LIMIT:
         notes.append(
             f"the equilibrium's Jacobian is ill-conditioned (cond {condition:.2g}): "
             f"d/d{parameter} through the operating point may have lost {np.log10(condition):.0f} digits"
         )
-    terms = [
-        _linear_terms(m.linearize(operating_point=_state(op, z + d * dz)), model.inputs, model.outputs)
-        for m, d in zip(rebuilt, offsets)
-    ]
-    d = _richardson(*terms, h)
+    return Tangent(parameter, value, h, op, dz, rebuilt, condition, notes)
+
+
+def model_derivative(mech, parameter: str, model: LinearModel | None = None) -> ModelDerivative:
+    """d(M, K, Q, c)/dp of ``mech``'s linear model about its operating point, p the
+    file parameter ``parameter`` (module docstring); derivatives per SI unit of p.
+
+    Raises
+    ------
+    ModelError
+        As :func:`equilibrium_tangent`.
+    """
+    tangent = equilibrium_tangent(mech, parameter)
+    model = model or mech.linearize()
+    d = tangent.derivative(
+        lambda m, state: _linear_terms(m.linearize(operating_point=state), model.inputs, model.outputs)
+    )
     return ModelDerivative(
         parameter=parameter,
-        value=value,
-        step=h,
-        dz=dz,
+        value=tangent.value,
+        step=tangent.step,
+        dz=tangent.dz,
         M=0.5 * (d["M"] + d["M"].T),
         K=0.5 * (d["K"] + d["K"].T),
         inputs=d["inputs"],
         outputs=d["outputs"],
-        condition=condition,
-        notes=notes,
+        condition=tangent.condition,
+        notes=tangent.notes,
     )

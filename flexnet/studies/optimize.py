@@ -1,0 +1,550 @@
+"""Gradient-based design: file parameters chosen within bounds to minimize or
+maximize one quantity subject to bounds on others, every gradient exact
+(:mod:`flexnet.analysis.sensitivity`, :mod:`flexnet.model.derivatives`).
+
+Quantities (units SI):
+
+- ``added-mass`` [kg]: Σ over stages of m(p) − m(p₀), p₀ the file's values;
+- ``frequency:N`` [Hz]: the N-th natural frequency at the file's operating point;
+- ``band:MS`` [Hz]: the Freudenberg–Looze band a sensitivity peak MS allows the
+  channel (:func:`flexnet.analysis.limits.max_band_hz`; none without
+  right-half-plane zeros: the constraint is then met);
+- ``stress`` [Pa]: the largest element stress at the operating point;
+- ``p-cnmp`` [-]: the probability of CNMP zeros of each channel at each point of
+  a workspace grid under independent normal stage-mass deviations of relative σ,
+  estimated on fixed samples (common random numbers) with the indicator smoothed
+  (below).
+
+**P(CNMP) and its gradient.**  The stage masses are the random variables,
+μ ~ N(m(x), (σ m(x))²) independently per stage.  With indicators Iₛ of CNMP
+zeros computed once at samples μₛ = m_ref(1 + εₛ) drawn around a reference
+design, the importance-sampling estimate
+
+    P̂(x) = (1/N) Σₛ Iₛ wₛ(x),   wₛ = p(μₛ; m(x)) / p(μₛ; m_ref),
+
+is unbiased for P at any x, smooth in x (the indicators stay fixed), and its
+gradient is exact: ∂ ln p/∂mⱼ = −1/mⱼ + (μⱼ − mⱼ)/(σ²mⱼ²) + (μⱼ − mⱼ)²/(σ²mⱼ³),
+times dm/dx.  (Differentiating the indicator itself would need the zeros'
+derivatives through a collision; a margin built from the nearest pair of real
+zeros fails on the symmetric XY stage, whose channels keep near-coincident real
+zeros that never leave the axis.)  Each step of the sample-average
+approximation minimizes within a trust region around m_ref,
+‖(m − m_ref)/(σ m_ref)‖ ≤ :data:`TRUST`, where the weights stay well spread,
+then resamples at the new design; the steps stop when a design stays put.
+
+The optimizer is SLSQP (:func:`scipy.optimize.minimize`) from the file's values
+and from ``starts`` Sobol points of the box; the best feasible result wins.  A
+result is then checked by plain Monte Carlo on fresh samples (:func:`check_cnmp`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from itertools import product
+
+import numpy as np
+from scipy.optimize import minimize
+
+from flexnet.analysis.modal import modes
+from flexnet.analysis.sensitivity import channel_sensitivity, modal_derivative
+from flexnet.errors import ModelError
+from flexnet.model.derivatives import equilibrium_tangent, model_derivative, parameter_step
+from flexnet.studies.sweep import (
+    analyze_stage_masses,
+    mass_only_parameters,
+    stage_masses,
+)
+from flexnet.studies.sweep.batched import _group
+
+__all__ = [
+    "Quantity",
+    "Goal",
+    "Design",
+    "optimize",
+    "check_cnmp",
+    "quantity",
+    "TRUST",
+    "MAX_STEPS",
+]
+
+#: Radius of the trust region of each sample-average step, in units of σ of the
+#: stage masses: ‖(m − m_ref)/(σ m_ref)‖ ≤ TRUST keeps the importance weights'
+#: effective sample size near e^(−TRUST²) ≈ 37 % of the samples or more.
+TRUST = 1.0
+#: Sample-average steps at most (each resamples at the last design).
+MAX_STEPS = 30
+
+
+@dataclass
+class Quantity:
+    """A quantity of the design: ``evaluate(x)`` → (values, gradient) with values an
+    array (one or more entries: workspace points × channels) and the gradient
+    (entries × variables), x the design variables [SI]."""
+
+    name: str
+    unit: str
+    evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A constraint ``quantity <= bound`` or ``>=`` (sense ``"<="`` or ``">="``)."""
+
+    quantity: str
+    sense: str
+    bound: float
+
+
+class _Designs:
+    """The mechanism at design points x, rebuilt once per x (cached)."""
+
+    def __init__(self, mech, variables: list[str]):
+        self.base, self.variables = mech, list(variables)
+        self._cache: tuple[np.ndarray, object] | None = None
+
+    def at(self, x: np.ndarray):
+        if self._cache is None or not np.array_equal(self._cache[0], x):
+            values = dict(zip(self.variables, map(float, x)))
+            self._cache = (x.copy(), self.base.with_parameters(**values))
+        return self._cache[1]
+
+
+def _added_mass(designs: _Designs) -> Quantity:
+    base = float(stage_masses(designs.base).sum())
+
+    def evaluate(x):
+        masses = lambda v: float(stage_masses(designs.base, dict(zip(designs.variables, v))).sum())  # noqa: E731
+        grad = np.zeros(x.size)
+        for i in range(x.size):
+            h = parameter_step(float(x[i]))
+            up, down = x.copy(), x.copy()
+            up[i] += h
+            down[i] -= h
+            grad[i] = (masses(up) - masses(down)) / (2 * h)  # stage masses are linear in mass parameters
+        return np.array([masses(x) - base]), grad[None, :]
+
+    return Quantity("added-mass", "kg", evaluate)
+
+
+def _frequency(designs: _Designs, mode: int) -> Quantity:
+    def evaluate(x):
+        mech = designs.at(x)
+        model = mech.linearize()
+        m = modes(model)
+        if not 1 <= mode <= m.omega.size:
+            raise ModelError(f"frequency:{mode}: the model has {m.omega.size} modes", file=mech.data.file)
+        grad = []
+        for p in designs.variables:
+            dlam = modal_derivative(m, model_derivative(mech, p, model)).eigenvalues[mode - 1]
+            grad.append(dlam / (4 * np.pi * m.omega[mode - 1]))
+        return np.array([m.frequencies_hz[mode - 1]]), np.array([grad])
+
+    return Quantity(f"frequency:{mode}", "Hz", evaluate)
+
+
+def _band(designs: _Designs, channel: tuple[str, str], peak: float) -> Quantity:
+    """The band; where no right-half-plane zero limits it, a large value (1e9 Hz)
+    with zero gradient: a lower bound on it is then met."""
+
+    def evaluate(x):
+        s = channel_sensitivity(designs.at(x), *channel, designs.variables, peak=peak)
+        if s.band_hz is None:
+            return np.array([1e9]), np.zeros((1, x.size))
+        return np.array([s.band_hz]), s.d_band_hz[None, :]
+
+    return Quantity(f"band:{peak:g}", "Hz", evaluate)
+
+
+def _stress(designs: _Designs) -> Quantity:
+    def largest(mech, op) -> np.ndarray:
+        stresses = mech.assembly.element_stresses(op.q, op.multipliers)
+        finite = [v for v in stresses.values() if np.isfinite(v)]
+        if not finite:
+            raise ModelError("stress: no element of this file reports its stress", file=mech.data.file)
+        return np.array([max(finite)])
+
+    def evaluate(x):
+        mech = designs.at(x)
+        value = largest(mech, mech.operating_point())
+        grad = [equilibrium_tangent(mech, p).derivative(largest)[0] for p in designs.variables]
+        return value, np.array([grad])
+
+    return Quantity("stress", "Pa", evaluate)
+
+
+# ------------------------------------------------------------- P(CNMP)
+class CnmpProbability:
+    """P(CNMP) at every workspace point × channel by importance sampling around a
+    reference design (module docstring): indicators of CNMP zeros at fixed samples
+    μₛ = m_ref(1 + εₛ), reweighted to the stage masses m(x) of a design x."""
+
+    def __init__(self, designs: _Designs, channels, workspace: dict, sigma: float, samples: int, seed: int):
+        masses = mass_only_parameters(designs.base)
+        wrong = [p for p in designs.variables if p not in masses]
+        if wrong:
+            raise ModelError(
+                f"p-cnmp: design variable `{wrong[0]}` is not a mass-only parameter (P(CNMP) under mass "
+                f"tolerances is estimated with the stage masses as the random variables)",
+                file=designs.base.data.file,
+            )
+        if not sigma > 0:
+            raise ModelError(
+                f"p-cnmp needs a positive mass sigma, got {sigma:g}", file=designs.base.data.file
+            )
+        self.designs, self.channels, self.sigma = designs, list(channels), float(sigma)
+        names = list(workspace)
+        self.points = [
+            dict(zip(names, v)) for v in product(*(np.asarray(workspace[n], float) for n in names))
+        ]
+        self.cases = []
+        for point in self.points:
+            at = designs.base.with_parameters(**point)
+            self.cases += [(at, ch, _group(at, *ch)) for ch in self.channels]
+        self.epsilon = sigma * np.random.default_rng(seed).standard_normal(
+            (samples, len(designs.base.stages))
+        )
+        self.reference: np.ndarray | None = None
+
+    def masses_and_gradient(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Stage masses m(x) [kg] and dm/dx (stages × variables) by the affine model
+        m_ref + G (x − x_ref) of the last :meth:`resample` (exact where stage masses
+        are affine in the mass-only parameters, as in flexnet's files; to first order
+        otherwise, and the design's own resample then evaluates it exactly)."""
+        return self.reference + self.slope @ (x - self.x_ref), self.slope
+
+    def _stage_mass_slope(self, x: np.ndarray) -> np.ndarray:
+        """G = dm/dx at x by central differences (exact for affine masses)."""
+        base, names = self.designs.base, self.designs.variables
+        grad = np.zeros((len(base.stages), x.size))
+        for i in range(x.size):
+            h = parameter_step(float(x[i]))
+            up, down = x.copy(), x.copy()
+            up[i] += h
+            down[i] -= h
+            grad[:, i] = (
+                stage_masses(base, dict(zip(names, up)))[0] - stage_masses(base, dict(zip(names, down)))[0]
+            ) / (2 * h)
+        return grad
+
+    def resample(self, x: np.ndarray) -> None:
+        """Indicators of CNMP zeros (cases × samples) at the samples around m(x)."""
+        self.x_ref = np.asarray(x, float).copy()
+        self.reference = stage_masses(self.designs.base, dict(zip(self.designs.variables, self.x_ref)))[0]
+        self.slope = self._stage_mass_slope(self.x_ref)
+        self.mu = self.reference[None, :] * (1.0 + self.epsilon)
+        self.indicators = np.array(
+            [analyze_stage_masses(at, *ch, self.mu, group=group)["cnmp"] > 0 for at, ch, group in self.cases],
+            float,
+        )
+
+    def _log_weights(self, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ln wₛ = ln p(μₛ; m) − ln p(μₛ; m_ref) for μ ~ N(m, (σm)²) per stage, and its
+        derivative with respect to m (samples × stages)."""
+
+        def log_p(mm):
+            return (
+                -np.log(mm)[None, :] - (self.mu - mm[None, :]) ** 2 / (2 * self.sigma**2 * mm[None, :] ** 2)
+            ).sum(axis=1)
+
+        d = self.mu - m[None, :]
+        dlog = (
+            -1.0 / m[None, :]
+            + d / (self.sigma**2 * m[None, :] ** 2)
+            + d**2 / (self.sigma**2 * m[None, :] ** 3)
+        )
+        return log_p(m) - log_p(self.reference), dlog
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m, dm_dx = self.masses_and_gradient(x)
+        log_w, dlog = self._log_weights(m)
+        w = np.exp(log_w)
+        n = w.size
+        return self.indicators @ w / n, (self.indicators * w[None, :]) @ dlog @ dm_dx / n
+
+    def trust(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """TRUST² − ‖(m(x) − m_ref)/(σ m_ref)‖² (≥ 0 inside the trust region) and its gradient."""
+        m, dm_dx = self.masses_and_gradient(x)
+        r = (m - self.reference) / (self.sigma * self.reference)
+        return np.array([TRUST**2 - r @ r]), (-2 * (r / (self.sigma * self.reference)) @ dm_dx)[None, :]
+
+    def effective_samples(self, x: np.ndarray) -> float:
+        """(Σw)²/Σw²: how many of the samples the reweighted estimate is worth."""
+        w = np.exp(self._log_weights(self.masses_and_gradient(x)[0])[0])
+        return float(w.sum() ** 2 / (w**2).sum())
+
+    def quantity(self) -> Quantity:
+        return Quantity("p-cnmp", "-", self.evaluate)
+
+
+def check_cnmp(mech, channels, workspace: dict, sigma: float, samples: int, seed: int) -> np.ndarray:
+    """The plain Monte Carlo fraction of samples with CNMP zeros (no smoothing) at every
+    workspace point (grid order, first parameter slowest) × channel, on samples of
+    relative stage-mass σ drawn with ``seed``."""
+    names = list(workspace)
+    deviations = sigma * np.random.default_rng(seed).standard_normal((samples, len(mech.stages)))
+    nominal = stage_masses(mech)[0]
+    out = []
+    for values in product(*(np.asarray(workspace[n], float) for n in names)):
+        at = mech.with_parameters(**dict(zip(names, values)))
+        for ch in channels:
+            counts = analyze_stage_masses(at, *ch, nominal[None, :] * (1.0 + deviations))["cnmp"]
+            out.append(float(np.mean(counts > 0)))
+    return np.array(out).reshape(*(len(workspace[n]) for n in names), len(channels))
+
+
+# ------------------------------------------------------------- the optimizer
+#: Objectives and the direction each is optimized in.
+OBJECTIVES = {"added-mass": "min", "frequency": "max", "band": "max", "stress": "min"}
+
+
+def quantity(name: str, designs: _Designs, channel: tuple[str, str] | None = None) -> Quantity:
+    """The :class:`Quantity` named ``added-mass``, ``frequency:N``, ``band:MS`` (of
+    ``channel``) or ``stress`` (``p-cnmp`` is built by :class:`CnmpProbability`)."""
+    kind, _, arg = name.partition(":")
+    if kind == "added-mass" and not arg:
+        return _added_mass(designs)
+    if kind == "stress" and not arg:
+        return _stress(designs)
+    try:
+        if kind == "frequency":
+            return _frequency(designs, int(arg))
+        if kind == "band":
+            if channel is None:
+                raise ModelError("band: needs a channel (--channel IN:OUT)")
+            return _band(designs, channel, float(arg))
+    except ValueError:
+        pass
+    raise ModelError(
+        f"unknown quantity `{name}` (added-mass, frequency:N, band:MS, stress, p-cnmp)",
+        file=designs.base.data.file,
+    )
+
+
+@dataclass
+class Design:
+    """An optimized design.
+
+    Attributes
+    ----------
+    variables, start
+        The design variables' values and where the winning run started [SI].
+    objective, objective_value, sense
+        The objective, its value at the design and ``min`` or ``max``.
+    constraints
+        Per goal: its quantity, sense, bound, the values at the design (one per
+        workspace point × channel for ``p-cnmp``) and whether it is met.
+    feasible, message, steps, starts
+        Whether every goal is met, the optimizer's message, sample-average steps of
+        the winning run, runs made.
+    effective_samples
+        Of the importance weights at the design (``p-cnmp`` only).
+    check
+        ``p-cnmp`` only: the plain Monte Carlo at the design on fresh samples
+        (:func:`check_cnmp`): ``samples``, ``seed``, ``probability`` (workspace grid ×
+        channels), ``worst``, its 95 % Wilson ``worst_upper`` bound and ``worst_at``.
+    notes
+    """
+
+    variables: dict[str, float]
+    start: dict[str, float]
+    objective: str
+    objective_value: float
+    sense: str
+    constraints: list[dict]
+    feasible: bool
+    message: str
+    steps: int
+    starts: int
+    effective_samples: float | None = None
+    check: dict | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+class _Cached:
+    """A quantity's (values, gradient) kept for the last x (SLSQP asks for each twice)."""
+
+    def __init__(self, q: Quantity):
+        self.q, self._x, self._v = q, None, None
+
+    def __call__(self, x: np.ndarray):
+        if self._x is None or not np.array_equal(self._x, x):
+            self._x, self._v = x.copy(), self.q.evaluate(x)
+        return self._v
+
+
+def _slsqp(objective: _Cached, sense: str, goals, cached: dict, x0, bounds, trust=None):
+    sign = 1.0 if sense == "min" else -1.0
+    cons = []
+    for g in goals:
+        q = cached[g.quantity]
+        s = 1.0 if g.sense == ">=" else -1.0
+        cons.append(
+            {
+                "type": "ineq",
+                "fun": lambda x, q=q, s=s, b=g.bound: s * (q(x)[0] - b),
+                "jac": lambda x, q=q, s=s: s * q(x)[1],
+            }
+        )
+    if trust is not None:
+        cons.append({"type": "ineq", "fun": lambda x: trust(x)[0], "jac": lambda x: trust(x)[1]})
+    return minimize(
+        lambda x: sign * objective(x)[0][0],
+        x0,
+        jac=lambda x: sign * objective(x)[1][0],
+        bounds=bounds,
+        constraints=cons,
+        method="SLSQP",
+        options={"maxiter": 200, "ftol": 1e-10},
+    )
+
+
+def _worst_case(cnmp: CnmpProbability, x0, bounds):
+    """min t over [x, t] subject to t ≥ every P(CNMP) entry, within the trust region:
+    the step of a run whose design does not yet meet its P(CNMP) bound."""
+    n = len(x0)
+    q = _Cached(cnmp.quantity())
+    P0 = q(np.asarray(x0, float))[0]
+    cons = [
+        {
+            "type": "ineq",
+            "fun": lambda z: z[n] - q(z[:n])[0],
+            "jac": lambda z: np.column_stack([-q(z[:n])[1], np.ones(len(P0))]),
+        },
+        {
+            "type": "ineq",
+            "fun": lambda z: cnmp.trust(z[:n])[0],
+            "jac": lambda z: np.column_stack([cnmp.trust(z[:n])[1], [0.0]]),
+        },
+    ]
+    start = np.append(np.asarray(x0, float), P0.max())
+    jac = np.append(np.zeros(n), 1.0)
+    result = minimize(
+        lambda z: z[n], start, jac=lambda z: jac, bounds=[*bounds, (0.0, 1.0)], constraints=cons,
+        method="SLSQP", options={"maxiter": 200, "ftol": 1e-10},
+    )  # fmt: skip
+    result.x = result.x[:n]
+    return result
+
+
+def _run(objective, sense, goals, cached, x0, bounds, cnmp: CnmpProbability | None):
+    """One run from x0: SLSQP, through sample-average steps where P(CNMP) is bounded.
+    A step whose design violates the bound minimizes the worst P(CNMP) instead (the
+    way into the feasible set); the run ends when a feasible design stays put."""
+    if cnmp is None:
+        return _slsqp(objective, sense, goals, cached, x0, bounds), 1
+    bound = min(g.bound for g in goals if g.quantity == "p-cnmp" and g.sense == "<=")
+    x, result, steps = np.asarray(x0, float), None, 0
+    while steps < MAX_STEPS:
+        steps += 1
+        cnmp.resample(x)
+        cached["p-cnmp"] = _Cached(cnmp.quantity())
+        feasible = cached["p-cnmp"](x)[0].max() <= bound
+        if feasible:
+            result = _slsqp(objective, sense, goals, cached, x, bounds, cnmp.trust)
+        else:
+            result = _worst_case(cnmp, x, bounds)
+        settled = np.abs(result.x - x).max() <= 1e-6 * max(1.0, np.abs(x).max())
+        x = result.x
+        if settled and feasible:
+            break
+    cnmp.resample(x)  # the design's own samples: its P(CNMP) is then a plain Monte Carlo estimate
+    cached["p-cnmp"] = _Cached(cnmp.quantity())
+    return result, steps
+
+
+def optimize(
+    mech,
+    variables: dict[str, tuple[float, float]],
+    objective: str,
+    goals: list[Goal],
+    channels: list[tuple[str, str]] | None = None,
+    workspace: dict | None = None,
+    mass_sigma: float = 0.0,
+    samples: int = 500,
+    seed: int = 0,
+    starts: int = 0,
+    check_samples: int = 0,
+) -> Design:
+    """Optimize ``objective`` over ``variables`` (name → (low, high) [SI]) subject to
+    ``goals`` (module docstring).  ``channels``, ``workspace`` (parameter → grid
+    values), ``mass_sigma`` and ``samples`` define ``p-cnmp``; ``band`` takes the
+    first channel.
+
+    Raises
+    ------
+    ModelError
+        For an unknown quantity or parameter, or a ``p-cnmp`` goal without mass-only
+        variables, channels or σ.
+    """
+    names = list(variables)
+    designs = _Designs(mech, names)
+    kind = objective.partition(":")[0]
+    if kind not in OBJECTIVES:
+        raise ModelError(
+            f"unknown objective `{objective}` ({', '.join(OBJECTIVES)}, with :N or :MS)", file=mech.data.file
+        )
+    channel = channels[0] if channels else None
+    cached = {
+        g.quantity: _Cached(quantity(g.quantity, designs, channel)) for g in goals if g.quantity != "p-cnmp"
+    }
+    cnmp = None
+    if any(g.quantity == "p-cnmp" for g in goals):
+        if not channels:
+            raise ModelError("p-cnmp needs channels (--channel IN:OUT)", file=mech.data.file)
+        cnmp = CnmpProbability(designs, channels, workspace or {}, mass_sigma, samples, seed)
+    obj = _Cached(quantity(objective, designs, channel))
+    bounds = [variables[n] for n in names]
+    x0 = np.clip([float(mech.parameters[n]) for n in names], *np.array(bounds).T)
+    candidates = [x0] + list(_sobol(bounds, starts, seed))
+    runs = []
+    for start in candidates:
+        result, steps = _run(obj, OBJECTIVES[kind], goals, cached, start, bounds, cnmp)
+        runs.append(
+            _design(names, start, objective, OBJECTIVES[kind], obj, goals, cached, result, steps, cnmp)
+        )
+    best = min(
+        runs, key=lambda d: (not d.feasible, d.objective_value if d.sense == "min" else -d.objective_value)
+    )
+    best.starts = len(runs)
+    return best
+
+
+def _sobol(bounds, count: int, seed: int):
+    if not count:
+        return []
+    from scipy.stats import qmc
+
+    lo, hi = np.array(bounds, float).T
+    return qmc.scale(qmc.Sobol(d=len(bounds), scramble=True, seed=seed).random(count), lo, hi)
+
+
+def _design(names, start, objective, sense, obj, goals, cached, result, steps, cnmp) -> Design:
+    x = result.x
+    constraints, feasible = [], True
+    for g in goals:
+        values = cached[g.quantity](x)[0]
+        met = bool(np.all(values <= g.bound + 1e-9) if g.sense == "<=" else np.all(values >= g.bound - 1e-9))
+        feasible &= met
+        constraints.append(
+            {
+                "quantity": g.quantity,
+                "sense": g.sense,
+                "bound": g.bound,
+                "values": values.tolist(),
+                "met": met,
+            }
+        )
+    return Design(
+        variables=dict(zip(names, map(float, x))),
+        start=dict(zip(names, map(float, start))),
+        objective=objective,
+        objective_value=float(obj(x)[0][0]),
+        sense=sense,
+        constraints=constraints,
+        feasible=feasible,
+        message=str(result.message),
+        steps=steps,
+        starts=1,
+        effective_samples=cnmp.effective_samples(x) if cnmp is not None else None,
+    )

@@ -1,0 +1,123 @@
+"""Gradient-based design (flexnet.studies.optimize, ``flexnet optimize``): an active
+frequency constraint is met exactly, the importance-sampling estimate of P(CNMP)
+and its gradient are what they claim, and user errors exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import flexnet
+from flexnet.analysis import modes
+from flexnet.studies.optimize import CnmpProbability, Goal, _Designs, check_cnmp, optimize
+
+
+def _f(mech, mode, **values):
+    return modes(mech.with_parameters(**values).linearize()).frequencies_hz[mode - 1]
+
+
+def test_an_active_frequency_constraint_is_met():
+    """SR4DOF at Y1o = 3 %: a lighter secondary stage 2 (dm23 < 0) raises mode 3 and
+    mode 4 alike; capping mode 4 at 166 Hz makes the cap the optimum's binding
+    constraint, found independently by Brent's method on f₄(dm23) = 166 Hz."""
+    mech = flexnet.load("mechanisms/sr4dof.yaml", Y1o=0.03)
+    design = optimize(mech, {"dm23": (-0.3, 0.3)}, "frequency:3", [Goal("frequency:4", "<=", 166.0)])
+    assert design.feasible and design.sense == "max"
+    edge = brentq(lambda d: _f(mech, 4, dm23=d) - 166.0, -0.3, 0.0, xtol=1e-12)
+    assert design.variables["dm23"] == pytest.approx(edge, abs=1e-6)
+    assert design.objective_value == pytest.approx(_f(mech, 3, dm23=edge), rel=1e-7)
+
+
+@pytest.fixture(scope="module")
+def cnmp():
+    mech = flexnet.load("mechanisms/sr4dof.yaml")
+    designs = _Designs(mech, ["dm23"])
+    p = CnmpProbability(designs, [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 400, 5)
+    p.resample(np.array([0.0]))
+    return mech, p
+
+
+def test_at_the_reference_it_is_the_plain_monte_carlo(cnmp):
+    mech, p = cnmp
+    values, _ = p.evaluate(np.array([0.0]))
+    plain = check_cnmp(mech, [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 400, 5)
+    np.testing.assert_allclose(values, plain.ravel(), atol=1e-15)
+
+
+def test_the_gradient_is_that_of_the_estimate(cnmp):
+    """The weights are analytic in the design: their central difference (h = 1e-6)
+    agrees with the exact gradient to the difference's own truncation."""
+    _, p = cnmp
+    x = np.array([0.01])
+    _, g = p.evaluate(x)
+    h = 1e-6
+    fd = (p.evaluate(x + h)[0] - p.evaluate(x - h)[0]) / (2 * h)
+    np.testing.assert_allclose(g[:, 0], fd, rtol=1e-6, atol=1e-9)
+    assert np.abs(g).max() > 0
+
+
+def test_reweighting_tracks_a_fresh_monte_carlo(cnmp):
+    """At dm23 = 0.01 (half a σ of stage 2) the reweighted estimate and a fresh plain
+    Monte Carlo of 4000 samples agree within their sampling errors (4σ of the sum)."""
+    mech, p = cnmp
+    values, _ = p.evaluate(np.array([0.01]))
+    fresh = check_cnmp(
+        mech.with_parameters(dm23=0.01), [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 4000, 9
+    )
+    n_eff = p.effective_samples(np.array([0.01]))
+    sd = np.sqrt(fresh.ravel() * (1 - fresh.ravel()) * (1 / n_eff + 1 / 4000))
+    assert np.all(np.abs(values - fresh.ravel()) <= 4 * sd + 1e-3)
+
+
+def test_p_cnmp_needs_mass_only_variables():
+    mech = flexnet.load("mechanisms/sr4dof.yaml")
+    with pytest.raises(flexnet.ModelError, match="mass-only"):
+        optimize(
+            mech,
+            {"L": (0.04, 0.05)},
+            "added-mass",
+            [Goal("p-cnmp", "<=", 0.01)],
+            [("P", "X1")],
+            {"Y1o": [0.05]},
+            0.02,
+        )
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "flexnet", *args], capture_output=True, text=True)
+
+
+def test_cli_json():
+    run = _cli(
+        "optimize", "mechanisms/sr4dof.yaml", "--set", "Y1o=0.03", "--vary", "dm23=-0.3:0.3",
+        "--objective", "frequency:3", "--constraint", "frequency:4<=166Hz", "--json",
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    data = json.loads(run.stdout)
+    assert data["feasible"] and data["objective"]["sense"] == "max"
+    assert data["constraints"][0]["values"][0] == pytest.approx(166.0, abs=1e-4)
+
+
+@pytest.mark.parametrize(
+    "flags, words",
+    [
+        (["--vary", "dm23", "--objective", "added-mass"], ["--vary", "bounds"]),
+        (["--vary", "dm23=-0.1:0.1", "--objective", "speed"], ["objective", "speed"]),
+        (
+            ["--vary", "dm23=-0.1:0.1", "--objective", "added-mass", "--constraint", "p-cnmp=0.01"],
+            ["--constraint"],
+        ),
+        (["--vary", "nope=0:1", "--objective", "added-mass"], ["--vary", "`nope`"]),
+    ],
+)
+def test_cli_user_errors(flags, words):
+    run = _cli("optimize", "mechanisms/sr4dof.yaml", *flags)
+    assert run.returncode == 2, run.stderr
+    assert "Traceback" not in run.stderr
+    for w in words:
+        assert w in run.stderr
