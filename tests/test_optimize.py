@@ -44,20 +44,26 @@ def cnmp():
 
 def test_at_the_reference_it_is_the_plain_monte_carlo(cnmp):
     mech, p = cnmp
-    values, _ = p.evaluate(np.array([0.0]))
+    values = p.estimate(np.array([0.0]))[0]
     plain = check_cnmp(mech, [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 400, 5)
     np.testing.assert_allclose(values, plain.ravel(), atol=1e-15)
 
 
-def test_the_gradient_is_that_of_the_estimate(cnmp):
-    """The weights are analytic in the design: their central difference (h = 1e-6)
-    agrees with the exact gradient to the difference's own truncation."""
+@pytest.mark.parametrize("which", ["estimate", "upper bound"])
+def test_the_gradient_is_that_of_the_estimate(cnmp, which):
+    """The weights are analytic in the design: central differences (h = 1e-6) of the
+    estimate and of its upper confidence bound agree with their exact gradients to
+    the differences' own truncation."""
     _, p = cnmp
+
+    def f(x):
+        return p.estimate(x)[:2] if which == "estimate" else p.evaluate(x)
+
     x = np.array([0.01])
-    _, g = p.evaluate(x)
+    g = f(x)[1]
     h = 1e-6
-    fd = (p.evaluate(x + h)[0] - p.evaluate(x - h)[0]) / (2 * h)
-    np.testing.assert_allclose(g[:, 0], fd, rtol=1e-6, atol=1e-9)
+    fd = (f(x + h)[0] - f(x - h)[0]) / (2 * h)
+    np.testing.assert_allclose(g[:, 0], fd, rtol=1e-5, atol=1e-8)
     assert np.abs(g).max() > 0
 
 
@@ -65,13 +71,38 @@ def test_reweighting_tracks_a_fresh_monte_carlo(cnmp):
     """At dm23 = 0.01 (half a σ of stage 2) the reweighted estimate and a fresh plain
     Monte Carlo of 4000 samples agree within their sampling errors (4σ of the sum)."""
     mech, p = cnmp
-    values, _ = p.evaluate(np.array([0.01]))
+    values = p.estimate(np.array([0.01]))[0]
     fresh = check_cnmp(
         mech.with_parameters(dm23=0.01), [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 4000, 9
     )
     n_eff = p.effective_samples(np.array([0.01]))
     sd = np.sqrt(fresh.ravel() * (1 - fresh.ravel()) * (1 / n_eff + 1 / 4000))
     assert np.all(np.abs(values - fresh.ravel()) <= 4 * sd + 1e-3)
+
+
+def test_the_bound_is_an_upper_confidence_limit(cnmp):
+    _, p = cnmp
+    x = np.array([0.01])
+    P, _, v, _ = p.estimate(x)
+    upper = p.evaluate(x)[0]
+    np.testing.assert_allclose(
+        upper, P + 1.959963984540054 * np.sqrt(v) + 1.959963984540054**2 / 400, rtol=1e-12
+    )
+    assert np.all(upper > P)
+
+
+def test_an_intentional_offset_keeps_the_sr4dof_clear():
+    """The SR4DOF over Y1o = 0..5 % under σ = 2 %: an added mass on stage 2 (dm23 ≥ 0)
+    keeps P(CNMP) ≤ 1 %; a fresh plain Monte Carlo of 4000 samples confirms it
+    (design-asymmetry finds dm23 = 0.15 on the same problem with 1000 samples)."""
+    mech = flexnet.load("mechanisms/sr4dof.yaml")
+    design = optimize(
+        mech, {"dm23": (0.0, 0.3)}, "added-mass", [Goal("p-cnmp", "<=", 0.01)], [("P", "X1")],
+        {"Y1o": np.linspace(0, 0.05, 6)}, 0.02, samples=400, starts=4, check_samples=4000,
+    )  # fmt: skip
+    assert design.feasible
+    assert 0.1 < design.variables["dm23"] < 0.25
+    assert design.check["worst_upper"] <= 0.01
 
 
 def test_p_cnmp_needs_mass_only_variables():

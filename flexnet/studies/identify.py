@@ -312,7 +312,9 @@ def _starts(problem: _Problem, x0: np.ndarray, box: list[tuple[float, float]] | 
         from scipy.stats import qmc
 
         lo, hi = np.array(box, float).T
-        unit = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(starts)
+        with warnings.catch_warnings():  # a count that is not a power of 2 only loses Sobol's balance
+            warnings.simplefilter("ignore", UserWarning)
+            unit = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(starts)
         for row in qmc.scale(unit, lo, hi):
             points.append(np.concatenate([row, x0[len(box) :]]))
     problem.smoothed(SMOOTHING[0])

@@ -24,7 +24,10 @@ design, the importance-sampling estimate
 
 is unbiased for P at any x, smooth in x (the indicators stay fixed), and its
 gradient is exact: ∂ ln p/∂mⱼ = −1/mⱼ + (μⱼ − mⱼ)/(σ²mⱼ²) + (μⱼ − mⱼ)²/(σ²mⱼ³),
-times dm/dx.  (Differentiating the indicator itself would need the zeros'
+times dm/dx.  The bound is put on its upper confidence limit
+P̂ + z√v̂ + z²/N, v̂ = (mean(Iw²) − P̂²)/N (z = 1.96, as the Wilson intervals of
+the tolerance studies), so that a design that settles on the bound for one set
+of samples does not overshoot it on the next.  (Differentiating the indicator itself would need the zeros'
 derivatives through a collision; a margin built from the nearest pair of real
 zeros fails on the symmetric XY stage, whose channels keep near-coincident real
 zeros that never leave the axis.)  Each step of the sample-average
@@ -39,6 +42,7 @@ result is then checked by plain Monte Carlo on fresh samples (:func:`check_cnmp`
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import product
@@ -50,6 +54,7 @@ from flexnet.analysis.modal import modes
 from flexnet.analysis.sensitivity import channel_sensitivity, modal_derivative
 from flexnet.errors import ModelError
 from flexnet.model.derivatives import equilibrium_tangent, model_derivative, parameter_step
+from flexnet.studies.monte_carlo import wilson_interval
 from flexnet.studies.sweep import (
     analyze_stage_masses,
     mass_only_parameters,
@@ -65,6 +70,7 @@ __all__ = [
     "check_cnmp",
     "quantity",
     "TRUST",
+    "Z_UPPER",
     "MAX_STEPS",
 ]
 
@@ -72,6 +78,9 @@ __all__ = [
 #: stage masses: ‖(m − m_ref)/(σ m_ref)‖ ≤ TRUST keeps the importance weights'
 #: effective sample size near e^(−TRUST²) ≈ 37 % of the samples or more.
 TRUST = 1.0
+#: z of the upper confidence bound that ``p-cnmp`` constrains (95 %, two-sided,
+#: as the Wilson intervals of the tolerance studies).
+Z_UPPER = 1.959963984540054
 #: Sample-average steps at most (each resamples at the last design).
 MAX_STEPS = 30
 
@@ -255,12 +264,30 @@ class CnmpProbability:
         )
         return log_p(m) - log_p(self.reference), dlog
 
-    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def estimate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """P̂ and its variance v̂ = (mean(I w²) − P̂²)/N per entry, with their gradients."""
         m, dm_dx = self.masses_and_gradient(x)
         log_w, dlog = self._log_weights(m)
         w = np.exp(log_w)
         n = w.size
-        return self.indicators @ w / n, (self.indicators * w[None, :]) @ dlog @ dm_dx / n
+        P = self.indicators @ w / n
+        dP = (self.indicators * w[None, :]) @ dlog @ dm_dx / n
+        second = self.indicators @ w**2 / n
+        d_second = (self.indicators * (2 * w**2)[None, :]) @ dlog @ dm_dx / n
+        v = np.maximum(second - P**2, 0.0) / n
+        dv = (d_second - 2 * P[:, None] * dP) / n
+        return P, dP, v, dv
+
+    def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The upper confidence bound P̂ + z √v̂ + z²/N (z = :data:`Z_UPPER`; the last term
+        is the bound of a zero count, as in Wilson's interval) and its gradient: a
+        design that meets its bound on one sample set meets it on the next (the plain
+        estimate alone would settle on the bound and overshoot it on fresh samples)."""
+        P, dP, v, dv = self.estimate(x)
+        sd = np.sqrt(v)
+        d_sd = np.where(sd[:, None] > 0, dv / (2 * np.where(sd > 0, sd, 1.0)[:, None]), 0.0)
+        n = self.epsilon.shape[0]
+        return P + Z_UPPER * sd + Z_UPPER**2 / n, dP + Z_UPPER * d_sd
 
     def trust(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """TRUST² − ‖(m(x) − m_ref)/(σ m_ref)‖² (≥ 0 inside the trust region) and its gradient."""
@@ -507,7 +534,28 @@ def optimize(
         runs, key=lambda d: (not d.feasible, d.objective_value if d.sense == "min" else -d.objective_value)
     )
     best.starts = len(runs)
+    if cnmp is not None and check_samples:
+        best.check = _check(
+            mech, best.variables, channels, workspace or {}, mass_sigma, check_samples, seed + 1
+        )
     return best
+
+
+def _check(mech, variables: dict, channels, workspace: dict, sigma: float, samples: int, seed: int) -> dict:
+    """The independent plain Monte Carlo of a design (:attr:`Design.check`)."""
+    P = check_cnmp(mech.with_parameters(**variables), channels, workspace, sigma, samples, seed)
+    k = int(np.argmax(P))
+    at = np.unravel_index(k, P.shape)
+    upper = float(wilson_interval(np.array([round(P.flat[k] * samples)]), samples)[1][0])
+    where = {n: float(np.asarray(workspace[n])[i]) for n, i in zip(workspace, at[:-1])}
+    return {
+        "samples": samples,
+        "seed": seed,
+        "probability": P.tolist(),
+        "worst": float(P.flat[k]),
+        "worst_upper": upper,
+        "worst_at": {**where, "channel": list(channels[at[-1]])},
+    }
 
 
 def _sobol(bounds, count: int, seed: int):
@@ -516,7 +564,10 @@ def _sobol(bounds, count: int, seed: int):
     from scipy.stats import qmc
 
     lo, hi = np.array(bounds, float).T
-    return qmc.scale(qmc.Sobol(d=len(bounds), scramble=True, seed=seed).random(count), lo, hi)
+    with warnings.catch_warnings():  # a count that is not a power of 2 only loses Sobol's balance
+        warnings.simplefilter("ignore", UserWarning)
+        unit = qmc.Sobol(d=len(bounds), scramble=True, seed=seed).random(count)
+    return qmc.scale(unit, lo, hi)
 
 
 def _design(names, start, objective, sense, obj, goals, cached, result, steps, cnmp) -> Design:

@@ -1,0 +1,146 @@
+"""The paper's goal as an optimization: the intentional pattern of the XY stage's
+eight secondary masses that keeps P(CNMP) ≤ 1 % over |Xmso|, |Ymso| ≤ 5 % for
+both channels under σ = 2 % stage-mass tolerances, with the least added mass
+(``flexnet optimize``), against ``design-asymmetry``'s one-parameter answer,
+each checked by an independent plain Monte Carlo of 10⁴ samples.
+
+    python benchmarks/optimize_xy_asymmetry.py            # about 25 minutes
+    python benchmarks/optimize_xy_asymmetry.py --smoke    # a few minutes, coarse
+
+Writes flexnet/paper/cached/optimized_asymmetry.json (the numbers of
+docs/beyond-the-paper.md, section 7) and docs/optimized-asymmetry.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+import flexnet
+from flexnet.studies import ToleranceOptions, design_asymmetry
+from flexnet.studies.optimize import Goal, check_cnmp, optimize
+
+ROOT = Path(__file__).resolve().parents[1]
+CACHE = ROOT / "flexnet" / "paper" / "cached" / "optimized_asymmetry.json"
+FIGURE = ROOT / "docs" / "optimized-asymmetry.png"
+CHANNELS = [("Fx", "Xms"), ("Fy", "Yms")]
+SECONDARY = [f"dm{c}" for c in "abcdefgh"]
+SIGMA, TARGET, SEED = 0.02, 0.01, 2017
+FULL = {
+    "grid": 5,
+    "samples": 400,
+    "starts": 8,
+    "check": 10_000,
+    "fine": 11,
+    "fine_samples": 2000,
+    "offsets": 41,
+}
+SMOKE = {"grid": 3, "samples": 150, "starts": 1, "check": 1000, "fine": 5, "fine_samples": 300, "offsets": 11}
+
+
+def workspace(n: int) -> dict[str, np.ndarray]:
+    values = np.linspace(-0.05, 0.05, n)
+    return {"Xmso": values, "Ymso": values}
+
+
+def optimized(mech, sizes: dict) -> dict:
+    start = time.perf_counter()
+    design = optimize(
+        mech, dict.fromkeys(SECONDARY, (0.0, 1.0)), "added-mass", [Goal("p-cnmp", "<=", TARGET)],
+        channels=CHANNELS, workspace=workspace(sizes["grid"]), mass_sigma=SIGMA, samples=sizes["samples"],
+        seed=SEED, starts=sizes["starts"], check_samples=sizes["check"],
+    )  # fmt: skip
+    return {
+        "variables": design.variables,
+        "added_mass_kg": design.objective_value,
+        "feasible": design.feasible,
+        "steps": design.steps,
+        "runs": design.starts,
+        "check": {k: v for k, v in design.check.items() if k != "probability"},
+        "wall_time_s": time.perf_counter() - start,
+    }
+
+
+def one_parameter(mech, sizes: dict) -> dict:
+    """design-asymmetry's answer: one offset (dma) along Ymso at Xmso = 0, Fx → Xms."""
+    start = time.perf_counter()
+    options = ToleranceOptions(mass_sigma=SIGMA, samples=1000, seed=SEED)
+    found = design_asymmetry(
+        mech, "Fx", "Xms", {"dma": np.linspace(0.0, 1.0, sizes["offsets"])}, "Ymso", np.linspace(-0.05, 0.05, 11),
+        options, target=TARGET,
+    )  # fmt: skip
+    chosen = found.chosen or {}
+    return {"chosen": chosen, "wall_time_s": time.perf_counter() - start}
+
+
+def checked(mech, variables: dict, sizes: dict, seed: int) -> dict:
+    """Plain Monte Carlo of a design over the fine workspace grid, both channels."""
+    P = check_cnmp(
+        mech.with_parameters(**variables),
+        CHANNELS,
+        workspace(sizes["fine"]),
+        SIGMA,
+        sizes["fine_samples"],
+        seed,
+    )
+    return {
+        "probability": P.tolist(),
+        "worst": float(P.max()),
+        "worst_per_channel": P.max(axis=(0, 1)).tolist(),
+    }
+
+
+def figure(result: dict, path: Path) -> None:
+    from flexnet.viz.figures import new_figure, save
+
+    fig = new_figure((9.0, 3.6))
+    bars, *maps = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.4, 1, 1]})
+    x = np.arange(len(SECONDARY))
+    opt = [100 * result["optimized"]["variables"][p] for p in SECONDARY]
+    one = [100 * result["one_parameter"]["chosen"].get(p, 0.0) for p in SECONDARY]
+    bars.bar(x - 0.2, opt, 0.4, label="flexnet optimize (8 masses)")
+    bars.bar(x + 0.2, one, 0.4, label="design-asymmetry (dma only)")
+    bars.set_xticks(x, [p[2:] for p in SECONDARY])
+    bars.set_xlabel("secondary stage")
+    bars.set_ylabel("intentional added mass [% of m_secondary]")
+    bars.legend(fontsize=7)
+    P = np.array(result["optimized_fine"]["probability"])
+    extent = [-5, 5, -5, 5]
+    for ax, k, (i, o) in zip(maps, range(2), CHANNELS):
+        im = ax.imshow(100 * P[:, :, k].T, origin="lower", extent=extent, vmin=0, vmax=5, cmap="viridis")
+        ax.set_title(f"optimized: P(CNMP) {i}→{o}", fontsize=8)
+        ax.set_xlabel("Xmso [% of L]")
+        ax.set_ylabel("Ymso [% of L]")
+    fig.colorbar(im, ax=maps, label="P(CNMP) [%]", shrink=0.8)
+    save(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--smoke", action="store_true", help="coarse sizes (a check that it runs)")
+    args = parser.parse_args(argv)
+    sizes = SMOKE if args.smoke else FULL
+    mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
+    result = {"settings": {"sigma": SIGMA, "target": TARGET, "seed": SEED, **sizes}}
+    result["optimized"] = optimized(mech, sizes)
+    print("optimized:", json.dumps(result["optimized"], indent=1))
+    result["one_parameter"] = one_parameter(mech, sizes)
+    print("design-asymmetry:", result["one_parameter"])
+    result["optimized_fine"] = checked(mech, result["optimized"]["variables"], sizes, SEED + 7)
+    result["one_parameter_fine"] = checked(mech, result["one_parameter"]["chosen"], sizes, SEED + 7)
+    print("worst P over the fine grid: optimized", result["optimized_fine"]["worst"],
+          "one-parameter", result["one_parameter_fine"]["worst"])  # fmt: skip
+    result["computed_utc"] = datetime.now(UTC).isoformat(timespec="seconds")
+    if not args.smoke:
+        CACHE.write_text(json.dumps(result, indent=1) + "\n")
+        figure(result, FIGURE)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
