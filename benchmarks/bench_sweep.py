@@ -126,7 +126,8 @@ def space_map(grid: dict[str, np.ndarray], path_points: int, t_beams: float) -> 
     """The map of sr4dof_3d (the SR4DOF in space, 24 sub-elements per leaf), timed on
     ``path_points`` of the grid's operating points (Y1o) and every dm23 value, and
     extrapolated in proportion to the operating points [s]: each one is a nonlinear
-    solve of the spatial chains, and they are the map's whole cost."""
+    solve of the spatial chains and the batched analysis of its dm23 row, which
+    scale together with the rows."""
     space = flexnet.load(SR4DOF_3D)
     sub = {"Y1o": np.linspace(grid["Y1o"][0], grid["Y1o"][-1], path_points), "dm23": grid["dm23"]}
     t_sub, result = timed(lambda: sweep(space, "P", "X1", grid=sub, progress=False))

@@ -48,14 +48,21 @@ def _coefficients(s: np.ndarray):
     return tuple(_series_with_derivatives(s, offset) for offset in (0, 1, 2))
 
 
-def _series_with_derivatives(s: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """f(s) = Σₖ cₖ sᵏ, cₖ = (-1)ᵏ/(2k + offset)!, and f', f'' by Horner's rule."""
+def _series_coefficients(offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """cₖ = (-1)ᵏ/(2k + offset)! and those of the first two derivatives in s."""
     c = np.array([(-1.0) ** k / math.factorial(2 * k + offset) for k in range(SERIES_TERMS)])
     k = np.arange(SERIES_TERMS)
-    f = np.polynomial.polynomial.polyval(s, c)
-    f1 = np.polynomial.polynomial.polyval(s, (k * c)[1:])
-    f2 = np.polynomial.polynomial.polyval(s, (k * (k - 1) * c)[2:])
-    return f, f1, f2
+    return c, (k * c)[1:], (k * (k - 1) * c)[2:]
+
+
+#: The series' coefficients by offset (made once: building them cost more than the sums).
+_SERIES = {offset: _series_coefficients(offset) for offset in range(4)}
+
+
+def _series_with_derivatives(s: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """f(s) = Σₖ cₖ sᵏ, cₖ = (-1)ᵏ/(2k + offset)!, and f', f'' by Horner's rule."""
+    polyval = np.polynomial.polynomial.polyval
+    return tuple(polyval(s, c) for c in _SERIES[offset])
 
 
 def rotation_matrix(psi: np.ndarray) -> np.ndarray:

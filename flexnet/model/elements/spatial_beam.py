@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
+from scipy.linalg.lapack import dlamch, dsbevx
 
 from flexnet.errors import ConvergenceError
 from flexnet.model.elements.base import CLAMPED_CLAMPED, CondensedState, Element
@@ -45,6 +46,7 @@ from flexnet.model.elements.spatial_chain import (
     section_forces,
     section_frame,
     torsion_constant,
+    upper_band,
 )
 
 _BLAS = None
@@ -339,13 +341,13 @@ class SpatialBeam(CondensedState, Element):
         beyond its Euler load, or bent across its height beyond its lateral-torsional
         buckling moment), negative beyond."""
         st = _state(bank, P)
-        N = bank.segments
-        if N == 1:
+        if bank.segments == 1:
             return np.ones(len(P))
-        D, lowest = _rest_interior_scale(bank)
-        K_ii = st["K_ii"]
-        scaled = D[:, :, None] * 0.5 * (K_ii + K_ii.swapaxes(1, 2)) * D[:, None, :]
-        return np.linalg.eigvalsh(scaled)[:, 0] / lowest
+        if "margin" not in st:
+            D, lowest = _rest_interior_scale(bank)
+            with single_threaded_blas():
+                st["margin"] = _lowest_eigenvalues(D[:, :, None] * st["K_ii"] * D[:, None, :]) / lowest
+        return st["margin"]
 
     @classmethod
     def axial_force_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
@@ -401,30 +403,48 @@ def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
         inner = interior(bank.segments)
         K_ii = K[:, inner][:, :, inner]
         D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
-        bank.fixed["rest_scale"] = (D, np.linalg.eigvalsh(D[:, :, None] * K_ii * D[:, None, :])[:, 0])
+        with single_threaded_blas():
+            bank.fixed["rest_scale"] = (D, _lowest_eigenvalues(D[:, :, None] * K_ii * D[:, None, :]))
     return bank.fixed["rest_scale"]
+
+
+def _lowest_eigenvalues(K: np.ndarray) -> np.ndarray:
+    """The lowest eigenvalue of each of the chains' symmetrized interior matrices K
+    (E, n, n), banded (half-bandwidth :data:`~flexnet.model.elements.spatial_chain.BAND`):
+    LAPACK's banded symmetric eigensolver, for the one eigenvalue alone."""
+    band = upper_band(0.5 * (K + K.swapaxes(1, 2)))
+    # dsbevx as scipy.linalg.eigvals_banded calls it (range by index, abstol 2·safe
+    # minimum), without its checks: those cost more than the banded solve
+    tolerance = 2 * dlamch("s")
+    return np.array([dsbevx(ab, 0.0, 0.0, 1, 1, compute_v=0, range=2, abstol=tolerance)[0][0] for ab in band])
 
 
 def _end_jets(bank: _Bank, P: np.ndarray):
     """The end nodes at poses P: positions and triads (real), and the Jacobian
     (E, 12, 12) and second derivatives (E, 12, 12, 12) of their positions and
-    small rotations (x₀, w₀, x_N, w_N) over P."""
-    seeds = Jet.seeds(P)
-    out_x, out_A, jets = [], [], []
-    for k, (point, arm) in enumerate(((bank.start, bank.arm_a), (bank.end, bank.arm_b))):
-        u, psi = seeds[6 * k : 6 * k + 3], seeds[6 * k + 3 : 6 * k + 6]
-        R = rotation_jets(psi)
-        R_value = rotation_matrix(P[:, 6 * k + 3 : 6 * k + 6])
-        x = [
-            point[:, i] + u[i] + sum((R[i][j] * arm[:, j] for j in range(3)), 0.0) - arm[:, i]
-            for i in range(3)
-        ]
-        out_x.append(np.stack([c.value for c in x], axis=1))
-        out_A.append(R_value @ bank.triad)
-        jets += x + increment_jets(R, R_value)
-    J = np.stack([j.gradient for j in jets], axis=1)
-    H = np.stack([j.hessian for j in jets], axis=1)
-    return out_x, out_A, J, H
+    small rotations (x₀, w₀, x_N, w_N) over P.  Each end follows its own stage's
+    pose alone, so both ends are one batch of 2E over six variables (J and the
+    second derivatives block-diagonal)."""
+    E = len(P)
+    poses = np.concatenate([P[:, :6], P[:, 6:]])
+    point, arm = np.concatenate([bank.start, bank.end]), np.concatenate([bank.arm_a, bank.arm_b])
+    seeds = Jet.seeds(poses)
+    R = rotation_jets(seeds[3:])
+    R_value = rotation_matrix(poses[:, 3:])
+    x = [
+        point[:, i] + seeds[i] + sum((R[i][j] * arm[:, j] for j in range(3)), 0.0) - arm[:, i]
+        for i in range(3)
+    ]
+    jets = x + increment_jets(R, R_value)
+    ends = np.stack([c.value for c in x], axis=1)
+    triads = R_value @ np.concatenate([bank.triad, bank.triad])
+    Jb = np.stack([j.gradient for j in jets], axis=1)  # (2E, 6, 6)
+    Hb = np.stack([j.hessian for j in jets], axis=1)
+    J, H = np.zeros((E, 12, 12)), np.zeros((E, 12, 12, 12))
+    for k, block in enumerate((slice(0, 6), slice(6, 12))):
+        J[:, block, block] = Jb[k * E : (k + 1) * E]
+        H[:, block, block, block] = Hb[k * E : (k + 1) * E]
+    return (ends[:E], ends[E:]), (triads[:E], triads[E:]), J, H
 
 
 def _state(bank: _Bank, P: np.ndarray) -> dict[str, Any]:
@@ -445,17 +465,13 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
     (x0, xN), (A0, AN), J, He = _end_jets(bank, P)
     x, A = _start(bank, x0, A0, xN, AN)
     try:
-        x, A, V, G, K = equilibrium(x, A, bank.sub, bank.length, bank.names)
+        x, A, V, G, K, X = equilibrium(x, A, bank.sub, bank.length, bank.names)
     except ConvergenceError:
         x, A = _fresh(bank, x0, A0, xN, AN)
-        x, A, V, G, K = equilibrium(x, A, bank.sub, bank.length, bank.names)
+        x, A, V, G, K, X = equilibrium(x, A, bank.sub, bank.length, bank.names)
     N = bank.segments
     ends, inner = end_indices(N), interior(N)
-    if N > 1:
-        X = np.linalg.solve(K[:, inner][:, :, inner], K[:, inner][:, :, ends])
-        Kc = K[:, ends][:, :, ends] - K[:, inner][:, :, ends].swapaxes(1, 2) @ X
-    else:
-        X, Kc = np.zeros((len(P), 0, 2 * NODE)), K[:, ends][:, :, ends]
+    Kc = K[:, ends][:, :, ends] - K[:, inner][:, :, ends].swapaxes(1, 2) @ X
     g_e = G[:, ends]
     hessian = J.swapaxes(1, 2) @ (0.5 * (Kc + Kc.swapaxes(1, 2))) @ J + np.einsum("ek,ekij->eij", g_e, He)
     result = {

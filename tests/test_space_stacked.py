@@ -1,0 +1,174 @@
+"""The fast paths of beams in space against plain references.
+
+The spatial chain's sub-elements carry their derivatives over the chord and the
+end rotations (nine variables) with a closed-form energy stage; the interior is
+solved by banded Cholesky, with chord steps (gradient-only evaluations on a
+tangent kept from the last Newton step) between Newton's; the interior margins
+come from a banded eigensolver.  Each is checked here against what it replaces:
+finite differences and the module notes' energy written out, dense LAPACK,
+Newton alone, and the one-by-one linear models of a path's points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexnet
+from flexnet.model.elements import spatial_chain as chain_module
+from flexnet.model.elements.rotations import rotation_matrix, turn
+from flexnet.model.elements.spatial_beam import _lowest_eigenvalues
+from flexnet.model.elements.spatial_chain import (
+    InteriorFactors,
+    equilibrium,
+    initial_interior,
+    interior,
+    sub_elements,
+)
+from flexnet.studies.sweep import sweep
+from tests.conftest import MECHANISMS
+
+SR4DOF_3D = MECHANISMS / "sr4dof_3d.yaml"
+E_CHAINS, N_SUB, LENGTH = 3, 6, 0.05
+
+
+def _chains(seed: int = 1, scatter: float = 1e-5, turns: float = 0.05):
+    """A few bent, twisted chains (at rest without ``scatter`` and ``turns``): node
+    positions [m], triads (nodes turned by ``turns`` rad) and sub-element constants."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0, LENGTH, N_SUB + 1)[None, :, None] * np.array([1.0, 0, 0])
+    x = x + scatter * rng.standard_normal((E_CHAINS, N_SUB + 1, 3))
+    A = rotation_matrix(turns * rng.standard_normal((E_CHAINS, N_SUB + 1, 3)))
+    ones = np.ones((E_CHAINS, N_SUB))
+    sub = (LENGTH / N_SUB * ones, 7e10 * 1e-5 * ones, 1e-3 * ones, 1e-1 * ones, 5e-3 * ones)
+    return x, A, sub
+
+
+def _reference_energy(x, A, sub) -> np.ndarray:
+    """The module notes' energy written out from the local deformations' values,
+    the coupling by its Gauss sum (not the closed form's tensors)."""
+    l0, EA, EIt, EIh, GJ = (np.asarray(v).reshape(-1) for v in sub)
+    ell, (ti, tj), (hi, hj), (pi, pj) = chain_module._local_values(*chain_module._flat_ends(x, A))
+    eps = (ell - l0) / l0 + (2 * ti**2 - ti * tj + 2 * tj**2 + 2 * hi**2 - hi * hj + 2 * hj**2) / 30
+    V = 0.5 * EA * l0 * eps**2 + EIt / l0 * (2 * ti**2 + 2 * ti * tj + 2 * tj**2)
+    V = V + EIh / l0 * (2 * hi**2 + 2 * hi * hj + 2 * hj**2) + 0.5 * GJ / l0 * (pj - pi) ** 2
+    for xg, weight in zip(*np.polynomial.legendre.leggauss(4)):
+        xi = 0.5 * (xg + 1)
+        d1, d2 = (1 - 4 * xi + 3 * xi**2, 3 * xi**2 - 2 * xi), (6 * xi - 4, 6 * xi - 2)
+        a, b = ti * d2[0] + tj * d2[1], hi * d2[0] + hj * d2[1]
+        At, Bh = ti * d1[0] + tj * d1[1], hi * d1[0] + hj * d1[1]
+        tau, f = pj - pi, pi + (pj - pi) * xi
+        term = (
+            a * b * f * (EIt - EIh) - a * Bh * tau * EIt + b * At * tau * EIh + tau * (Bh * a - At * b) * GJ
+        )
+        V = V + 0.25 * weight * term / l0
+    return V.reshape(x.shape[0], -1)
+
+
+def _perturbed(x, A, k: int, h: float):
+    """The chain with node coordinate k of every first sub-element's 12 moved by h."""
+    x, A = x.copy(), A.copy()
+    node, c = (0, k) if k < 6 else (1, k - 6)
+    if c < 3:
+        x[:, node, c] += h
+    else:
+        w = np.zeros((len(x), 3))
+        w[:, c - 3] = h
+        A[:, node] = turn(w, A[:, node])
+    return x, A
+
+
+def test_the_energy_is_the_module_notes_energy():
+    # the closed-form energy stage against the formula evaluated directly: roundoff only
+    x, A, sub = _chains()
+    V, _, _ = sub_elements(x, A, sub)
+    np.testing.assert_allclose(V, _reference_energy(x, A, sub), rtol=1e-12, atol=1e-18)
+
+
+def test_gradient_and_tangent_are_the_derivatives_of_energy_and_gradient():
+    # central differences of step h have a truncation error O(h²) ~ 1e-12 of the
+    # derivatives' scale and a roundoff error ~ 1e-16/h ~ 1e-10: 1e-6 bounds both
+    x, A, sub = _chains()
+    _, g, H = sub_elements(x, A, sub)
+    h = 1e-6
+    for k in range(12):
+        (Vp, gp, _), (Vm, gm, _) = (sub_elements(*_perturbed(x, A, k, s), sub) for s in (h, -h))
+        np.testing.assert_allclose(
+            (Vp - Vm)[:, 0] / (2 * h), g[:, 0, k], rtol=1e-6, atol=1e-6 * np.abs(g).max()
+        )
+        np.testing.assert_allclose(
+            (gp - gm)[:, 0] / (2 * h), H[:, 0, :, k], rtol=1e-6, atol=1e-6 * np.abs(H[:, 0]).max()
+        )
+
+
+def test_the_gradient_alone_is_the_full_evaluations_gradient():
+    x, A, sub = _chains()
+    V, g, H = sub_elements(x, A, sub)
+    V1, g1, H1 = sub_elements(x, A, sub, tangent=False)
+    assert H1 is None
+    np.testing.assert_array_equal(V1, V)
+    np.testing.assert_array_equal(g1, g)
+
+
+def test_banded_cholesky_solves_as_the_dense_lu_and_falls_back_where_not_definite():
+    x, A, sub = _chains(scatter=0, turns=0)  # at rest: K_ii positive definite
+    _, _, K = chain_module.chain(x, A, sub)
+    inner = interior(N_SUB)
+    K_ii = K[:, inner][:, :, inner]
+    lowest = np.linalg.eigvalsh(K_ii[1])[:2]
+    K_ii[1] -= lowest.mean() * np.eye(K_ii.shape[1])  # one negative eigenvalue: indefinite
+    rhs = np.random.default_rng(2).standard_normal((E_CHAINS, K_ii.shape[1], 3))
+    factors = InteriorFactors(K_ii)
+    assert factors.factors[1] is None and factors.factors[0] is not None
+    # both backward stable; the shifted matrix's condition (~1e10) bounds their
+    # agreement: 1e-5 relative
+    np.testing.assert_allclose(factors.solve(rhs), np.linalg.solve(K_ii, rhs), rtol=1e-5, atol=0)
+
+
+def test_the_banded_lowest_eigenvalue_is_the_dense_one():
+    x, A, sub = _chains(turns=0.01)
+    _, _, K = chain_module.chain(x, A, sub)
+    inner = interior(N_SUB)
+    K_ii = K[:, inner][:, :, inner]
+    D = 1 / np.sqrt(np.abs(np.einsum("eii->ei", K_ii)))  # any scaling serves the comparison
+    scaled = D[:, :, None] * K_ii * D[:, None, :]
+    dense = np.linalg.eigvalsh(0.5 * (scaled + scaled.swapaxes(1, 2)))[:, 0]
+    # two backward-stable eigensolvers of matrices of norm ~1: ~1e-15 absolute
+    np.testing.assert_allclose(_lowest_eigenvalues(scaled), dense, rtol=0, atol=1e-12)
+
+
+def test_chord_steps_reach_newtons_equilibrium(monkeypatch):
+    # both stop on an increment below 1e-10 (relative to L; rad) and carry the last
+    # one to first order: the interiors agree to that tolerance, the tangents to O(1e-10)
+    x, A, sub = _chains(scatter=0, turns=0)
+    x[:, -1] += [0.0, 1e-3, 5e-4]  # the far end moved, the interior on the Hermite curve
+    A[:, -1] = rotation_matrix(np.array([[0.02, 0.0, 0.01]] * E_CHAINS)) @ A[:, -1]
+    x[:, 1:-1], A[:, 1:-1] = initial_interior(x[:, 0], A[:, 0], x[:, -1], A[:, -1], N_SUB)
+    length = np.full(E_CHAINS, LENGTH)
+    names = [f"c{k}" for k in range(E_CHAINS)]
+    chord = equilibrium(x, A, sub, length, names)
+    monkeypatch.setattr(chain_module, "_CHORD_STEPS", 0)
+    newton = equilibrium(x, A, sub, length, names)
+    np.testing.assert_allclose(chord[0], newton[0], rtol=0, atol=1e-9 * LENGTH)
+    np.testing.assert_allclose(chord[1], newton[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(chord[4], newton[4], rtol=1e-8, atol=1e-8 * np.abs(newton[4]).max())
+
+
+def _frequencies(model) -> np.ndarray:
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(model.M, model.K)).real)
+    return np.sqrt(np.abs(w2)) / (2 * np.pi)
+
+
+@pytest.mark.slow
+def test_a_path_of_operating_points_gives_the_one_by_one_linear_models():
+    # the sweep continues each operating point from the path and the chains' interiors
+    # from the state before; the one-by-one solve starts from rest.  Both stop at the
+    # residual tolerance 1e-9 and an interior increment of 1e-10, whose tangent error
+    # O(1e-10) sets how far the models may differ: 1e-8 relative bounds it
+    mech = flexnet.load(SR4DOF_3D)
+    y1o, dm23 = np.array([0.0, 0.03, 0.06, 0.09]), np.array([0.0, 0.1])
+    result = sweep(mech, "P", "X1", grid={"Y1o": y1o, "dm23": dm23}, progress=False)
+    for i in (1, 3):
+        for j, d in enumerate(dm23):
+            model = flexnet.load(SR4DOF_3D, Y1o=float(y1o[i]), dm23=float(d)).linearize()
+            np.testing.assert_allclose(result.data["frequencies_hz"][i, j], _frequencies(model), rtol=1e-8)
