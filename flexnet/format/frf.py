@@ -204,6 +204,14 @@ def write_frf(
     comment
         Text of ``#`` lines written above the header.
 
+    Raises
+    ------
+    ValueError
+        For arrays of other shapes or lengths, frequencies :func:`read_frf`
+        would refuse, non-finite values, an unknown ``form`` or ``unit``.
+
+    Notes
+    -----
     Every number is written as Python's ``repr`` of the float, which reads
     back to the same float, so ``read_frf`` returns the values written: the
     frequencies exactly; the real–imaginary form in an SI unit (``m/N``)
@@ -211,12 +219,6 @@ def write_frf(
     factor and the multiplication back (a few 1e-16 relative); the
     magnitude–phase form adds the roundoff of the polar conversion and back
     (likewise a few 1e-16).
-
-    Raises
-    ------
-    ValueError
-        For arrays of other shapes or lengths, frequencies :func:`read_frf`
-        would refuse, non-finite values, an unknown ``form`` or ``unit``.
     """
     f, z = _writable(frequency_hz, response, unit, form)
     if form == "real_imag":
