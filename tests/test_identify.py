@@ -173,3 +173,23 @@ def test_cli_data_in_the_wrong_unit(tmp_path):
         "dm23",
     )
     assert run.returncode == 2 and "rad/(N m)" in run.stderr and "m/N" in run.stderr
+
+
+def test_one_damping_ratio_per_mode():
+    """Data whose modes have different damping: the per-mode fit recovers each ratio of
+    a mode the channel shows (modes 1 and 3 of P → X1 at Y1o = 3 %) within 3σ."""
+    zetas = np.array([0.002, 0.004, 0.008, 0.004])
+    model = flexnet.load("mechanisms/sr4dof.yaml", **HIDDEN, Y1o=0.03).linearize()
+    m = modes(model)
+    r = (model.output_row("X1") @ m.shapes) * (m.shapes.T @ model.input_vector("P"))
+    rng = np.random.default_rng(3)
+    G = modal_response(m.omega, r, zetas, 2 * np.pi * FREQUENCIES)
+    G = G * (1 + NOISE * (rng.standard_normal(G.size) + 1j * rng.standard_normal(G.size)) / np.sqrt(2))
+    mech = flexnet.load("mechanisms/sr4dof.yaml", **HIDDEN, Y1o=0.03)
+    result = identify(
+        mech, "P", "X1", ["dm23"], [Measurement(FREQUENCIES, G)], per_mode_damping=True, local_fits=1
+    )
+    assert result.names == ["dm23", "zeta1", "zeta2", "zeta3", "zeta4"]
+    for k in (0, 2):
+        assert abs(result.damping[k] - zetas[k]) <= 3 * result.damping_std[k]
+        assert result.determined[f"zeta{k + 1}"]

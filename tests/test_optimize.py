@@ -152,3 +152,31 @@ def test_cli_user_errors(flags, words):
     assert "Traceback" not in run.stderr
     for w in words:
         assert w in run.stderr
+
+
+def test_the_stress_gradient_goes_through_the_operating_point():
+    """The leaf guide's largest stress grows with the stroke (prescribed) and with the
+    leaves' thickness: its exact gradient, through the equilibrium's tangent, against
+    central differences of the whole solve (h = 1e-4 relative, Richardson)."""
+    from flexnet.studies.optimize import quantity
+
+    mech = flexnet.load("mechanisms/leaf_guide.yaml", stroke=0.05)
+    names = ["stroke", "T"]
+    designs = _Designs(mech, names)
+    x = np.array([0.05, 0.5e-3])
+    value, grad = quantity("stress", designs).evaluate(x)
+
+    def stress(v):
+        m = mech.with_parameters(**dict(zip(names, v)))
+        op = m.operating_point()
+        return max(s for s in m.assembly.element_stresses(op.q, op.multipliers).values() if np.isfinite(s))
+
+    assert value[0] == pytest.approx(stress(x), rel=1e-12)
+    for i in range(2):
+        h = 1e-4 * x[i]
+        e = np.zeros(2)
+        e[i] = h
+        wide = (stress(x + e) - stress(x - e)) / (2 * h)
+        narrow = (stress(x + e / 2) - stress(x - e / 2)) / h
+        assert grad[0, i] == pytest.approx((4 * narrow - wide) / 3, rel=1e-6)
+        assert grad[0, i] > 0
