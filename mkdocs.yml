@@ -47,6 +47,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Tutorial: tutorial.md
+  - "Tutorial: from measurement to design": measurement-to-design.md
   - "Sizing: stresses, range, stiffness, buckling": statics.md
   - Theory:
       - Model and analysis: theory.md

@@ -33,8 +33,8 @@ SECONDARY = [f"dm{c}" for c in "abcdefgh"]
 SIGMA, TARGET, SEED = 0.02, 0.01, 2017
 FULL = {
     "grid": 5,
-    "samples": 400,
-    "starts": 8,
+    "samples": 800,
+    "starts": 24,
     "check": 10_000,
     "fine": 11,
     "fine_samples": 2000,

@@ -300,8 +300,17 @@ def _statistics(J: np.ndarray, e: np.ndarray, names: list[str]):
         corr = cov / np.outer(std, std)
     corr[in_null, :] = np.nan
     corr[:, in_null] = np.nan
-    determined = {k: bool(not null and w < 0.5) for k, null, w in zip(names, in_null, in_weak)}
-    return std, corr, rank, condition, sv, determined
+    return std, corr, rank, condition, sv, in_null, in_weak
+
+
+def _determined(names, values, std, in_null, in_weak) -> dict[str, bool]:
+    """An unknown is determined when no null direction touches it, less than half its
+    weight lies in weak directions, and its standard deviation is below its own size
+    (the data fix at least its order of magnitude; a value of 0 is not judged so)."""
+    return {
+        k: bool(not null and w < 0.5 and (v == 0 or sd <= abs(v)))
+        for k, v, sd, null, w in zip(names, values, std, in_null, in_weak)
+    }
 
 
 def _starts(problem: _Problem, x0: np.ndarray, box: list[tuple[float, float]] | None, starts: int, seed: int):
@@ -350,6 +359,14 @@ def _local_fit(problem: _Problem, x: np.ndarray, lower, upper, max_evaluations: 
     return solution
 
 
+def _sign_bound(mech, parameter: str) -> float:
+    """The lower bound of a fitted parameter without a box: 0 for a positive parameter
+    with a physical unit (a mass, a modulus, a length keeps its sign), −∞ for a
+    dimensionless one (a deviation may take either sign)."""
+    unit = mech.units.parameter(parameter)
+    return 0.0 if unit and float(mech.parameters[parameter]) > 0 else -np.inf
+
+
 def identify(
     mech,
     input: str,
@@ -373,6 +390,9 @@ def identify(
     Sobol points of the box (the file's values among them) and the ``local_fits``
     best are fitted; the lowest final misfit wins.
 
+    Without a box, a positive parameter with a physical unit stays positive
+    (:func:`_sign_bound`).
+
     Raises
     ------
     ModelError
@@ -392,7 +412,7 @@ def identify(
     box = [tuple(bounds[p]) for p in fit] if bounds and all(p in bounds for p in fit) else None
     zeta0 = float(mech.data.damping.get("ratio", 1e-3))
     x0 = np.array([float(mech.parameters[p]) for p in fit] + [zeta0] * (n - k))
-    lower = np.array([b[0] for b in box] if box else [-np.inf] * k)
+    lower = np.array([b[0] for b in box] if box else [_sign_bound(mech, p) for p in fit])
     upper = np.array([b[1] for b in box] if box else [np.inf] * k)
     lower, upper = np.concatenate([lower, np.zeros(n - k)]), np.concatenate([upper, np.ones(n - k)])
     fits = [
@@ -409,7 +429,8 @@ def _identification(
     """The :class:`Identification` of the best local fit."""
     e, J, fitted = problem.evaluate(solution.x)
     names = list(fit) + ([f"zeta{i + 1}" for i in range(dof)] if per_mode else ["zeta"])
-    std, corr, rank, condition, sv, determined = _statistics(J, e, names)
+    std, corr, rank, condition, sv, in_null, in_weak = _statistics(J, e, names)
+    determined = _determined(names, solution.x, std, in_null, in_weak)
     k, n = len(fit), len(names)
     notes = [] if rank == n else [f"the data determine {rank} of the {n} unknowns (rank-deficient Jacobian)"]
     if fits > 1:

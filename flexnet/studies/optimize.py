@@ -36,7 +36,9 @@ approximation minimizes within a trust region around m_ref,
 then resamples at the new design; the steps stop when a design stays put.
 
 The optimizer is SLSQP (:func:`scipy.optimize.minimize`) from the file's values
-and from ``starts`` Sobol points of the box; the best feasible result wins.  A
+and from ``starts`` Sobol points of the box (with P(CNMP) bounded: the
+:data:`LOCAL_RUNS` of them, the file's values among them, whose worst P(CNMP)
+is lowest); the best feasible result wins.  A
 result is then checked by plain Monte Carlo on fresh samples (:func:`check_cnmp`).
 """
 
@@ -82,7 +84,10 @@ TRUST = 1.0
 #: as the Wilson intervals of the tolerance studies).
 Z_UPPER = 1.959963984540054
 #: Sample-average steps at most (each resamples at the last design).
-MAX_STEPS = 30
+MAX_STEPS = 40
+#: Runs made from the screened starts where P(CNMP) is bounded (the best by
+#: their worst P(CNMP); each run is a sequence of sample-average steps).
+LOCAL_RUNS = 3
 
 
 @dataclass
@@ -524,6 +529,8 @@ def optimize(
     bounds = [variables[n] for n in names]
     x0 = np.clip([float(mech.parameters[n]) for n in names], *np.array(bounds).T)
     candidates = [x0] + list(_sobol(bounds, starts, seed))
+    if cnmp is not None and starts:
+        candidates = _screened(cnmp, candidates)[:LOCAL_RUNS]
     runs = []
     for start in candidates:
         result, steps = _run(obj, OBJECTIVES[kind], goals, cached, start, bounds, cnmp)
@@ -534,6 +541,8 @@ def optimize(
         runs, key=lambda d: (not d.feasible, d.objective_value if d.sense == "min" else -d.objective_value)
     )
     best.starts = len(runs)
+    if best.steps >= MAX_STEPS:
+        best.notes.append(f"the run stopped at the step limit ({MAX_STEPS}) before its design settled")
     if cnmp is not None and check_samples:
         best.check = _check(
             mech, best.variables, channels, workspace or {}, mass_sigma, check_samples, seed + 1
@@ -556,6 +565,16 @@ def _check(mech, variables: dict, channels, workspace: dict, sigma: float, sampl
         "worst_upper": upper,
         "worst_at": {**where, "channel": list(channels[at[-1]])},
     }
+
+
+def _screened(cnmp: CnmpProbability, candidates: list) -> list:
+    """The candidates ordered by the worst upper bound of P(CNMP) on their own samples
+    (one resample each: the runs then start where the bound is nearest to met)."""
+    worst = []
+    for x in candidates:
+        cnmp.resample(np.asarray(x, float))
+        worst.append(float(cnmp.evaluate(np.asarray(x, float))[0].max()))
+    return [candidates[k] for k in np.argsort(worst, kind="stable")]
 
 
 def _sobol(bounds, count: int, seed: int):
