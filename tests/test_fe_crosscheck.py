@@ -332,7 +332,8 @@ def test_the_elastica_quartic_term_would_bring_the_lumped_model_within_the_goal(
         result = compare_frequencies(flexnet.load(name, **parameters))
     assert np.all(np.abs(result.relative_difference) < 5e-4)
     np.testing.assert_allclose(result.relative_difference, QUARTIC_MEASURED[key], atol=REGRESSION_TOLERANCE)
-    holder = next(iter(result.lumped_holding))
+    # the prescription that carries the load (the XY stage also holds ms.x, at 0 N)
+    holder = max(result.lumped_holding, key=lambda h: abs(result.lumped_holding[h]))
     assert result.fe_holding[holder] / result.lumped_holding[holder] - 1 == pytest.approx(4.5e-6, abs=1e-6)
 
 

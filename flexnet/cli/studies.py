@@ -627,6 +627,7 @@ def _design_text(d, unit: str | None = None) -> str:
     lines.append(
         f"check (fresh seed): worst P(CNMP) = {d.check.probability[worst]:.4f}, "
         f"{100 * d.check.confidence:.0f} % upper bound {d.check.upper[worst]:.4f} "
-        f"at {d.check.operating_param} = {d.check.operating_values[worst]:g}{'' if unit is None else f' {unit}'}"
+        f"at {d.check.operating_param} = {d.check.operating_values[worst]:g}{f' {unit}' if unit else ''}"
+        + (" (every point alike: no sample with CNMP zeros)" if not np.any(d.check.counts) else "")
     )
     return "\n".join(lines)
