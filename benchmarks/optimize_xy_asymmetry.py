@@ -4,7 +4,9 @@ both channels under σ = 2 % stage-mass tolerances, with the least added mass
 (``flexnet optimize``), against ``design-asymmetry``'s one-parameter answer,
 each checked by an independent plain Monte Carlo of 10⁴ samples.
 
-    python benchmarks/optimize_xy_asymmetry.py            # about 25 minutes
+    python benchmarks/optimize_xy_asymmetry.py            # about 20 minutes
+    python benchmarks/optimize_xy_asymmetry.py --refine   # 40 more steps from the cached design
+    python benchmarks/optimize_xy_asymmetry.py --figure-only
     python benchmarks/optimize_xy_asymmetry.py --smoke    # a few minutes, coarse
 
 Writes flexnet/paper/cached/optimized_asymmetry.json (the numbers of
@@ -24,6 +26,7 @@ import numpy as np
 import flexnet
 from flexnet.studies import ToleranceOptions, design_asymmetry
 from flexnet.studies.optimize import Goal, check_cnmp, optimize
+from flexnet.studies.sweep import stage_masses
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "flexnet" / "paper" / "cached" / "optimized_asymmetry.json"
@@ -48,19 +51,25 @@ def workspace(n: int) -> dict[str, np.ndarray]:
     return {"Xmso": values, "Ymso": values}
 
 
-def optimized(mech, sizes: dict) -> dict:
+def optimized(mech, sizes: dict, starts: int | None = None) -> dict:
+    """The eight-mass design from ``mech``'s values (the file's, or a cached design
+    to refine), its added mass counted from the nominal file."""
     start = time.perf_counter()
+    nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
     design = optimize(
         mech, dict.fromkeys(SECONDARY, (0.0, 1.0)), "added-mass", [Goal("p-cnmp", "<=", TARGET)],
         channels=CHANNELS, workspace=workspace(sizes["grid"]), mass_sigma=SIGMA, samples=sizes["samples"],
-        seed=SEED, starts=sizes["starts"], check_samples=sizes["check"],
+        seed=SEED, starts=sizes["starts"] if starts is None else starts, check_samples=sizes["check"],
     )  # fmt: skip
+    added = stage_masses(nominal.with_parameters(**design.variables)).sum() - stage_masses(nominal).sum()
     return {
         "variables": design.variables,
-        "added_mass_kg": design.objective_value,
+        "added_mass_kg": float(added),
         "feasible": design.feasible,
+        "constraint_upper_bound_worst": max(design.constraints[0]["values"]),
         "steps": design.steps,
         "runs": design.starts,
+        "notes": design.notes,
         "check": {k: v for k, v in design.check.items() if k != "probability"},
         "wall_time_s": time.perf_counter() - start,
     }
@@ -98,8 +107,8 @@ def checked(mech, variables: dict, sizes: dict, seed: int) -> dict:
 def figure(result: dict, path: Path) -> None:
     from flexnet.viz.figures import new_figure, save
 
-    fig = new_figure((9.0, 3.6))
-    bars, *maps = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.4, 1, 1]})
+    fig = new_figure((10.0, 3.8))
+    bars, *maps = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.4, 1, 1], "wspace": 0.45})
     x = np.arange(len(SECONDARY))
     opt = [100 * result["optimized"]["variables"][p] for p in SECONDARY]
     one = [100 * result["one_parameter"]["chosen"].get(p, 0.0) for p in SECONDARY]
@@ -115,7 +124,7 @@ def figure(result: dict, path: Path) -> None:
         im = ax.imshow(100 * P[:, :, k].T, origin="lower", extent=extent, vmin=0, vmax=5, cmap="viridis")
         ax.set_title(f"optimized: P(CNMP) {i}→{o}", fontsize=8)
         ax.set_xlabel("Xmso [% of L]")
-        ax.set_ylabel("Ymso [% of L]")
+        ax.set_ylabel("Ymso [% of L]", labelpad=1)
     fig.colorbar(im, ax=maps, label="P(CNMP) [%]", shrink=0.8)
     save(fig, path)
 
@@ -123,16 +132,28 @@ def figure(result: dict, path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--smoke", action="store_true", help="coarse sizes (a check that it runs)")
+    parser.add_argument("--refine", action="store_true", help="continue from the cached design")
+    parser.add_argument("--figure-only", action="store_true", help="redraw the figure from the cache")
     args = parser.parse_args(argv)
+    if args.figure_only:
+        figure(json.loads(CACHE.read_text()), FIGURE)
+        return 0
     sizes = SMOKE if args.smoke else FULL
     mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
-    result = {"settings": {"sigma": SIGMA, "target": TARGET, "seed": SEED, **sizes}}
-    result["optimized"] = optimized(mech, sizes)
+    if args.refine:
+        result = json.loads(CACHE.read_text())
+        result["first_pass"] = result["optimized"]
+        result["optimized"] = optimized(
+            mech.with_parameters(**result["optimized"]["variables"]), sizes, starts=0
+        )
+    else:
+        result = {"settings": {"sigma": SIGMA, "target": TARGET, "seed": SEED, **sizes}}
+        result["optimized"] = optimized(mech, sizes)
+        result["one_parameter"] = one_parameter(mech, sizes)
+        print("design-asymmetry:", result["one_parameter"])
+        result["one_parameter_fine"] = checked(mech, result["one_parameter"]["chosen"], sizes, SEED + 7)
     print("optimized:", json.dumps(result["optimized"], indent=1))
-    result["one_parameter"] = one_parameter(mech, sizes)
-    print("design-asymmetry:", result["one_parameter"])
     result["optimized_fine"] = checked(mech, result["optimized"]["variables"], sizes, SEED + 7)
-    result["one_parameter_fine"] = checked(mech, result["one_parameter"]["chosen"], sizes, SEED + 7)
     print("worst P over the fine grid: optimized", result["optimized_fine"]["worst"],
           "one-parameter", result["one_parameter_fine"]["worst"])  # fmt: skip
     result["computed_utc"] = datetime.now(UTC).isoformat(timespec="seconds")

@@ -180,3 +180,25 @@ def test_the_stress_gradient_goes_through_the_operating_point():
         narrow = (stress(x + e / 2) - stress(x - e / 2)) / h
         assert grad[0, i] == pytest.approx((4 * narrow - wide) / 3, rel=1e-6)
         assert grad[0, i] > 0
+
+
+def test_the_shipped_xy_design_and_its_page_agree():
+    """docs/beyond-the-paper.md, section 7 quotes benchmarks/optimize_xy_asymmetry.py's
+    cache; the cached pattern's worst point is recomputed on 3000 fresh samples
+    (the cache: 0.71 % on 10⁴; 3000 samples put 2.5 % far above its 99.9 % range)."""
+    import json
+
+    from .conftest import ROOT
+
+    cache = json.loads((ROOT / "flexnet" / "paper" / "cached" / "optimized_asymmetry.json").read_text())
+    page = (ROOT / "docs" / "beyond-the-paper.md").read_text()
+    design = cache["optimized"]
+    assert f"{1000 * design['added_mass_kg']:.1f} g" in page
+    assert f"{100 * design['check']['worst']:.2f} %" in page
+    at = design["check"]["worst_at"]
+    mech = flexnet.load("mechanisms/xy_stage.yaml")
+    P = check_cnmp(
+        mech.with_parameters(**design["variables"]), [tuple(at["channel"])],
+        {"Xmso": [at["Xmso"]], "Ymso": [at["Ymso"]]}, 0.02, 3000, 99,
+    )  # fmt: skip
+    assert P.max() < 0.025
