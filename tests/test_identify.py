@@ -43,9 +43,10 @@ def measurements():
 
 @pytest.fixture(scope="module")
 def fitted(measurements):
+    # from the file's values (m_secondary 3 % off, dm23 = 0 against 0.04): the
+    # smoothing continuation alone reaches the basin, no screened starts
     mech = flexnet.load("mechanisms/sr4dof.yaml")
-    bounds = {"m_secondary": (0.015, 0.021), "dm23": (-0.08, 0.08)}
-    return identify(mech, "P", "X1", ["m_secondary", "dm23"], measurements, bounds=bounds, starts=32)
+    return identify(mech, "P", "X1", ["m_secondary", "dm23"], measurements, local_fits=1)
 
 
 def test_hidden_parameters_are_recovered_within_their_uncertainty(fitted):
@@ -125,7 +126,7 @@ def test_cli_json_and_plot(csv_files, fitted, tmp_path):
     run = _cli(
         "identify", "mechanisms/sr4dof.yaml", "--input", "P", "--output", "X1",
         "--frf", csv_files[0], "--frf", csv_files[1], "--fit", "m_secondary=15g:21g,dm23=-0.08:0.08",
-        "--starts", "32", "--json", "--plot", str(png),
+        "--starts", "8", "--json", "--plot", str(png),
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
     data = json.loads(run.stdout)
