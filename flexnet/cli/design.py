@@ -462,9 +462,12 @@ def _optimize_text(name: str, design, units) -> str:
             f"  {c['quantity']} {c['sense']} {c['bound']:g}: {'met' if c['met'] else 'NOT met'} (worst {worst:.4g})"
         )
     if design.check is not None:
+        bound = min(c["bound"] for c in design.constraints if c["quantity"] == "p-cnmp")
+        verdict = "meets" if design.check["worst_upper"] <= bound else "does NOT meet"
         lines.append(
             f"  check: plain Monte Carlo, {design.check['samples']} fresh samples: worst P(CNMP) "
-            f"{design.check['worst']:.4g} (95 % upper bound {design.check['worst_upper']:.4g})"
+            f"{design.check['worst']:.4g} (95 % upper bound {design.check['worst_upper']:.4g}): "
+            f"{verdict} p-cnmp <= {bound:g}"
         )
     lines.append(f"  {design.starts} run(s), {design.steps} step(s) in the best; {design.message}")
     return "\n".join(lines + [f"note: {n}" for n in design.notes])

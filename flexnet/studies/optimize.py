@@ -85,6 +85,9 @@ TRUST = 1.0
 Z_UPPER = 1.959963984540054
 #: Sample-average steps at most (each resamples at the last design).
 MAX_STEPS = 40
+#: A step whose stage masses move by less than this many σ (norm) has settled: the
+#: resampled estimate moves the design by about its own sampling noise.
+SETTLE = 0.05
 #: Runs made from the screened starts where P(CNMP) is bounded (the best by
 #: their worst P(CNMP); each run is a sequence of sample-average steps).
 LOCAL_RUNS = 3
@@ -462,25 +465,33 @@ def _worst_case(cnmp: CnmpProbability, x0, bounds):
 def _run(objective, sense, goals, cached, x0, bounds, cnmp: CnmpProbability | None):
     """One run from x0: SLSQP, through sample-average steps where P(CNMP) is bounded.
     A step whose design violates the bound minimizes the worst P(CNMP) instead (the
-    way into the feasible set); the run ends when a feasible design stays put."""
+    way into the feasible set); the run ends when a feasible design stays put, and
+    returns the best design that met the bound on its own samples (near the bound
+    the resampled estimate makes the steps dither by its sampling noise)."""
     if cnmp is None:
         return _slsqp(objective, sense, goals, cached, x0, bounds), 1
     bound = min(g.bound for g in goals if g.quantity == "p-cnmp" and g.sense == "<=")
-    x, result, steps = np.asarray(x0, float), None, 0
+    sign = 1.0 if sense == "min" else -1.0
+    x, result, steps, best = np.asarray(x0, float), None, 0, None
     while steps < MAX_STEPS:
         steps += 1
         cnmp.resample(x)
         cached["p-cnmp"] = _Cached(cnmp.quantity())
         feasible = cached["p-cnmp"](x)[0].max() <= bound
-        if feasible:
-            result = _slsqp(objective, sense, goals, cached, x, bounds, cnmp.trust)
-        else:
-            result = _worst_case(cnmp, x, bounds)
-        settled = np.abs(result.x - x).max() <= 1e-6 * max(1.0, np.abs(x).max())
+        if feasible and (best is None or sign * objective(x)[0][0] < sign * objective(best)[0][0]):
+            best = x.copy()
+        result = (
+            _slsqp(objective, sense, goals, cached, x, bounds, cnmp.trust)
+            if feasible
+            else _worst_case(cnmp, x, bounds)
+        )
+        moved = TRUST**2 - cnmp.trust(result.x)[0][0]  # ‖(m − m_ref)/(σ m_ref)‖² of the step
         x = result.x
-        if settled and feasible:
+        if moved <= SETTLE**2 and feasible:
             break
-    cnmp.resample(x)  # the design's own samples: its P(CNMP) is then a plain Monte Carlo estimate
+    if best is not None and steps == MAX_STEPS:
+        result.x = best
+    cnmp.resample(result.x)  # the design's own samples: its P(CNMP) is then a plain Monte Carlo estimate
     cached["p-cnmp"] = _Cached(cnmp.quantity())
     return result, steps
 
@@ -542,7 +553,10 @@ def optimize(
     )
     best.starts = len(runs)
     if best.steps >= MAX_STEPS:
-        best.notes.append(f"the run stopped at the step limit ({MAX_STEPS}) before its design settled")
+        best.notes.append(
+            f"the run stopped at the step limit ({MAX_STEPS}) before its design settled; the design is the "
+            "best of its steps that met the bound on its own samples, if any did"
+        )
     if cnmp is not None and check_samples:
         best.check = _check(
             mech, best.variables, channels, workspace or {}, mass_sigma, check_samples, seed + 1
