@@ -1,7 +1,8 @@
 """The fast paths of beams in space against plain references.
 
 The spatial chain's sub-elements carry their derivatives over the chord and the
-end rotations (nine variables) with a closed-form energy stage; the interior is
+end rotations (nine variables) in closed form, checked against second-order
+jets of the module notes' formulas; the interior is
 solved by banded Cholesky, with chord steps (gradient-only evaluations on a
 tangent kept from the last Newton step) between Newton's; the interior margins
 come from a banded eigensolver.  Each is checked here against what it replaces:
@@ -11,13 +12,23 @@ Newton alone, and the one-by-one linear models of a path's points.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 import flexnet
 from flexnet.model.elements import spatial_chain as chain_module
-from flexnet.model.elements.rotations import rotation_matrix, turn
-from flexnet.model.elements.spatial_beam import _lowest_eigenvalues
+from flexnet.model.elements.jets import Jet, cross, dot
+from flexnet.model.elements.rotations import (
+    increment_jets,
+    left_jacobian,
+    rotation_derivatives,
+    rotation_jets,
+    rotation_matrix,
+    turn,
+)
+from flexnet.model.elements.spatial_beam import _end_jets, _lowest_eigenvalues
 from flexnet.model.elements.spatial_chain import (
     InteriorFactors,
     equilibrium,
@@ -110,6 +121,108 @@ def test_the_gradient_alone_is_the_full_evaluations_gradient():
     np.testing.assert_array_equal(g1, g)
 
 
+def _jet_deformations(x, A) -> list[Jet]:
+    """The seven local deformations of the first sub-elements as second-order jets over
+    (d, wᵢ, wⱼ), written out from the module notes: the columns turned by
+    (I + ŵ + ŵ²/2)a (exact to second order at w = 0), e₁ = d/|d|, e₃ ∥ e₁ × m."""
+    xi, xj, Ai, Aj = x[:, 0], x[:, 1], A[:, 0], A[:, 1]
+    u = Jet.seeds(np.concatenate([xj - xi, np.zeros((len(x), 6))], axis=1))
+    d, wi, wj = u[0:3], u[3:6], u[6:9]
+
+    def turned(a, w):
+        wa = cross(w, tuple(a.T))
+        twice = cross(w, wa)
+        return tuple(a[:, k] + wa[k] + 0.5 * twice[k] for k in range(3))
+
+    a1i, a2i, a1j, a2j = (
+        turned(Ai[:, :, 0], wi),
+        turned(Ai[:, :, 1], wi),
+        turned(Aj[:, :, 0], wj),
+        turned(Aj[:, :, 1], wj),
+    )
+    length = dot(d, d).sqrt()
+    e1 = tuple(c / length for c in d)
+    n = cross(e1, tuple(0.5 * (a2i[k] + a2j[k]) for k in range(3)))
+    size = dot(n, n).sqrt()
+    e3 = tuple(c / size for c in n)
+    e2 = cross(e3, e1)
+    pairs = ((e2, a1i, e1), (e2, a1j, e1), (e3, a1i, e1), (e3, a1j, e1), (e3, a2i, e2), (e3, a2j, e2))
+    return [length] + [(dot(u, a) / dot(v, a)).arctan() for u, a, v in pairs]
+
+
+def test_the_closed_form_local_derivatives_are_the_jets():
+    # two exact derivations of the same functions differ by roundoff alone (~1e-15 of
+    # each array's scale); the arctangents and normalizations are well conditioned at
+    # these angles (below 0.1 rad), so 1e-12 bounds the difference
+    x, A, sub = _chains(scatter=2e-4, turns=0.08)
+    jets = _jet_deformations(x, A)
+    ends = chain_module._flat_ends(x[:, :2], A[:, :2])
+    local = chain_module._Deformations(*ends)
+    z = np.stack([q.value for q in jets], axis=1)
+    J = np.stack([q.gradient for q in jets], axis=1)
+    H = np.stack([q.hessian for q in jets], axis=1)
+    np.testing.assert_allclose(local.values, z, rtol=0, atol=1e-12 * np.abs(z).max())
+    np.testing.assert_allclose(local.jacobian, J, rtol=0, atol=1e-12 * np.abs(J).max())
+    rng = np.random.default_rng(3)
+    g = rng.standard_normal((len(z), 7))
+    G = rng.standard_normal((len(z), 7, 7))
+    G = G + G.swapaxes(1, 2)
+    reference = J.swapaxes(1, 2) @ G @ J + np.einsum("bk,bkij->bij", g, H)
+    tangent = local.tangent(g, G)
+    np.testing.assert_allclose(tangent, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+    gradient = np.einsum("bk,bki->bi", g, J)
+    for built in (local, chain_module._Deformations(*ends, tangent=False)):
+        np.testing.assert_allclose(built.gradient(g), gradient, rtol=0, atol=1e-12 * np.abs(gradient).max())
+
+
+def test_the_rotation_vectors_derivatives_are_those_of_the_left_jacobian():
+    # central differences of step h: truncation O(h²) ~ 1e-12, roundoff ~ 1e-16/h ~ 1e-10
+    psi = np.array([[0.0, 0.0, 0.0], [1e-9, -2e-9, 0.5e-9], [0.3, -0.2, 0.1], [1.2, 0.9, -1.5]])
+    T, D = rotation_derivatives(psi)
+    h = 1e-6
+    for e, p in enumerate(psi):
+        np.testing.assert_allclose(T[e], left_jacobian(p), rtol=0, atol=1e-15)
+        for b in range(3):
+            step = h * np.eye(3)[b]
+            difference = (left_jacobian(p + step) - left_jacobian(p - step)) / (2 * h)
+            np.testing.assert_allclose(D[e, :, :, b], difference, rtol=0, atol=1e-8)
+
+
+def test_the_ends_closed_form_derivatives_are_the_rotation_jets():
+    # the ends' positions and increments against jets through Rodrigues' series:
+    # both exact, roundoff alone (~1e-16 of arms of order 1): 1e-13
+    rng = np.random.default_rng(5)
+    E = 4
+    P = 0.4 * rng.standard_normal((E, 12))
+    P[0, 3:6], P[1, 9:12] = 0.0, 1e-10
+    bank = SimpleNamespace(
+        start=rng.standard_normal((E, 3)),
+        end=rng.standard_normal((E, 3)),
+        arm_a=rng.standard_normal((E, 3)),
+        arm_b=rng.standard_normal((E, 3)),
+        triad=rotation_matrix(rng.standard_normal((E, 3))),
+    )
+    (x0, xN), (A0, AN), J, H = _end_jets(bank, P)
+    for k, (point, arm) in enumerate(((bank.start, bank.arm_a), (bank.end, bank.arm_b))):
+        pose = P[:, 6 * k : 6 * k + 6]
+        seeds = Jet.seeds(pose)
+        R = rotation_jets(seeds[3:])
+        x = [
+            point[:, i] + seeds[i] + sum((R[i][j] * arm[:, j] for j in range(3)), 0.0) - arm[:, i]
+            for i in range(3)
+        ]
+        jets = x + increment_jets(R, rotation_matrix(pose[:, 3:]))
+        block = slice(6 * k, 6 * k + 6)
+        np.testing.assert_allclose((x0, xN)[k], np.stack([c.value for c in x], axis=1), rtol=0, atol=1e-13)
+        np.testing.assert_allclose((A0, AN)[k], rotation_matrix(pose[:, 3:]) @ bank.triad, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            J[:, block, block], np.stack([j.gradient for j in jets], axis=1), rtol=0, atol=1e-13
+        )
+        np.testing.assert_allclose(
+            H[:, block, block, block], np.stack([j.hessian for j in jets], axis=1), rtol=0, atol=1e-13
+        )
+
+
 def test_banded_cholesky_solves_as_the_dense_lu_and_falls_back_where_not_definite():
     x, A, sub = _chains(scatter=0, turns=0)  # at rest: K_ii positive definite
     _, _, K = chain_module.chain(x, A, sub)
@@ -135,6 +248,7 @@ def test_the_banded_lowest_eigenvalue_is_the_dense_one():
     dense = np.linalg.eigvalsh(0.5 * (scaled + scaled.swapaxes(1, 2)))[:, 0]
     # two backward-stable eigensolvers of matrices of norm ~1: ~1e-15 absolute
     np.testing.assert_allclose(_lowest_eigenvalues(scaled), dense, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(_lowest_eigenvalues(K_ii, D), dense, rtol=0, atol=1e-12)
 
 
 def test_chord_steps_reach_newtons_equilibrium(monkeypatch):

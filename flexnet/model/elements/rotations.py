@@ -32,6 +32,8 @@ __all__ = [
     "rotation_matrix",
     "rotation_jets",
     "increment_jets",
+    "rotation_derivatives",
+    "LEVI_CIVITA",
     "turn",
     "SERIES_TERMS",
     "skew_matrix",
@@ -119,3 +121,52 @@ def increment_jets(R: list[list[Jet]], base: np.ndarray) -> list[Jet]:
     small global rotation from R* to R, exact to second order at R = R*."""
     Q = [[sum((R[i][k] * base[:, j, k] for k in range(3)), 0.0) for j in range(3)] for i in range(3)]
     return [0.5 * (Q[2][1] - Q[1][2]), 0.5 * (Q[0][2] - Q[2][0]), 0.5 * (Q[1][0] - Q[0][1])]
+
+
+#: εᵢⱼₖ = (i - j)(j - k)(k - i)/2 for indices 0, 1, 2.
+LEVI_CIVITA = np.array(
+    [[[(i - j) * (j - k) * (k - i) / 2 for k in range(3)] for j in range(3)] for i in range(3)]
+)
+
+
+def rotation_derivatives(psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The left Jacobian T(ψ) of rotation vectors ψ (:func:`left_jacobian`:
+    ∂R/∂ψₐ = (T eₐ)^ R) and its derivatives over ψ, batched.
+
+    Parameters
+    ----------
+    psi : (B, 3)
+        Rotation vectors [rad].
+
+    Returns
+    -------
+    T : (B, 3, 3)
+        T = I + β ψ̂ + γ ψ̂², β = (1 - cos θ)/θ², γ = (θ - sin θ)/θ³ (series in s = θ²).
+    D : (B, 3, 3, 3)
+        Dᵢₐ_b = ∂Tᵢₐ/∂ψ_b [1/rad]:
+        ∂T/∂ψ_b = β ê_b + γ (ê_b ψ̂ + ψ̂ ê_b) + 2ψ_b (β'(s) ψ̂ + γ'(s) ψ̂²).
+
+    Notes
+    -----
+    With them the second derivatives of a turned vector r = R(ψ)a and of the
+    increment w = vee(skew(R R*ᵀ)) at R* = R are, symmetrized in (a, b),
+    ∂²r/∂ψₐ∂ψ_b = (D eₐ_b) × r + (T eₐ) × ((T e_b) × r) and ∂²w/∂ψₐ∂ψ_b = Dᵢₐ_b
+    (the antisymmetric ½(T eₐ) × (T e_b) of vee(skew(∂²R R*ᵀ)) drops out).
+    """
+    psi = np.asarray(psi, float)
+    s = np.einsum("bi,bi->b", psi, psi)
+    (beta, d_beta, _), (gamma, d_gamma, _) = (_series_with_derivatives(s, offset) for offset in (2, 3))
+    hat = skew_matrix(psi)
+    square = hat @ hat
+    T = np.eye(3) + beta[:, None, None] * hat + gamma[:, None, None] * square
+    # (ê_b)ᵢₐ = -εᵢₐ_b
+    D = -beta[:, None, None, None] * LEVI_CIVITA
+    D -= gamma[:, None, None, None] * (
+        np.einsum("ikb,nka->niab", LEVI_CIVITA, hat) + np.einsum("nik,kab->niab", hat, LEVI_CIVITA)
+    )
+    D += (
+        2
+        * (d_beta[:, None, None] * hat + d_gamma[:, None, None] * square)[:, :, :, None]
+        * psi[:, None, None, :]
+    )
+    return T, D

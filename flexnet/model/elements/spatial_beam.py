@@ -11,7 +11,7 @@ whose interior nodes are solved for equilibrium and condensed out, exactly as
 the planar beam (:mod:`flexnet.model.elements.beam`): energy, end forces
 ∂V/∂P (envelope theorem) and the tangent K = J_eᵀ(K_ee - K_ei K_ii⁻¹ K_ie)J_e
 + Σ gₑ ∂²e/∂P², with e the end nodes' positions and small rotations and
-J_e = ∂e/∂P (both exact, through jets).  The beam's own mass (``density``)
+J_e = ∂e/∂P (both exact, in closed form).  The beam's own mass (``density``)
 is the consistent mass of the sub-elements on the same static shapes, with
 the torsional rotary inertia ρ(I_t + I_h).
 
@@ -32,9 +32,15 @@ from scipy.linalg.lapack import dlamch, dsbevx
 
 from flexnet.errors import ConvergenceError
 from flexnet.model.elements.base import CLAMPED_CLAMPED, CondensedState, Element
-from flexnet.model.elements.jets import Jet
-from flexnet.model.elements.rotations import increment_jets, rotation_jets, rotation_matrix, turn
+from flexnet.model.elements.rotations import (
+    LEVI_CIVITA,
+    rotation_derivatives,
+    rotation_matrix,
+    skew_matrix,
+    turn,
+)
 from flexnet.model.elements.spatial_chain import (
+    BAND,
     NODE,
     assemble_matrix,
     chain,
@@ -346,7 +352,7 @@ class SpatialBeam(CondensedState, Element):
         if "margin" not in st:
             D, lowest = _rest_interior_scale(bank)
             with single_threaded_blas():
-                st["margin"] = _lowest_eigenvalues(D[:, :, None] * st["K_ii"] * D[:, None, :]) / lowest
+                st["margin"] = _lowest_eigenvalues(st["K_ii"], D) / lowest
         return st["margin"]
 
     @classmethod
@@ -404,15 +410,22 @@ def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
         K_ii = K[:, inner][:, :, inner]
         D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
         with single_threaded_blas():
-            bank.fixed["rest_scale"] = (D, _lowest_eigenvalues(D[:, :, None] * K_ii * D[:, None, :]))
+            bank.fixed["rest_scale"] = (D, _lowest_eigenvalues(K_ii, D))
     return bank.fixed["rest_scale"]
 
 
-def _lowest_eigenvalues(K: np.ndarray) -> np.ndarray:
+def _lowest_eigenvalues(K: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     """The lowest eigenvalue of each of the chains' symmetrized interior matrices K
-    (E, n, n), banded (half-bandwidth :data:`~flexnet.model.elements.spatial_chain.BAND`):
-    LAPACK's banded symmetric eigensolver, for the one eigenvalue alone."""
-    band = upper_band(0.5 * (K + K.swapaxes(1, 2)))
+    (E, n, n), banded (half-bandwidth :data:`~flexnet.model.elements.spatial_chain.BAND`),
+    or of D K D with D = diag(``scale``) (E, n): LAPACK's banded symmetric eigensolver,
+    for the one eigenvalue alone."""
+    # symmetrized and scaled on the band alone (E × 12 × n, not the whole E × n × n:
+    # those products had cost half the time of the eigensolver)
+    band = 0.5 * (upper_band(K) + upper_band(K.swapaxes(1, 2)))
+    if scale is not None:
+        n = K.shape[1]
+        rows = np.maximum(np.arange(n)[None, :] - BAND + np.arange(BAND + 1)[:, None], 0)
+        band *= scale[:, rows] * scale[:, None, :]
     # dsbevx as scipy.linalg.eigvals_banded calls it (range by index, abstol 2·safe
     # minimum), without its checks: those cost more than the banded solve
     tolerance = 2 * dlamch("s")
@@ -423,23 +436,31 @@ def _end_jets(bank: _Bank, P: np.ndarray):
     """The end nodes at poses P: positions and triads (real), and the Jacobian
     (E, 12, 12) and second derivatives (E, 12, 12, 12) of their positions and
     small rotations (x₀, w₀, x_N, w_N) over P.  Each end follows its own stage's
-    pose alone, so both ends are one batch of 2E over six variables (J and the
-    second derivatives block-diagonal)."""
+    pose (p, ψ) alone, so both ends are one batch of 2E over six variables (J and
+    the second derivatives block-diagonal), in closed form
+    (:func:`~flexnet.model.elements.rotations.rotation_derivatives`): with r = R(ψ)a
+    the turned arm, x = c + p + r - a and the increment w = vee(skew(R R*ᵀ)),
+
+        ∂x/∂p = I,  ∂x/∂ψ = -r̂ T,  ∂w/∂ψ = T,
+        ∂²x/∂ψₐ∂ψ_b = sym((D eₐ_b) × r + (T eₐ) × ((T e_b) × r)),  ∂²w/∂ψₐ∂ψ_b = sym(Dₐ_b),
+
+    sym the symmetric part in (a, b)."""
     E = len(P)
     poses = np.concatenate([P[:, :6], P[:, 6:]])
     point, arm = np.concatenate([bank.start, bank.end]), np.concatenate([bank.arm_a, bank.arm_b])
-    seeds = Jet.seeds(poses)
-    R = rotation_jets(seeds[3:])
     R_value = rotation_matrix(poses[:, 3:])
-    x = [
-        point[:, i] + seeds[i] + sum((R[i][j] * arm[:, j] for j in range(3)), 0.0) - arm[:, i]
-        for i in range(3)
-    ]
-    jets = x + increment_jets(R, R_value)
-    ends = np.stack([c.value for c in x], axis=1)
+    T, D = rotation_derivatives(poses[:, 3:])
+    r = np.einsum("bij,bj->bi", R_value, arm)
+    turned = -skew_matrix(r) @ T  # (T e_b) × r in column b
+    ends = point + poses[:, :3] + r - arm
     triads = R_value @ np.concatenate([bank.triad, bank.triad])
-    Jb = np.stack([j.gradient for j in jets], axis=1)  # (2E, 6, 6)
-    Hb = np.stack([j.hessian for j in jets], axis=1)
+    Jb, Hb = np.zeros((2 * E, 6, 6)), np.zeros((2 * E, 6, 6, 6))
+    Jb[:, :3, :3], Jb[:, :3, 3:], Jb[:, 3:, 3:] = np.eye(3), turned, T
+    Hb[:, :3, 3:, 3:] = np.einsum("ijk,bjac,bk->biac", LEVI_CIVITA, D, r) + np.einsum(
+        "ijk,bja,bkc->biac", LEVI_CIVITA, T, turned
+    )
+    Hb[:, 3:, 3:, 3:] = D
+    Hb = 0.5 * (Hb + Hb.swapaxes(2, 3))
     J, H = np.zeros((E, 12, 12)), np.zeros((E, 12, 12, 12))
     for k, block in enumerate((slice(0, 6), slice(6, 12))):
         J[:, block, block] = Jb[k * E : (k + 1) * E]

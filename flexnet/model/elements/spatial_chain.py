@@ -22,15 +22,16 @@ In a plane motion (every a₃ = e₃ = the plane's normal) this is the planar
 sub-element exactly (:func:`flexnet.model.elements.beam.sub_element`): the
 angles are the same arctangents, the twist and the out-of-plane angles zero.
 The gradient and tangent over each node's position and small global
-rotation w (the triad turned to exp(ŵ)A) are exact: the seven local
-deformations carry second-order jets (:mod:`flexnet.model.elements.jets`)
-over the nine variables they depend on (the chord d and the end rotations
-wᵢ, wⱼ; the chord's and the turned columns' own derivatives in closed form),
-the energy's derivatives over the seven are in closed form; the triads are
-updated by the exponential map, so finite rotations of the nodes are exact.
+rotation w (the triad turned to exp(ŵ)A) are exact and in closed form, over
+the nine variables the seven local deformations depend on (the chord d and
+the end rotations wᵢ, wⱼ): the gradient by reverse mode on 3-vectors, the
+tangent from the first-order Jacobians contracted with the same adjoints in a
+few batched products (:class:`_Deformations`), the energy's derivatives over
+the seven local deformations in closed form; the triads are updated by the
+exponential map, so finite rotations of the nodes are exact.
 
 The interior is solved by Newton's steps, each followed by chord steps on the
-same tangent that need the gradient alone (a third of a full evaluation),
+same tangent that need the gradient alone (a fifth of a full evaluation),
 with K_ii factored banded (it couples nodes only to their neighbours).
 """
 
@@ -40,7 +41,6 @@ import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from flexnet.errors import ConvergenceError
-from flexnet.model.elements.jets import Jet, cross, dot
 from flexnet.model.elements.rotations import rotation_matrix, turn
 
 __all__ = ["sub_elements", "chain", "equilibrium", "NODE", "torsion_constant", "section_frame"]
@@ -84,103 +84,217 @@ _VARIABLES = 9
 #: with which sign (d = xⱼ - xᵢ).
 _NODE_FROM = np.array([0, 1, 2, 3, 4, 5, 0, 1, 2, 6, 7, 8])
 _NODE_SIGN = np.array([-1.0, -1, -1, 1, 1, 1, 1, 1, 1, 1, 1, 1])
-#: εᵢⱼₖ = (i - j)(j - k)(k - i)/2 for indices 0, 1, 2.
-_LEVI_CIVITA = np.array(
-    [[[(i - j) * (j - k) * (k - i) / 2 for k in range(3)] for j in range(3)] for i in range(3)]
-)
+#: The same for the tangent's 12 × 12 entries, as flat indices into the 9 × 9 (one gather).
+_NODE_PAIRS = (_NODE_FROM[:, None] * _VARIABLES + _NODE_FROM).ravel()
+_NODE_PAIR_SIGNS = (_NODE_SIGN[:, None] * _NODE_SIGN).ravel()
 
 
-def _block_jets(value: np.ndarray, gradient: np.ndarray, hessian: np.ndarray | None, offset: int) -> tuple:
-    """A 3-vector (B, 3) whose gradient (B, 3, 3) and Hessian (B, 3, 3, 3) are over the
-    three variables from ``offset`` on, as jets over all nine (first-order jets
-    where ``hessian`` is None)."""
-    B = len(value)
-    block = slice(offset, offset + 3)
-    g = np.zeros((3, _VARIABLES, B))
-    g[:, block] = gradient.transpose(1, 2, 0)
-    if hessian is None:
-        return tuple(Jet._of(value[:, k], g[k], None) for k in range(3))
-    half = np.zeros((3, _VARIABLES, _VARIABLES, B))
-    half[:, block, block] = 0.5 * hessian.transpose(1, 2, 3, 0)
-    return tuple(Jet._of(value[:, k], g[k], half[k]) for k in range(3))
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of vectors (B, 3) (numpy's cross, without its overhead: a third of its time)."""
+    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
-def _turned(a: np.ndarray, offset: int, tangent: bool = True) -> tuple:
-    """exp(ŵ)a = (I + ŵ + ŵ²/2)a at w = 0 for vectors a (B, 3), as jets in w (the
-    variables from ``offset``): ∂/∂w = -â, ∂²aᵢ/∂wₚ∂w_q = ½(δᵢₚa_q + δᵢ_q aₚ) - aᵢδₚ_q."""
-    eye = np.eye(3)
-    gradient = np.einsum("ijk,bk->bij", _LEVI_CIVITA, a)  # εᵢⱼₖaₖ = -âᵢⱼ
-    if not tangent:
-        return _block_jets(a, gradient, None, offset)
-    outer = np.einsum("ip,bq->bipq", eye, a)
-    return _block_jets(a, gradient, 0.5 * (outer + outer.swapaxes(2, 3)) - a[:, :, None, None] * eye, offset)
+def _hat(v: np.ndarray) -> np.ndarray:
+    """The cross-product matrices v̂ (B, 3, 3) of vectors v (B, 3): v̂b = v × b."""
+    out = np.zeros(v.shape + (3,))
+    out[:, 0, 1], out[:, 0, 2], out[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    out[:, 1, 0], out[:, 2, 0], out[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    return out
 
 
-def _chord_jets(d: np.ndarray, tangent: bool = True) -> tuple:
-    """ℓ = |d| and e₁ = d/ℓ as jets in d (B, 3): ∂ℓ/∂d = e₁, ∂²ℓ/∂d² = (I - e₁e₁ᵀ)/ℓ,
-    ∂e₁ᵢ/∂dⱼ = (δᵢⱼ - e₁ᵢe₁ⱼ)/ℓ, ∂²e₁ᵢ/∂dⱼ∂dₖ = (3e₁ᵢe₁ⱼe₁ₖ - δᵢⱼe₁ₖ - δᵢₖe₁ⱼ - δⱼₖe₁ᵢ)/ℓ²."""
-    eye = np.eye(3)
-    length = np.sqrt(np.einsum("bi,bi->b", d, d))
-    e1 = d / length[:, None]
-    project = (eye - e1[:, :, None] * e1[:, None, :]) / length[:, None, None]
-    g = np.zeros((_VARIABLES, len(d)))
-    g[:3] = e1.T
-    if not tangent:
-        return Jet._of(length, g, None), _block_jets(e1, project, None, 0)
-    terms = np.einsum("ij,bk->bijk", eye, e1)
-    hessian = (
-        3 * e1[:, :, None, None] * e1[:, None, :, None] * e1[:, None, None, :]
-        - terms
-        - terms.transpose(0, 1, 3, 2)
-        - terms.transpose(0, 3, 1, 2)
-    ) / (length * length)[:, None, None, None]
-    half = np.zeros((_VARIABLES, _VARIABLES, len(d)))
-    half[:3, :3] = 0.5 * project.transpose(1, 2, 0)
-    return Jet._of(length, g, half), _block_jets(e1, project, hessian, 0)
+def _unit_curvature(e: np.ndarray, size: np.ndarray, adjoint: np.ndarray) -> np.ndarray:
+    """ē·∂²e/∂n² (B, 3, 3) of e = n/|n| (e (B, 3), |n| (B,), ē (B, 3)):
+    (3(ē·e)eeᵀ - ēeᵀ - eēᵀ - (ē·e)I)/|n|², from ∂²eᵢ/∂nⱼ∂nₖ = (3eᵢeⱼeₖ - δᵢⱼeₖ - δᵢₖeⱼ - δⱼₖeᵢ)/|n|²."""
+    along = np.einsum("bi,bi->b", adjoint, e)[:, None, None]
+    outer = adjoint[:, :, None] * e[:, None, :]
+    return (
+        3 * along * (e[:, :, None] * e[:, None, :]) - outer - outer.swapaxes(1, 2) - along * np.eye(3)
+    ) / (size * size)[:, None, None]
 
 
-def _arctan(v):
-    return v.arctan() if isinstance(v, Jet) else np.arctan(v)
+#: The angles z = arctan(y/x) of the local deformations after the length (the
+#: thickness angles, the height angles, the twist angles φᵢ, φⱼ) as the indices (y, x)
+#: of their dot products e_f·aᵥ among the 12 = 3 × 4 of the frame (e₁, e₂, e₃) with
+#: the columns (a₁ᵢ, a₁ⱼ, a₂ᵢ, a₂ⱼ), 4f + v; and as 0/1 matrices (6, 12) picking them.
+_ANGLES = ((4, 0), (5, 1), (8, 0), (9, 1), (10, 6), (11, 7))
+_Y_OF, _X_OF = (np.array([pair[k] for pair in _ANGLES]) for k in (0, 1))
+_PICK_Y, _PICK_X = np.eye(12)[_Y_OF], np.eye(12)[_X_OF]
+#: The rotation block (wᵢ or wⱼ, from :data:`_VARIABLES`' offset) each column turns with.
+_COLUMN_OFFSETS = (3, 6, 3, 6)
+#: The first-order rows :meth:`_Deformations.tangent` contracts: ∂z, the angles' y and x,
+#: the frame's J_f (f, component) and ∂n.
+_ROWS = {"z": slice(0, 7), "y": slice(7, 13), "x": slice(13, 19), "frame": slice(19, 28), "n": slice(28, 31)}
 
 
-def _reciprocal(v):
-    return v.reciprocal() if isinstance(v, Jet) else 1.0 / v
+class _Deformations:
+    """The local deformations z = (ℓ, θ_tᵢ, θ_tⱼ, θ_hᵢ, θ_hⱼ, φᵢ, φⱼ) of sub-elements
+    (``values``, B × 7), with, for weights g = ∂U/∂z (B, 7) of an energy U(z), the
+    gradient Σₖ gₖ ∂zₖ (:meth:`gradient`, B × 9) and, built with ``tangent``, the
+    Hessian Jᵀ(∂²U/∂z²)J + Σₖ gₖ ∂²zₖ (:meth:`tangent`, B × 9 × 9) over the chord and
+    the end rotations (:data:`_VARIABLES`), all in closed form.
 
+    Parameters
+    ----------
+    xi, xj : (B, 3)
+        The end nodes' positions [m].
+    Ai, Aj : (B, 3, 3)
+        Their triads.
+    tangent
+        Whether to build the Jacobians the Hessian needs (the gradient needs none).
 
-def _frame_angles(length, e1, a1i, a2i, a1j, a2j):
-    """The chord length, the four bending angles and the twist angles of sub-elements
-    from the chord's direction e₁ and the end triads' first two columns (module notes;
-    jets or arrays, 3-vectors as tuples; 1/|n| and 1/(e₁·a₁) formed once)."""
-    n = cross(e1, tuple(0.5 * (a2i[k] + a2j[k]) for k in range(3)))
-    size = _reciprocal(dot(n, n))
-    size = size.sqrt() if isinstance(size, Jet) else np.sqrt(size)
-    e3 = tuple(c * size for c in n)
-    e2 = cross(e3, e1)
-    ci, cj = _reciprocal(dot(e1, a1i)), _reciprocal(dot(e1, a1j))
-    thickness_angles = (_arctan(dot(e2, a1i) * ci), _arctan(dot(e2, a1j) * cj))
-    height_angles = (_arctan(dot(e3, a1i) * ci), _arctan(dot(e3, a1j) * cj))
-    phi_i = _arctan(dot(e3, a2i) * _reciprocal(dot(e2, a2i)))
-    phi_j = _arctan(dot(e3, a2j) * _reciprocal(dot(e2, a2j)))
-    return length, thickness_angles, height_angles, (phi_i, phi_j)
+    Notes
+    -----
+    The frame and the columns: e₁ = d/ℓ, aᵥ turned by exp(ŵ) at w = 0,
+    m = (a₂ᵢ + a₂ⱼ)/2, n = e₁ × m, e₃ = n/|n|, e₂ = e₃ × e₁; the dot products
+    s_fv = e_f·aᵥ [1], each angle z = arctan(y/x) of two of them, with
+    ∂z/∂(y, x) = (x, -y)/r² and (∂²z/∂y², ∂²z/∂x∂y, ∂²z/∂x²) = (-2xy, y² - x², 2xy)/r⁴
+    (r² = x² + y²).
 
+    The gradient runs backward (reverse mode) on 3-vectors alone: the dot products'
+    adjoints s̄ = Σₖ gₖ ∂zₖ/∂s give ē_f = Σᵥ s̄_fv aᵥ and āᵥ = Σ_f s̄_fv e_f, then
+    ē₃ += e₁ × ē₂, ē₁ += ē₂ × e₃ (through e₂), n̄ = (I - e₃e₃ᵀ)ē₃/|n|, ē₁ += m × n̄,
+    m̄ = n̄ × e₁, ā₂ += m̄/2; so ∂U/∂d = (I - e₁e₁ᵀ)ē₁/ℓ + g_ℓ e₁ and ∂U/∂w = Σ aᵥ × āᵥ
+    over the columns turning with w (∂a/∂w = -â).
 
-def _local(xi, xj, Ai, Aj, tangent: bool = True):
-    """Chord length, the four bending angles and the twist of sub-elements, as jets
-    over the chord and the end rotations (:data:`_VARIABLES`; first-order jets
-    without ``tangent``)."""
-    length, e1 = _chord_jets(xj - xi, tangent)
-    a1i, a2i = _turned(Ai[:, :, 0], 3, tangent), _turned(Ai[:, :, 1], 3, tangent)
-    a1j, a2j = _turned(Aj[:, :, 0], 6, tangent), _turned(Aj[:, :, 1], 6, tangent)
-    return _frame_angles(length, e1, a1i, a2i, a1j, a2j)
+    The Hessian is the first-order Jacobians (B, 3, 9) contracted with those adjoints
+    (reverse over forward mode): ∂e₁/∂d = P = (I - e₁e₁ᵀ)/ℓ, ∂aᵥ/∂w = -âᵥ,
+    ∂n = ê₁∂m - m̂∂e₁, ∂e₃ = (I - e₃e₃ᵀ)∂n/|n|, ∂e₂ = ê₃∂e₁ - ê₁∂e₃, ∂s_fv = J_fᵀaᵥ + J_vᵀe_f.
+    Each operation adds its own second derivative once: the angles
+    Σₐ gₐ[∂y ∂x] (∂²z/∂(y, x)²) [∂y ∂x]ᵀ, a bilinear c(u, v) = uᵀCv with adjoint
+    weight the terms J_uᵀ C J_v + (J_uᵀ C J_v)ᵀ (C = I for a dot product, -ĉ̄ for a
+    cross product u × v with adjoint c̄), the normalization J_nᵀ(ē₃·∂²e₃)J_n
+    (:func:`_unit_curvature`), the chord ē₁·∂²e₁ + g_ℓ P, and each column
+    ½(āaᵀ + aāᵀ) - (ā·a)I, the second derivative of (I + ŵ + ŵ²/2)a contracted with ā.
+    """
+
+    def __init__(self, xi: np.ndarray, xj: np.ndarray, Ai: np.ndarray, Aj: np.ndarray, tangent: bool = True):
+        d = xj - xi
+        self.length = np.sqrt(np.einsum("bi,bi->b", d, d))
+        self.e1 = d / self.length[:, None]
+        self.columns = np.stack([Ai[:, :, 0], Aj[:, :, 0], Ai[:, :, 1], Aj[:, :, 1]], axis=1)  # (B, 4, 3)
+        self.m = 0.5 * (self.columns[:, 2] + self.columns[:, 3])
+        n = _cross(self.e1, self.m)
+        self.size = np.sqrt(np.einsum("bi,bi->b", n, n))
+        self.e3 = n / self.size[:, None]
+        self.frame = np.stack([self.e1, _cross(self.e3, self.e1), self.e3], axis=1)  # (B, 3, 3)
+        dots = (self.frame @ self.columns.swapaxes(1, 2)).reshape(-1, 12)
+        self.y, self.x = dots[:, _Y_OF], dots[:, _X_OF]
+        self.r2 = self.x * self.x + self.y * self.y
+        self.values = np.concatenate([self.length[:, None], np.arctan(self.y * (1.0 / self.x))], axis=1)
+        if tangent:
+            self._jacobians()
+
+    def _jacobians(self) -> None:
+        """The first-order Jacobians over :data:`_VARIABLES`, as the rows of one array
+        (B, 31, 9) that :meth:`tangent` contracts at once (:data:`_ROWS`): ∂z (7), the
+        angles' dot products y and x (6 each), the frame J_f (3 × 3) and ∂n (3)."""
+        B, e1, e3 = len(self.e1), self.e1, self.e3
+        self.project = (np.eye(3) - e1[:, :, None] * e1[:, None, :]) / self.length[:, None, None]
+        self.hats = _hat(self.columns.reshape(-1, 3)).reshape(B, 4, 3, 3)
+        self.hats_m = np.concatenate([self.hats[:, 2], self.hats[:, 3]], axis=2)  # (â₂ᵢ, â₂ⱼ), (B, 3, 6)
+        hat_e1 = _hat(e1)
+        self.rows = np.zeros((B, _ROWS["n"].stop, _VARIABLES))
+        J, Y, X, Jf, Jn = (self.rows[:, _ROWS[k]] for k in ("z", "y", "x", "frame", "n"))
+        Jn[:, :, :3] = -_hat(self.m) @ self.project
+        Jn[:, :, 3:] = -0.5 * hat_e1 @ self.hats_m
+        J1, J2, J3 = Jf[:, 0:3], Jf[:, 3:6], Jf[:, 6:9]
+        J1[:, :, :3] = self.project
+        J3[:] = (np.eye(3) - e3[:, :, None] * e3[:, None, :]) / self.size[:, None, None] @ Jn
+        J2[:] = -hat_e1 @ J3
+        J2[:, :, :3] += _hat(e3) @ self.project
+        grads = self.columns[:, None] @ Jf.reshape(B, 3, 3, _VARIABLES)  # (B, 3, 4, 9): J_fᵀaᵥ
+        turned = self.hats @ self.frame.swapaxes(1, 2)[:, None]  # (B, 4, 3, 3): J_vᵀe_f = aᵥ × e_f
+        for v, offset in enumerate(_COLUMN_OFFSETS):
+            grads[:, :, v, offset : offset + 3] += turned[:, v].swapaxes(1, 2)
+        grads = grads.reshape(B, 12, _VARIABLES)
+        Y[:], X[:] = grads[:, _Y_OF], grads[:, _X_OF]
+        J[:, 0, :3] = e1
+        J[:, 1:] = (self.x[:, :, None] * Y - self.y[:, :, None] * X) / self.r2[:, :, None]
+        self.jacobian = J
+
+    def _adjoints(self, g: np.ndarray) -> dict[str, np.ndarray]:
+        """The adjoints (class notes) of the dot products s̄ (B, 3, 4), of e₁, e₂ and n
+        (B, 3) and of the columns (B, 4, 3), for weights g = ∂U/∂z (B, 7)."""
+        B, e1, e3 = len(g), self.e1, self.e3
+        along_y, along_x = g[:, 1:] * self.x / self.r2, -g[:, 1:] * self.y / self.r2
+        dots = (along_y @ _PICK_Y + along_x @ _PICK_X).reshape(B, 3, 4)
+        frame_bar = dots @ self.columns  # ē_f = Σᵥ s̄_fv aᵥ
+        column_bar = dots.swapaxes(1, 2) @ self.frame  # āᵥ = Σ_f s̄_fv e_f
+        e2_bar = frame_bar[:, 1]
+        e3_bar = frame_bar[:, 2] + _cross(e1, e2_bar)
+        n_bar = (e3_bar - e3 * np.einsum("bi,bi->b", e3, e3_bar)[:, None]) / self.size[:, None]
+        e1_bar = frame_bar[:, 0] + _cross(e2_bar, e3) + _cross(self.m, n_bar)
+        column_bar[:, 2:] += 0.5 * _cross(n_bar, e1)[:, None]
+        return {"dots": dots, "e1": e1_bar, "e2": e2_bar, "e3": e3_bar, "n": n_bar, "columns": column_bar}
+
+    def gradient(self, g: np.ndarray, adjoints: dict | None = None) -> np.ndarray:
+        """Σₖ gₖ ∂zₖ (B, 9) for weights g = ∂U/∂z (B, 7) (class notes)."""
+        adjoints = self._adjoints(g) if adjoints is None else adjoints
+        e1, e1_bar = self.e1, adjoints["e1"]
+        out = np.empty((len(g), _VARIABLES))
+        out[:, :3] = (e1_bar - e1 * np.einsum("bi,bi->b", e1, e1_bar)[:, None]) / self.length[:, None]
+        out[:, :3] += g[:, :1] * e1
+        turned = _cross(self.columns.reshape(-1, 3), adjoints["columns"].reshape(-1, 3)).reshape(-1, 4, 3)
+        out[:, 3:6], out[:, 6:] = turned[:, 0] + turned[:, 2], turned[:, 1] + turned[:, 3]
+        return out
+
+    def tangent(self, g: np.ndarray, G: np.ndarray, adjoints: dict | None = None) -> np.ndarray:
+        """Jᵀ G J + Σₖ gₖ ∂²zₖ (B, 9, 9) for g = ∂U/∂z (B, 7) and G = ∂²U/∂z² (B, 7, 7):
+        the Hessian of U over the chord and the end rotations (class notes), as
+        S + Sᵀ with S = Lᵀ R, L the first-order rows (:meth:`_jacobians`) and R what
+        each is contracted with (the symmetric terms halved)."""
+        adjoints = self._adjoints(g) if adjoints is None else adjoints
+        e1, e3 = self.e1, self.e3
+        weights = 0.5 * g[:, 1:] / (self.r2 * self.r2)
+        xy, square = (
+            (2 * self.x * self.y * weights)[:, :, None],
+            ((self.y**2 - self.x**2) * weights)[:, :, None],
+        )
+        J, Y, X, Jn = (self.rows[:, _ROWS[k]] for k in ("z", "y", "x", "n"))
+        right = np.empty_like(self.rows)
+        right[:, _ROWS["z"]] = 0.5 * (G @ J)
+        right[:, _ROWS["y"]] = square * X - xy * Y
+        right[:, _ROWS["x"]] = square * Y + xy * X
+        right[:, _ROWS["frame"]] = self._frame_rows(adjoints)
+        right[:, _ROWS["n"]] = 0.5 * _unit_curvature(e3, self.size, adjoints["e3"]) @ Jn
+        S = self.rows.swapaxes(1, 2) @ right
+        H = S + S.swapaxes(1, 2)
+        H[:, :3, :3] += _unit_curvature(e1, self.length, adjoints["e1"]) + g[:, 0, None, None] * self.project
+        bar = adjoints["columns"]
+        along = np.einsum("bvc,bvc->bv", bar, self.columns)
+        outer = bar[:, :, :, None] * self.columns[:, :, None, :]
+        turned = 0.5 * (outer + outer.swapaxes(2, 3)) - along[:, :, None, None] * np.eye(3)
+        H[:, 3:6, 3:6] += turned[:, 0] + turned[:, 2]
+        H[:, 6:, 6:] += turned[:, 1] + turned[:, 3]
+        return H
+
+    def _frame_rows(self, adjoints: dict) -> np.ndarray:
+        """What the frame's Jacobians J_f are contracted with (B, 9, 9): the dot products'
+        Σᵥ s̄_fv J_v (J_v = -âᵥ in its rotation's block), e₂ = e₃ × e₁'s -ē₂^ J₁ (J₃'s rows)
+        and n = e₁ × m's -n̄^ J_m (J₁'s rows; J_m = -½(â₂ᵢ, â₂ⱼ) in the rotations' blocks)."""
+        B, dots, columns = len(self.e1), adjoints["dots"], self.columns
+        sums = np.stack(
+            [
+                dots[:, :, 0, None] * columns[:, None, 0] + dots[:, :, 2, None] * columns[:, None, 2],
+                dots[:, :, 1, None] * columns[:, None, 1] + dots[:, :, 3, None] * columns[:, None, 3],
+            ],
+            axis=1,
+        )  # (B, 2, 3, 3): Σᵥ s̄_fv aᵥ over the columns turning with wᵢ, then wⱼ, for f = 0, 1, 2
+        hats = _hat(sums.reshape(-1, 3)).reshape(B, 2, 9, 3)
+        out = np.empty((B, 9, _VARIABLES))
+        out[:, :, 3:6], out[:, :, 6:] = -hats[:, 0], -hats[:, 1]
+        out[:, :6, :3] = 0.0
+        out[:, 6:, :3] = -_hat(adjoints["e2"]) @ self.project
+        out[:, :3, 3:] += 0.5 * _hat(adjoints["n"]) @ self.hats_m
+        return out
 
 
 def _local_values(xi, xj, Ai, Aj):
-    """:func:`_local`'s values alone (arrays)."""
-    d = xj - xi
-    length = np.sqrt(np.einsum("bi,bi->b", d, d))
-    e1 = tuple((d / length[:, None]).T)
-    columns = [tuple(M[:, :, c].T) for M in (Ai, Aj) for c in (0, 1)]
-    return _frame_angles(length, e1, columns[0], columns[1], columns[2], columns[3])
+    """The chord length, the bending angles across the thickness (θ_tᵢ, θ_tⱼ) and the
+    height (θ_hᵢ, θ_hⱼ) and the twist angles (φᵢ, φⱼ) of sub-elements (arrays)."""
+    z = _Deformations(xi, xj, Ai, Aj, tangent=False).values.T
+    return z[0], (z[1], z[2]), (z[3], z[4]), (z[5], z[6])
 
 
 def sub_elements(x: np.ndarray, A: np.ndarray, sub: tuple, tangent: bool = True):
@@ -206,21 +320,15 @@ def sub_elements(x: np.ndarray, A: np.ndarray, sub: tuple, tangent: bool = True)
     """
     E, N = x.shape[0], x.shape[1] - 1
     l0, EA, EIt, EIh, GJ = (np.asarray(v).reshape(-1) for v in sub)
-    length, (ti, tj), (hi, hj), (phi_i, phi_j) = _local(*_flat_ends(x, A), tangent)
-    # the chain rule in two stages: the seven local deformations' jets over the
-    # nine variables, then the energy's jet over the seven (cheaper than carrying
-    # 9 × 9 Hessians through the energy's arithmetic)
-    local = (length, ti, tj, hi, hj, phi_i, phi_j)
-    Jl = np.stack([q.gradient for q in local], axis=1)  # (B, 7, 9)
-    V, dU, ddU = _local_energy(np.stack([q.value for q in local], axis=1), l0, (EA, EIt, EIh, GJ))
+    local = _Deformations(*_flat_ends(x, A), tangent)
+    V, dU, ddU = _local_energy(local.values, l0, (EA, EIt, EIh, GJ), tangent)
+    adjoints = local._adjoints(dU)
     # back to the node coordinates: d = xⱼ - xᵢ
-    g = np.einsum("bk,bki->bi", dU, Jl)[:, _NODE_FROM] * _NODE_SIGN
+    g = local.gradient(dU, adjoints)[:, _NODE_FROM] * _NODE_SIGN
     if not tangent:
         return V.reshape(E, N), g.reshape(E, N, 12), None
-    # Σₖ (∂U/∂zₖ) ∂²zₖ = S + Sᵀ with S = Σₖ (∂U/∂zₖ) Sₖ over the jets' half Hessians
-    half = sum((q.half * dU[:, k] for k, q in enumerate(local)), np.zeros_like(local[0].half))
-    H = Jl.swapaxes(1, 2) @ ddU @ Jl + np.moveaxis(half + half.swapaxes(0, 1), (0, 1), (1, 2))
-    H = H[:, _NODE_FROM][:, :, _NODE_FROM] * (_NODE_SIGN[:, None] * _NODE_SIGN)
+    H = local.tangent(dU, ddU, adjoints)
+    H = H.reshape(-1, _VARIABLES * _VARIABLES)[:, _NODE_PAIRS] * _NODE_PAIR_SIGNS
     return V.reshape(E, N), g.reshape(E, N, 12), H.reshape(E, N, 12, 12)
 
 
@@ -265,51 +373,48 @@ _BOW = np.array([[4.0, -1.0], [-1.0, 4.0]]) / 30
 _BEND = np.array([[4.0, 2.0], [2.0, 4.0]])
 
 
-def _local_energy(local: np.ndarray, l0: np.ndarray, stiffness: tuple):
+def _local_energy(local: np.ndarray, l0: np.ndarray, stiffness: tuple, tangent: bool = True):
     """The sub-elements' energy V [J] over their local deformations z = (ℓ, θ_tᵢ, θ_tⱼ,
-    θ_hᵢ, θ_hⱼ, φᵢ, φⱼ) (B, 7), with its gradient (B, 7) and Hessian (B, 7, 7) in
-    closed form: V = ½EAℓ₀ε² + Σ_planes (EI/ℓ₀)(2θᵢ² + 2θᵢθⱼ + 2θⱼ²) + ½(GJ/ℓ₀)τ²
-    + Σ Tₚ_qᵣ tₚh_qφᵣ (:func:`_coupling_tensors`), ε and τ of the module notes."""
+    θ_hᵢ, θ_hⱼ, φᵢ, φⱼ) (B, 7), with its gradient (B, 7) and Hessian (B, 7, 7; None
+    without ``tangent``) in closed form: V = ½EAℓ₀ε² + Σ_planes (EI/ℓ₀)(2θᵢ² + 2θᵢθⱼ + 2θⱼ²)
+    + ½(GJ/ℓ₀)τ² + Σ Tₚ_qᵣ tₚh_qφᵣ (:func:`_coupling_tensors`), ε and τ of the module notes."""
     EA, EIt, EIh, GJ = stiffness
     B = len(local)
     t, h, phi = local[:, 1:3], local[:, 3:5], local[:, 5:7]
-    # (2θᵢ² - θᵢθⱼ + 2θⱼ²)/30 = ½ θᵀ _BOW θ in each plane
-    eps = (local[:, 0] - l0) / l0 + 0.5 * (
-        np.einsum("bi,ij,bj->b", t, _BOW, t) + np.einsum("bi,ij,bj->b", h, _BOW, h)
-    )
     d_eps = np.zeros((B, 7))
     d_eps[:, 0] = 1 / l0
     d_eps[:, 1:3], d_eps[:, 3:5] = t @ _BOW, h @ _BOW
-    T = np.einsum("sb,spqr->bpqr", np.stack([EIt - EIh, EIt, EIh, GJ]) / l0, _COUPLING)
-    Tt, Th, Tp = (
-        np.einsum(*spec)
-        for spec in (
-            ("bpqr,bq,br->bp", T, h, phi),
-            ("bpqr,bp,br->bq", T, t, phi),
-            ("bpqr,bp,bq->br", T, t, h),
-        )
-    )
+    # (2θᵢ² - θᵢθⱼ + 2θⱼ²)/30 = ½ θᵀ _BOW θ in each plane
+    eps = (local[:, 0] - l0) / l0 + 0.5 * np.einsum("bi,bi->b", local[:, 1:5], d_eps[:, 1:5])
+    T = (np.stack([EIt - EIh, EIt, EIh, GJ], axis=1) / l0[:, None]) @ _COUPLING.reshape(4, 8)
+    T = T.reshape(B, 2, 2, 2)
+    th = T[..., 0] * phi[:, 0, None, None] + T[..., 1] * phi[:, 1, None, None]  # Σᵣ Tₚ_qᵣφᵣ
+    hp = T[:, 0] * t[:, 0, None, None] + T[:, 1] * t[:, 1, None, None]  # Σₚ Tₚ_qᵣtₚ
+    Tt = th[:, :, 0] * h[:, 0, None] + th[:, :, 1] * h[:, 1, None]
+    Th = th[:, 0] * t[:, 0, None] + th[:, 1] * t[:, 1, None]
+    Tp = hp[:, 0] * h[:, 0, None] + hp[:, 1] * h[:, 1, None]
     axial, bend_t, bend_h, torsion = EA * l0, EIt / l0, EIh / l0, GJ / l0
     twist = phi[:, 1] - phi[:, 0]
-    V = (
-        0.5 * axial * eps * eps
-        + 0.5 * bend_t * np.einsum("bi,ij,bj->b", t, _BEND, t)
-        + 0.5 * bend_h * np.einsum("bi,ij,bj->b", h, _BEND, h)
-        + 0.5 * torsion * twist * twist
-        + np.einsum("bp,bp->b", Tt, t)
-    )
-    g = (axial * eps)[:, None] * d_eps
-    g[:, 1:3] += bend_t[:, None] * (t @ _BEND) + Tt
-    g[:, 3:5] += bend_h[:, None] * (h @ _BEND) + Th
-    g[:, 5:7] += (torsion * twist)[:, None] * np.array([-1.0, 1.0]) + Tp
+    bent_t, bent_h = t @ _BEND, h @ _BEND
+    V = 0.5 * (
+        axial * eps * eps
+        + bend_t * np.einsum("bi,bi->b", t, bent_t)
+        + bend_h * np.einsum("bi,bi->b", h, bent_h)
+        + torsion * twist * twist
+    ) + np.einsum("bp,bp->b", Tt, t)
+    force = axial * eps
+    g = force[:, None] * d_eps
+    g[:, 1:3] += bend_t[:, None] * bent_t + Tt
+    g[:, 3:5] += bend_h[:, None] * bent_h + Th
+    g[:, 5] += Tp[:, 0] - torsion * twist
+    g[:, 6] += Tp[:, 1] + torsion * twist
+    if not tangent:
+        return V, g, None
     H = axial[:, None, None] * (d_eps[:, :, None] * d_eps[:, None, :])
     for rows, inertia in ((slice(1, 3), bend_t), (slice(3, 5), bend_h)):
-        H[:, rows, rows] += (axial * eps)[:, None, None] * _BOW + inertia[:, None, None] * _BEND
+        H[:, rows, rows] += force[:, None, None] * _BOW + inertia[:, None, None] * _BEND
     H[:, 5:7, 5:7] += torsion[:, None, None] * np.array([[1.0, -1.0], [-1.0, 1.0]])
-    th, tp, hp = (
-        np.einsum(*spec)
-        for spec in (("bpqr,br->bpq", T, phi), ("bpqr,bq->bpr", T, h), ("bpqr,bp->bqr", T, t))
-    )
+    tp = T[:, :, 0] * h[:, 0, None, None] + T[:, :, 1] * h[:, 1, None, None]  # Σ_q Tₚ_qᵣh_q
     for (rows, cols), block in zip(
         ((slice(1, 3), slice(3, 5)), (slice(1, 3), slice(5, 7)), (slice(3, 5), slice(5, 7))), (th, tp, hp)
     ):
@@ -461,7 +566,7 @@ _CHORD_STEPS, _CHORD_RATE = 8, 0.3
 def _chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, previous: float):
     """Chord (simplified Newton) steps on the interior after a Newton step of size
     ``previous``: the tangent of the state before it (``factors``) and the gradient
-    alone, through first-order jets, a third of a full evaluation's cost.  They
+    alone (:meth:`_Deformations.gradient`), a fifth of a full evaluation's cost.  They
     converge linearly, at about the relative change of K_ii over that step (O(step),
     where Newton's next step would be O(step²) but cost a full evaluation); they stop
     below the Newton tolerance, or where they shrink too slowly (:data:`_CHORD_RATE`),
