@@ -171,12 +171,15 @@ class _Deformations:
     def __init__(self, xi: np.ndarray, xj: np.ndarray, Ai: np.ndarray, Aj: np.ndarray, tangent: bool = True):
         d = xj - xi
         self.length = np.sqrt(np.einsum("bi,bi->b", d, d))
-        self.e1 = d / self.length[:, None]
         self.columns = np.stack([Ai[:, :, 0], Aj[:, :, 0], Ai[:, :, 1], Aj[:, :, 1]], axis=1)  # (B, 4, 3)
         self.m = 0.5 * (self.columns[:, 2] + self.columns[:, 3])
-        n = _cross(self.e1, self.m)
-        self.size = np.sqrt(np.einsum("bi,bi->b", n, n))
-        self.e3 = n / self.size[:, None]
+        # a collapsed sub-element (zero chord, or its section turned onto the chord) has no
+        # frame: its NaNs make the residual non-finite, which the solvers report
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.e1 = d / self.length[:, None]
+            n = _cross(self.e1, self.m)
+            self.size = np.sqrt(np.einsum("bi,bi->b", n, n))
+            self.e3 = n / self.size[:, None]
         self.frame = np.stack([self.e1, _cross(self.e3, self.e1), self.e3], axis=1)  # (B, 3, 3)
         dots = (self.frame @ self.columns.swapaxes(1, 2)).reshape(-1, 12)
         self.y, self.x = dots[:, _Y_OF], dots[:, _X_OF]
