@@ -58,8 +58,10 @@ def test_it_lies_on_the_boundary_of_the_reproducing_set(xy, fit):
 def test_far_smaller_than_the_papers_table_2(fit):
     """Table 2's row for 360° deviates the eight masses by 29 % in norm (the paper,
     Table 2); two percent suffice for all three drops of Fig. 1(b) at once."""
-    table2_row2 = np.array([-8.16, 13.10, 8.57, -13.21, -13.24, 0.66, -4.80, -13.12]) / 100
-    assert fit.best.norm < 0.1 * np.linalg.norm(table2_row2)
+    from flexnet.paper import published
+
+    row = next(r for r in published.TABLE2 if r.phase_drop_deg == 360.0)
+    assert fit.best.norm < 0.1 * np.linalg.norm(list(row.deviations.values()))
 
 
 def test_the_patterns_are_distinct_and_ascending(fit):

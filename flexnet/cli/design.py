@@ -29,6 +29,13 @@ def parameter_list(text: str, flag: str, mech) -> list[str]:
     return names
 
 
+def _one_channel(args, command: str) -> None:
+    """--input and --output name one channel (not a MIMO set)."""
+    for flag, name in (("--input", args.input), ("--output", args.output)):
+        if "," in name:
+            raise UsageError(f"{flag}: {command} takes one channel, got `{name}`")
+
+
 def _pairs(values) -> list[list[float]]:
     return [[float(v.real), float(v.imag)] for v in values]
 
@@ -128,9 +135,7 @@ def _sensitivity(parser):
         check_epsilon(args.epsilon)
         if args.peak is not None:
             check_peak(args.peak, "--peak")
-        for flag, name in (("--input", args.input), ("--output", args.output)):
-            if "," in name:
-                raise UsageError(f"{flag}: sensitivity takes one channel, got `{name}`")
+        _one_channel(args, "sensitivity")
         mech = load_from_args(args)
         wrt = parameter_list(args.wrt, "--wrt", mech)
         s = channel_sensitivity(mech, args.input, args.output, wrt, args.peak, args.epsilon)
@@ -299,9 +304,7 @@ def _identify(parser):
         from flexnet.cli.options import check_given
         from flexnet.studies.identify import identify
 
-        for flag, name in (("--input", args.input), ("--output", args.output)):
-            if "," in name:
-                raise UsageError(f"{flag}: identify takes one channel, got `{name}`")
+        _one_channel(args, "identify")
         if bool(args.frf) == bool(args.phase_drops):
             raise UsageError("identify needs either --frf DATA.csv (repeatable) or --phase-drops")
         if args.starts < 0:

@@ -47,6 +47,7 @@ __all__ = [
     "Identification",
     "identify",
     "modal_response",
+    "sobol_points",
     "RANK_TOLERANCE",
     "WEAK_DIRECTION",
 ]
@@ -87,10 +88,16 @@ class Measurement:
     label: str = "measurement"
 
 
+def _denominators(omega_n: np.ndarray, zeta: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """ωᵢ² − ω² + 2j ζᵢ ωᵢ ω, frequencies × modes [rad²/s²]."""
+    return (
+        omega_n[None, :] ** 2 - omega[:, None] ** 2 + 2j * zeta[None, :] * omega_n[None, :] * omega[:, None]
+    )
+
+
 def modal_response(omega_n: np.ndarray, r: np.ndarray, zeta: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """G(jω) = Σ rᵢ / (ωᵢ² − ω² + 2j ζᵢ ωᵢ ω) [channel units] at ω [rad/s]."""
-    den = omega_n[None, :] ** 2 - omega[:, None] ** 2 + 2j * zeta[None, :] * omega_n[None, :] * omega[:, None]
-    return (r[None, :] / den).sum(axis=1)
+    return (r[None, :] / _denominators(omega_n, zeta, omega)).sum(axis=1)
 
 
 def smoother(frequency_hz: np.ndarray, level: float) -> np.ndarray:
@@ -245,7 +252,7 @@ class _Problem:
         Q, c = model.input_vector(self.input), model.output_row(self.output)
         r = (c @ m.shapes) * (m.shapes.T @ Q)
         w = 2 * np.pi * meas.frequency_hz
-        den = m.omega[None, :] ** 2 - w[:, None] ** 2 + 2j * zeta[None, :] * m.omega[None, :] * w[:, None]
+        den = _denominators(m.omega, zeta, w)
         G = (r[None, :] / den).sum(axis=1)
         S = self._smooth(k, meas)
         data, ours = (meas.response, G) if S is None else (S @ meas.response, S @ G)
@@ -313,19 +320,25 @@ def _determined(names, values, std, in_null, in_weak) -> dict[str, bool]:
     }
 
 
+def sobol_points(box: list[tuple[float, float]], count: int, seed: int) -> np.ndarray:
+    """``count`` scrambled Sobol points of the box [(low, high), …] (count × dims)."""
+    from scipy.stats import qmc
+
+    if not count:
+        return np.zeros((0, len(box)))
+    lo, hi = np.array(box, float).T
+    with warnings.catch_warnings():  # a count that is not a power of 2 only loses Sobol's balance
+        warnings.simplefilter("ignore", UserWarning)
+        unit = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(count)
+    return qmc.scale(unit, lo, hi)
+
+
 def _starts(problem: _Problem, x0: np.ndarray, box: list[tuple[float, float]] | None, starts: int, seed: int):
     """x0 and, within ``box``, ``starts`` scrambled Sobol points (damping at x0's),
     ordered by their misfit (best first)."""
     points = [x0]
     if box and starts:
-        from scipy.stats import qmc
-
-        lo, hi = np.array(box, float).T
-        with warnings.catch_warnings():  # a count that is not a power of 2 only loses Sobol's balance
-            warnings.simplefilter("ignore", UserWarning)
-            unit = qmc.Sobol(d=len(box), scramble=True, seed=seed).random(starts)
-        for row in qmc.scale(unit, lo, hi):
-            points.append(np.concatenate([row, x0[len(box) :]]))
+        points += [np.concatenate([row, x0[len(box) :]]) for row in sobol_points(box, starts, seed)]
     problem.smoothed(SMOOTHING[0])
     costs = [problem.misfit(x) for x in points]
     return [points[k] for k in np.argsort(costs, kind="stable")]

@@ -44,7 +44,6 @@ result is then checked by plain Monte Carlo on fresh samples (:func:`check_cnmp`
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import product
@@ -56,6 +55,7 @@ from flexnet.analysis.modal import modes
 from flexnet.analysis.sensitivity import channel_sensitivity, modal_derivative
 from flexnet.errors import ModelError
 from flexnet.model.derivatives import equilibrium_tangent, model_derivative, parameter_step
+from flexnet.studies.identify import sobol_points
 from flexnet.studies.monte_carlo import wilson_interval
 from flexnet.studies.sweep import (
     analyze_stage_masses,
@@ -70,6 +70,7 @@ __all__ = [
     "Design",
     "optimize",
     "check_cnmp",
+    "stage_mass_slope",
     "quantity",
     "TRUST",
     "Z_UPPER",
@@ -127,19 +128,30 @@ class _Designs:
         return self._cache[1]
 
 
+def stage_mass_slope(mech, names: list[str], x: np.ndarray) -> np.ndarray:
+    """dm/dx [kg per unit of each variable] of ``mech``'s stage masses (stages ×
+    variables) at the values x of ``names``, by central differences: exact where
+    the stage masses are affine in them, as mass expressions in flexnet's files are."""
+    grad = np.zeros((len(mech.stages), x.size))
+    for i in range(x.size):
+        h = parameter_step(float(x[i]))
+        up, down = x.copy(), x.copy()
+        up[i] += h
+        down[i] -= h
+        grad[:, i] = (
+            stage_masses(mech, dict(zip(names, up)))[0] - stage_masses(mech, dict(zip(names, down)))[0]
+        ) / (2 * h)
+    return grad
+
+
 def _added_mass(designs: _Designs) -> Quantity:
     base = float(stage_masses(designs.base).sum())
 
     def evaluate(x):
-        masses = lambda v: float(stage_masses(designs.base, dict(zip(designs.variables, v))).sum())  # noqa: E731
-        grad = np.zeros(x.size)
-        for i in range(x.size):
-            h = parameter_step(float(x[i]))
-            up, down = x.copy(), x.copy()
-            up[i] += h
-            down[i] -= h
-            grad[i] = (masses(up) - masses(down)) / (2 * h)  # stage masses are linear in mass parameters
-        return np.array([masses(x) - base]), grad[None, :]
+        total = float(stage_masses(designs.base, dict(zip(designs.variables, x))).sum())
+        return np.array([total - base]), stage_mass_slope(designs.base, designs.variables, x).sum(axis=0)[
+            None, :
+        ]
 
     return Quantity("added-mass", "kg", evaluate)
 
@@ -230,25 +242,11 @@ class CnmpProbability:
         otherwise, and the design's own resample then evaluates it exactly)."""
         return self.reference + self.slope @ (x - self.x_ref), self.slope
 
-    def _stage_mass_slope(self, x: np.ndarray) -> np.ndarray:
-        """G = dm/dx at x by central differences (exact for affine masses)."""
-        base, names = self.designs.base, self.designs.variables
-        grad = np.zeros((len(base.stages), x.size))
-        for i in range(x.size):
-            h = parameter_step(float(x[i]))
-            up, down = x.copy(), x.copy()
-            up[i] += h
-            down[i] -= h
-            grad[:, i] = (
-                stage_masses(base, dict(zip(names, up)))[0] - stage_masses(base, dict(zip(names, down)))[0]
-            ) / (2 * h)
-        return grad
-
     def resample(self, x: np.ndarray) -> None:
         """Indicators of CNMP zeros (cases × samples) at the samples around m(x)."""
         self.x_ref = np.asarray(x, float).copy()
         self.reference = stage_masses(self.designs.base, dict(zip(self.designs.variables, self.x_ref)))[0]
-        self.slope = self._stage_mass_slope(self.x_ref)
+        self.slope = stage_mass_slope(self.designs.base, self.designs.variables, self.x_ref)
         self.mu = self.reference[None, :] * (1.0 + self.epsilon)
         self.indicators = np.array(
             [analyze_stage_masses(at, *ch, self.mu, group=group)["cnmp"] > 0 for at, ch, group in self.cases],
@@ -539,7 +537,7 @@ def optimize(
     obj = _Cached(quantity(objective, designs, channel))
     bounds = [variables[n] for n in names]
     x0 = np.clip([float(mech.parameters[n]) for n in names], *np.array(bounds).T)
-    candidates = [x0] + list(_sobol(bounds, starts, seed))
+    candidates = [x0] + list(sobol_points(bounds, starts, seed))
     if cnmp is not None and starts:
         candidates = _screened(cnmp, candidates)[:LOCAL_RUNS]
     runs = []
@@ -589,18 +587,6 @@ def _screened(cnmp: CnmpProbability, candidates: list) -> list:
         cnmp.resample(np.asarray(x, float))
         worst.append(float(cnmp.evaluate(np.asarray(x, float))[0].max()))
     return [candidates[k] for k in np.argsort(worst, kind="stable")]
-
-
-def _sobol(bounds, count: int, seed: int):
-    if not count:
-        return []
-    from scipy.stats import qmc
-
-    lo, hi = np.array(bounds, float).T
-    with warnings.catch_warnings():  # a count that is not a power of 2 only loses Sobol's balance
-        warnings.simplefilter("ignore", UserWarning)
-        unit = qmc.Sobol(d=len(bounds), scramble=True, seed=seed).random(count)
-    return qmc.scale(unit, lo, hi)
 
 
 def _design(names, start, objective, sense, obj, goals, cached, result, steps, cnmp) -> Design:

@@ -275,16 +275,20 @@ class _Builder:
     """Adds nodes and elements to the global OpenSees model, keeping tags."""
 
     def __init__(self, ops, parts: FEParts):
+        self._start(ops, parts, first_transf=2)  # 1: the plain corotational transformation
+        ops.geomTransf("Corotational", 1)
+
+    def _start(self, ops, parts: FEParts, first_transf: int) -> None:
+        """The tag counters and records every builder starts from."""
         self.ops = ops
         self.parts = parts
         self.stages = {s.name: s for s in parts.stages}
         self.next_node = 1
         self.next_element = 1
-        self.next_transf = 2  # 1: the plain corotational transformation
+        self.next_transf = first_transf
         self.next_material = 1
         self.stage_nodes: dict[str, int] = {}
         self.elements: list[_BeamElement] = []
-        ops.geomTransf("Corotational", 1)
 
     def node(self, x: float, y: float) -> int:
         tag = self.next_node
@@ -396,15 +400,7 @@ class _SpatialBuilder(_Builder):
     """The builder in space (``-ndm 3 -ndf 6``): rigid links in place of joint offsets."""
 
     def __init__(self, ops, parts: FEParts):
-        self.ops = ops
-        self.parts = parts
-        self.stages = {s.name: s for s in parts.stages}
-        self.next_node = 1
-        self.next_element = 1
-        self.next_transf = 1
-        self.next_material = 1
-        self.stage_nodes: dict[str, int] = {}
-        self.elements: list[_BeamElement] = []
+        self._start(ops, parts, first_transf=1)  # every spatial beam gets its own (its vecxz)
 
     def node(self, x: float, y: float, z: float) -> int:
         tag = self.next_node
