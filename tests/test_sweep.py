@@ -30,7 +30,7 @@ from flexnet.studies.sweep import (
     mass_only_parameters,
     sweep,
 )
-from flexnet.studies.sweep.batched import _chunk_size, _group
+from flexnet.studies.sweep.batched import _chunk_size, _group, decoupled_blocks
 
 from .conftest import MECHANISMS, SR4DOF, XY_STAGE
 
@@ -462,3 +462,29 @@ def test_sweep_and_zeros_agree_on_random_mechanisms_and_parameters():
                 _assert_sweep_matches_zeros(mech, i, o, {name: values})
                 compared += 3
     assert compared >= 300
+
+
+def test_blocks_the_channel_does_not_touch_give_their_frequencies_and_cancel():
+    # sr4dof_3d at an in-plane operating point: K and M couple none of its 11 in-plane
+    # coordinates to its 9 out-of-plane ones (exact zeros, by its symmetry about z = 0),
+    # and the in-plane channel P -> X1 is analysed on its own block.  The same system
+    # turned by a random orthogonal change of coordinates couples everything (one
+    # block, the full analysis): the same frequencies, zeros and classes, the
+    # transfer function being invariant.  Both backward stable at condition ~1e6:
+    # frequencies to 1e-9, zeros to 1e-7 relative
+    mech = flexnet.load(MECHANISMS / "sr4dof_3d.yaml", Y1o=0.05)
+    group = _group(mech, "P", "X1", mass_parameters={"dm23"})
+    # off the symmetric dm23 = 0, where a mode's exact cancellation is roundoff's to decide
+    M = assemble_masses(mech, group, {"dm23": np.array([-0.05, -0.02, 0.01, 0.03, 0.05])}, 5)
+    assert sorted(b.size for b in decoupled_blocks(group.K, M)) == [9, 11]
+    turn = np.linalg.qr(np.random.default_rng(3).standard_normal((mech.dof, mech.dof)))[0]
+    K2, M2 = turn.T @ group.K @ turn, turn.T @ M @ turn
+    assert len(decoupled_blocks(K2, M2)) == 1
+    split = analyze_chunk(group.K, M, group.Q, group.c, zeros=True)
+    whole = analyze_chunk(K2, M2, turn.T @ group.Q, group.c @ turn, zeros=True)
+    np.testing.assert_allclose(split["frequencies_hz"], whole["frequencies_hz"], rtol=1e-9)
+    for key in ("cnmp", "rnmp", "mmp", "indeterminate"):
+        np.testing.assert_array_equal(split[key], whole[key])
+    for a, b in zip(split["u"], whole["u"]):
+        a, b = np.sort_complex(a[np.isfinite(a)]), np.sort_complex(b[np.isfinite(b)])
+        np.testing.assert_allclose(a, b, rtol=1e-7)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 
 from flexnet.analysis.channel_zeros import modal_zeros_batch, relative_degree_batch, split_band
 from flexnet.analysis.classes import class_counts, classify_batch, discriminant_batch
@@ -246,6 +247,21 @@ def _stage_masses(
     return stage, element
 
 
+def decoupled_blocks(K: np.ndarray, M: np.ndarray) -> list[np.ndarray]:
+    """The sets of coordinates that K and M couple: the connected components of
+    the pattern of their nonzero entries, over every point of the batch (K n × n
+    or P × n × n, M P × n × n).
+
+    Only exact zeros separate two sets, so treating each set on its own changes no
+    number: a planar mechanism in a three-dimensional file, symmetric about its
+    mid-plane, has its in-plane and out-of-plane coordinates in two such sets at
+    every in-plane operating point."""
+    pattern = M.any(axis=0) if M.ndim == 3 else M != 0
+    pattern = pattern | (K.any(axis=0) if K.ndim == 3 else K != 0)
+    count, labels = connected_components(pattern, directed=False)
+    return [np.flatnonzero(labels == k) for k in range(count)]
+
+
 def batched_modes(K: np.ndarray, M: np.ndarray, factors: bool = False):
     """ω² [rad²/s²] (P × n, ascending) and mass-normalized shapes φ (P × n × n)
     [1/√kg]; with ``factors`` also (L⁻¹, L⁻¹KL⁻ᵀ).
@@ -254,8 +270,13 @@ def batched_modes(K: np.ndarray, M: np.ndarray, factors: bool = False):
     batched inverse of the Cholesky factor replaces three triangular solves;
     the per-point check against scipy eigh (tests/test_sweep.py, 1e-9)
     covers its accuracy.  A diagonal M (stages on massless beams, no
-    constraints) gives L⁻¹ = diag(1/√m) directly.
+    constraints) gives L⁻¹ = diag(1/√m) directly.  Coordinates that K and M do
+    not couple (:func:`decoupled_blocks`) are solved block by block: the same
+    modes, at the cost of the blocks' sizes (Σ nᵦ³ instead of n³).
     """
+    blocks = decoupled_blocks(K, M)
+    if len(blocks) > 1:
+        return _blockwise_modes(K, M, blocks, factors)
     n = M.shape[-1]
     if not np.any(M[:, ~np.eye(n, dtype=bool)]):
         scale = 1.0 / np.sqrt(np.diagonal(M, axis1=1, axis2=2))  # (P × n)
@@ -264,13 +285,42 @@ def batched_modes(K: np.ndarray, M: np.ndarray, factors: bool = False):
         phi = scale[:, :, None] * psi
         Linv = None if not factors else scale[:, :, None] * np.eye(n)
     else:
-        Linv = np.linalg.inv(np.linalg.cholesky(M))
-        A = Linv @ K @ Linv.swapaxes(-1, -2)
+        Linv, A = _whitened(K, M)
         w2, psi = np.linalg.eigh(A)  # reads the lower triangle: A is symmetric to roundoff
         phi = Linv.swapaxes(-1, -2) @ psi
     if factors:
         return np.clip(w2, 0.0, None), phi, (Linv, A)
     return np.clip(w2, 0.0, None), phi
+
+
+def _whitened(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(L⁻¹, A = L⁻¹KL⁻ᵀ) with M = LLᵀ (P × n × n): A's eigenvalues are ω² [rad²/s²]."""
+    Linv = np.linalg.inv(np.linalg.cholesky(M))
+    return Linv, Linv @ K @ Linv.swapaxes(-1, -2)
+
+
+def batched_eigenvalues(K: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """ω² [rad²/s²] (P × n, ascending) alone, without the shapes of :func:`batched_modes`."""
+    return np.clip(np.linalg.eigvalsh(_whitened(K, M)[1]), 0.0, None)
+
+
+def _blockwise_modes(K: np.ndarray, M: np.ndarray, blocks: list[np.ndarray], factors: bool):
+    """:func:`batched_modes` of each decoupled block, assembled over all n
+    coordinates and sorted by ω² at each point (the shapes zero outside their block)."""
+    points, n = M.shape[0], M.shape[-1]
+    w2 = np.empty((points, n))
+    phi, Linv, A = np.zeros((points, n, n)), np.zeros((points, n, n)), np.zeros((points, n, n))
+    start = 0
+    for block in blocks:
+        rows, modes = block[:, None], np.arange(start, start + block.size)
+        K_b = K[..., rows, block]
+        w2[:, modes], phi[:, rows, modes], (Linv[:, rows, block], A[:, rows, block]) = batched_modes(
+            K_b, M[:, rows, block], factors=True
+        )
+        start += block.size
+    order = np.argsort(w2, axis=1, kind="stable")
+    w2, phi = np.take_along_axis(w2, order, axis=1), np.take_along_axis(phi, order[:, None, :], axis=2)
+    return (w2, phi, (Linv, A)) if factors else (w2, phi)
 
 
 def mass_matrices(group: ChannelGroup, masses) -> np.ndarray:
@@ -282,10 +332,14 @@ def mass_matrices(group: ChannelGroup, masses) -> np.ndarray:
     sweep assembles M.
     """
     stage, element = masses if isinstance(masses, tuple) else (masses, None)
-    coordinate_masses = np.asarray(stage)[:, group.coordinate_field]
-    M = np.einsum("ci,pc,cj->pij", group.C, coordinate_masses, group.C)
+    coordinate_masses = np.asarray(stage, float)[:, group.coordinate_field]
+    # the product of the single-point linearization, Cᵀ (m C), point by point in BLAS:
+    # the same roundoff as there (a zero the channel has at the origin is roundoff
+    # and its class depends on it)
+    M = group.C.T @ (coordinate_masses[:, :, None] * group.C)
     if element is not None and element.shape[1]:
-        M = M + np.einsum("pt,tij->pij", element, group.element_basis)
+        n = M.shape[-1]
+        M = M + (element @ group.element_basis.reshape(element.shape[1], n * n)).reshape(-1, n, n)
     return M
 
 
@@ -300,6 +354,21 @@ def channel_shapes(Q: np.ndarray, c: np.ndarray, n: int) -> tuple[np.ndarray, np
     """Q as (n × p) or (P × n × p) and c as (p × n) or (P × p × n): a vector (n) is one column or row."""
     Q, c = np.asarray(Q, float), np.asarray(c, float)
     return (Q.reshape(n, 1) if Q.ndim == 1 else Q), (c.reshape(1, n) if c.ndim == 1 else c)
+
+
+def _channel_coordinates(K: np.ndarray, M: np.ndarray, Q: np.ndarray, c: np.ndarray) -> np.ndarray | None:
+    """The coordinates of the :func:`decoupled_blocks` that the channel's inputs Q
+    (n × p or P × n × p) or outputs c (p × n or P × p × n) touch, ascending; None
+    when they touch all of them (or none).  The other blocks' modes are
+    uncontrollable and unobservable: each is a cancelled pole of the channel."""
+    n = M.shape[-1]
+    touched = np.any(Q.reshape(-1, n, Q.shape[-1]) != 0, axis=(0, 2))
+    touched |= np.any(c.reshape(-1, c.shape[-2], n) != 0, axis=(0, 1))
+    blocks = decoupled_blocks(K, M)
+    kept = [block for block in blocks if touched[block].any()]
+    if not kept or len(kept) == len(blocks):
+        return None
+    return np.sort(np.concatenate(kept))
 
 
 def analyze_chunk(
@@ -327,7 +396,10 @@ def analyze_chunk(
     eigenvalues, c M⁻¹ Q ≈ 0, an identically zero channel or a singular
     transfer matrix) go through the single-point function one by one.
     ``mmp`` counts invariant zeros: a zero cancelling an uncontrollable or
-    unobservable mode is an MMP pair.
+    unobservable mode is an MMP pair.  Blocks of coordinates that K and M do
+    not couple to the channel's (:func:`decoupled_blocks`; in-plane and
+    out-of-plane coordinates of a mechanism symmetric about its plane) give
+    their frequencies alone, each of their modes such a cancelled pair.
 
     Returns
     -------
@@ -343,10 +415,21 @@ def analyze_chunk(
         ‖S‖∞ ≤ MS the point's right-half-plane zeros allow
         (:func:`flexnet.analysis.limits.max_band_batch`; NaN: not limited).
     """
-    w2, phi, factored = batched_modes(K, M, factors=True)
-    points, n = w2.shape
-    out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(w2) / (2 * np.pi)}
+    n = M.shape[-1]
     Q, c = channel_shapes(Q, c, n)
+    full = (K, M, Q, c)
+    channel = None if shapes or n == 4 else _channel_coordinates(K, M, Q, c)
+    silent = np.zeros((M.shape[0], 0))
+    if channel is not None:  # the modes of blocks the channel does not touch: frequencies alone
+        others = np.setdiff1d(np.arange(n), channel)
+        silent = batched_eigenvalues(K[..., others[:, None], others], M[:, others[:, None], others])
+        K, M = K[..., channel[:, None], channel], M[:, channel[:, None], channel]
+        Q, c = Q[..., channel, :], c[..., channel]
+    w2, phi, factored = batched_modes(K, M, factors=True)
+    points = w2.shape[0]
+    every = np.sort(np.concatenate([w2, silent], axis=1), axis=1)
+    scale = every[:, -1]  # the largest ω² of all modes, the scale of the zeros' classes
+    out: dict[str, np.ndarray] = {"frequencies_hz": np.sqrt(every) / (2 * np.pi)}
     CP, PQ = c @ phi, phi.swapaxes(-1, -2) @ Q  # CΦ (P × p × n), ΦᵀQ (P × n × p)
     p = CP.shape[1]
     infinite = np.zeros(points, int)  # zeros at infinity beyond the first (relative degree - 1)
@@ -358,11 +441,11 @@ def analyze_chunk(
         infinite = rho - 1
     else:
         u, done = mimo_zeros_batch(w2, CP, PQ)
-    cancelled = (
-        u.shape[1] - np.isfinite(u).sum(axis=1) - infinite
-    )  # each retained mode beyond p gives one zero
-    u, far = split_band(u, w2.max(axis=1))
-    counts = class_counts(classify_batch(u, w2.max(axis=1)))
+    # each retained mode beyond p gives one zero; each silent mode is cancelled
+    cancelled = u.shape[1] - np.isfinite(u).sum(axis=1) - infinite + silent.shape[1]
+    u, far = split_band(u, scale)
+    counts = class_counts(classify_batch(u, scale))
+    u = np.concatenate([u, np.full((points, silent.shape[1]), np.nan, complex)], axis=1)  # n - p slots
     out["cnmp"] = counts["CNMP"]
     out["rnmp"] = counts["RNMP"]
     out["mmp"] = counts["MMP"] + 2 * cancelled
@@ -374,13 +457,14 @@ def analyze_chunk(
         out["discriminant"], out["discriminant_reliable"] = discriminant_batch(CP[:, 0] * PQ[:, :, 0], w2)
     else:
         out["discriminant"], out["discriminant_reliable"] = np.full(points, np.nan), np.zeros(points, bool)
+    K, M, Q, c = full
     Ks = np.broadcast_to(K, M.shape)
     Qs, cs = np.broadcast_to(Q, (points, *Q.shape[-2:])), np.broadcast_to(c, (points, *c.shape[-2:]))
     for k in np.flatnonzero(~done):
         _classify_singular_point(out, k, Ks[k], M[k], Qs[k], cs[k])
     out["phase_drop_deg"] = 180.0 * (out["cnmp"] + out["rnmp"])
     if limit is not None:
-        codes = classify_batch(out["u"], w2.max(axis=1))
+        codes = classify_batch(out["u"], scale)
         out["band_limit_hz"] = max_band_batch(rhp_zeros_from_u(out["u"], codes), *limit)
     if shapes:
         out["shapes"] = phi / np.linalg.norm(phi, axis=1, keepdims=True)
@@ -389,9 +473,12 @@ def analyze_chunk(
     return out
 
 
-#: Points below which a chunk is not split across threads (thread start-up and
-#: the concatenation cost more than they save).
-THREAD_MIN_POINTS = 4000
+#: Work below which a chunk is not split across threads (thread start-up and the
+#: concatenation cost more than they save), in points × n³ (the batched
+#: eigensolvers' cost): 4000 points of the 4-DOF SR4DOF.  Counted in points
+#: alone, the chunks of a 20-coordinate mechanism (2000 points under
+#: :data:`MEMORY_BUDGET_BYTES`) never reached it.
+THREAD_MIN_WORK = 4000 * 4**3
 
 
 def cores() -> int:
@@ -413,7 +500,7 @@ def analyze_chunk_threaded(K, M, Q, c, threads: int, **options) -> dict[str, np.
     bit-reproducible for a given number of cores.
     """
     points = M.shape[0]
-    if threads < 2 or points < THREAD_MIN_POINTS:
+    if threads < 2 or points * M.shape[-1] ** 3 < THREAD_MIN_WORK:
         return analyze_chunk(K, M, Q, c, **options)
     from concurrent.futures import ThreadPoolExecutor
 
