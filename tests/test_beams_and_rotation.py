@@ -331,3 +331,24 @@ def test_lever_amplifier_amplifies_by_its_arm_ratio_less_its_compliance():
     assert -4.0 < stroke["out.y"] / 0.5e-3 < -3.7
     deeper = flexnet.load("lever_amplifier", push=1e-3).operating_point().displacements
     assert abs(deeper["out.y"] / 1e-3) < abs(stroke["out.y"] / 0.5e-3)  # large deflection costs ratio
+
+
+def test_operating_points_of_beams_solved_together_are_those_solved_one_by_one():
+    # past the path's first three points a sweep solves its operating points 16 at a
+    # time (every beam of every point in one bank, each interior started from the
+    # bank's last state, the checks after the solve from the same bank); the
+    # one-by-one solve starts from rest.  Both stop at the residual tolerance 1e-9 and
+    # the interior's increment tolerance: the models agree within 1e-8 relative
+    from flexnet.studies.sweep import sweep
+
+    mech = flexnet.load("sr4dof_beams")
+    assert mech.assembly.stacks()
+    y1o = np.linspace(0.0, 0.08, 8)
+    result = sweep(mech, "P", "X1", grid={"Y1o": y1o, "dm23": np.array([0.0])}, progress=False)
+    for i in (4, 7):  # solved together
+        alone = flexnet.load("sr4dof_beams", Y1o=float(y1o[i]))
+        np.testing.assert_allclose(
+            result.data["frequencies_hz"][i, 0], modes(alone.linearize()).frequencies_hz, rtol=1e-8
+        )
+        op = alone.operating_point()
+        assert not op.warnings

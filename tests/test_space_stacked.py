@@ -286,3 +286,40 @@ def test_a_path_of_operating_points_gives_the_one_by_one_linear_models():
         for j, d in enumerate(dm23):
             model = flexnet.load(SR4DOF_3D, Y1o=float(y1o[i]), dm23=float(d)).linearize()
             np.testing.assert_allclose(result.data["frequencies_hz"][i, j], _frequencies(model), rtol=1e-8)
+
+
+@pytest.mark.slow
+def test_operating_points_solved_together_are_those_solved_one_by_one():
+    # beyond the path's first three points the sweep solves its operating points
+    # together (the chains of all points in one bank, each interior started from the
+    # bank's last state); the one-by-one solve starts each from rest.  Both stop at the
+    # residual tolerance 1e-9 and an interior increment of 1e-10: the models agree to
+    # the tangent's O(1e-10), within 1e-8 relative
+    mech = flexnet.load(SR4DOF_3D)
+    assert mech.assembly.stacks()
+    y1o = np.linspace(0.0, 0.08, 8)
+    result = sweep(mech, "P", "X1", grid={"Y1o": y1o, "dm23": np.array([0.0])}, progress=False)
+    for i in (4, 7):  # solved together
+        point = flexnet.load(SR4DOF_3D, Y1o=float(y1o[i]))
+        np.testing.assert_allclose(
+            result.data["frequencies_hz"][i, 0], _frequencies(point.linearize()), rtol=1e-8
+        )
+
+
+def test_stacked_checks_are_the_one_by_one_checks():
+    # axial forces and interior stability of several configurations from the stacked
+    # banks equal those of each configuration alone (same interiors to 1e-10: forces
+    # to 1e-6 relative of the largest, far above that roundoff; stability the same)
+    mech = flexnet.load(SR4DOF_3D)
+    ops = [flexnet.load(SR4DOF_3D, Y1o=y).operating_point() for y in (0.02, 0.05, 0.09)]
+    Q = np.array([op.q for op in ops])
+    assembly = mech.assembly
+    assembly.stacked_static_terms(Q, np.zeros((len(Q), assembly.n_constraints)))
+    axial, unstable = assembly.stacked_checks(Q)
+    for k, op in enumerate(ops):
+        alone = assembly.element_axial_forces(op.q)
+        scale = max(abs(v) for v in alone.values())
+        assert alone.keys() == axial[k].keys()
+        for name, value in alone.items():
+            assert abs(axial[k][name] - value) <= 1e-6 * scale
+        assert unstable[k] == assembly.unstable_interiors(op.q) == []

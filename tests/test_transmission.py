@@ -24,7 +24,7 @@ import flexnet
 from flexnet.analysis import zeros
 from flexnet.analysis.transmission import frequency_response_matrix, transmission_zeros
 from flexnet.checks.random_mechanisms import random_mechanism
-from flexnet.studies.sweep import sweep
+from flexnet.studies.sweep import analyze_chunk, sweep
 
 from .conftest import SR4DOF, XY_STAGE
 
@@ -280,9 +280,14 @@ def test_zeros_beyond_the_band_are_set_aside_as_for_one_channel():
     assert np.all(np.abs(z.zeros) <= top)
     assert sum(z.classes.values()) == 2 * z.u.size  # classes count zeros in s, two per u
     _compare(model, *XY_SET)  # the zeros in the band are SLICOT's
-    result = sweep(flexnet.load(path), *XY_SET, grid={"Ymso": [0.03]}, progress=False)
-    assert result.data["out_of_band"][0] == z.out_of_band.size // 2
-    assert result.data["cnmp"][0] == z.classes["CNMP"] and result.data["rnmp"][0] == z.classes["RNMP"]
+    # the sweep's batched analysis of the same model (a sweep's own linearization, of a
+    # path's points together, differs by the beams' interior tolerance, and that
+    # roundoff decides how many of those far eigenvalues come out finite)
+    Q = np.column_stack([model.input_vector(n) for n in XY_SET[0]])
+    c = np.vstack([model.output_row(n) for n in XY_SET[1]])
+    result = analyze_chunk(model.K, model.M[None], Q, c)
+    assert result["out_of_band"][0] == z.out_of_band.size // 2
+    assert result["cnmp"][0] == z.classes["CNMP"] and result["rnmp"][0] == z.classes["RNMP"]
 
 
 @pytest.mark.parametrize("Ymso", [0.03, 0.063])

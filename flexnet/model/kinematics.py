@@ -290,7 +290,13 @@ class Assembly:
     def unstable_interiors(self, q: np.ndarray) -> list[str]:
         """The elements whose condensed interior is in an unstable equilibrium at q
         (a beam compressed beyond its own buckling load between its ends)."""
-        return [name for name, margin in self.interior_margins(q).items() if not margin > 0]
+        P = self.poses(q)
+        out = []
+        for grp in self._groups:
+            stable = grp.cls.interior_stable_batch(grp.bank, P[grp.positions])
+            if stable is not None:
+                out.extend(self.elements[p].name for p, ok in zip(grp.positions, stable) if not ok)
+        return out
 
     def element_stresses(self, q: np.ndarray, multipliers: np.ndarray) -> dict[str, float]:
         """The largest stress [Pa] of every element at state (q, λ): max over its
@@ -312,7 +318,9 @@ class Assembly:
     def stacks(self) -> bool:
         """True when the static terms of many configurations can be evaluated in
         one call (:meth:`stacked_static_terms`): a dense incidence operator, and
-        every element class declares ``points`` (it keeps no state between calls)."""
+        every element class declares ``points`` (what it returns at a configuration
+        does not depend on the calls before it, beyond the start of an internal
+        solve to its tolerance)."""
         return isinstance(self._incidence, np.ndarray) and all(
             "points" in g.cls.supports for g in self._groups
         )
@@ -354,6 +362,28 @@ class Assembly:
             geometric=self._stacked_projection(hess_g),
         )
 
+    def stacked_checks(self, Q: np.ndarray) -> tuple[list[dict[str, float]], list[list[str]]]:
+        """:meth:`element_axial_forces` and :meth:`unstable_interiors` at ``count``
+        configurations at once, ``Q`` (count × n) [m, rad] (only where
+        :meth:`stacks`): one call per group on the stacked banks, whose state at
+        the configurations of the last :meth:`stacked_static_terms` is kept."""
+        count, E = len(Q), len(self.elements)
+        P = (Q @ self._incidence.T).reshape(count, E, self.ends)
+        axial: list[dict[str, float]] = [{} for _ in range(count)]
+        unstable: list[list[str]] = [[] for _ in range(count)]
+        for grp, bank in zip(self._groups, self._stacked_banks(count)):
+            names = [self.elements[p].name for p in grp.positions]
+            Pg = P[:, grp.positions].reshape(count * len(names), self.ends)
+            forces = grp.cls.axial_force_batch(bank, Pg)
+            stable = grp.cls.interior_stable_batch(bank, Pg)
+            for k in range(count):
+                part = slice(k * len(names), (k + 1) * len(names))
+                if forces is not None:
+                    axial[k].update(zip(names, map(float, forces[part])))
+                if stable is not None:
+                    unstable[k] += [name for name, ok in zip(names, stable[part]) if not ok]
+        return axial, unstable
+
     def _stacked_projection(self, blocks: np.ndarray) -> np.ndarray:
         """Sᵀ H S for each configuration's 6 × 6 element blocks (count × E × 6 × 6)."""
         count, E = blocks.shape[:2]
@@ -375,14 +405,15 @@ class Assembly:
 
     def stage_mass_product(self, C: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
         """Cᵀ M_s C for the stages' mass matrix M_s (:meth:`stage_mass_matrix` at q)
-        and a velocity map C (n × k, or stacked: count × n × k)."""
+        and a velocity map C (n × k, or stacked: count × n × k, with q count × n)."""
         Ct = C.swapaxes(-1, -2)
         if self.data.space.pose == 3:
             return Ct @ (self.masses()[:, None] * C)
         return Ct @ self.stage_mass_matrix(q) @ C
 
     def stage_mass_matrix(self, q: np.ndarray | None = None) -> np.ndarray:
-        """The stages' mass matrix over the coordinates [kg, kg m²] at q (default rest).
+        """The stages' mass matrix over the coordinates [kg, kg m²] at q (default rest;
+        q (count × n) gives count × n × n).
 
         In the plane diag(:meth:`masses`).  In space a stage's kinetic energy is
         ½ m|u̇|² + ½ ωᵀ R J Rᵀ ω with ω = T(ψ) ψ̇ (:func:`~flexnet.model.elements.rotations.left_jacobian`),
@@ -391,13 +422,16 @@ class Assembly:
         M = np.diag(self.masses())
         if self.data.space.pose == 3:
             return M
+        if q is not None and np.ndim(q) == 2:
+            M = np.broadcast_to(M, (len(q), self.n, self.n)).copy()
         for stage, rows in self._rotation_blocks():
             J = np.asarray(self.data.stages[stage].inertia, float)
             if q is not None:
                 psi = self._rotation_vector(q, stage)
                 R, T = rotation_matrix(psi), left_jacobian(psi)
-                J = T.T @ R @ J @ R.T @ T
-            M[np.ix_(rows, rows)] = J[np.ix_(*[self._axes_of(rows)] * 2)]
+                J = T.swapaxes(-1, -2) @ R @ J @ R.swapaxes(-1, -2) @ T
+            axes = self._axes_of(rows)
+            M[..., np.array(rows)[:, None], rows] = J[..., np.array(axes)[:, None], axes]
         return M
 
     def _rotation_blocks(self) -> list[tuple[str, list[int]]]:
@@ -414,9 +448,11 @@ class Assembly:
         return [self.data.space.rotations.index(self.coordinates[i].rpartition(".")[2]) for i in rows]
 
     def _rotation_vector(self, q: np.ndarray, stage: str) -> np.ndarray:
-        """The stage's rotation vector ψ [rad] at q (held components zero)."""
+        """The stage's rotation vector ψ [rad] at q (held components zero); (count × 3)
+        for q (count × n)."""
+        q = np.asarray(q, float)
         idx = self._stage_indices(stage)[3:]
-        return np.array([q[i] if i >= 0 else 0.0 for i in idx])
+        return np.stack([q[..., i] if i >= 0 else np.zeros(q.shape[:-1]) for i in idx], axis=-1)
 
     def rotation_rates(self, q: np.ndarray) -> np.ndarray:
         """T_q (n × n): the small global rotations δw = T_q δq the coordinates' change

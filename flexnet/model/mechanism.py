@@ -173,7 +173,7 @@ class Mechanism:
         C = velocity_maps(assembly, self.elimination, terms.jacobian)
         stiffness = terms.elastic + terms.geometric if self.data.geometric_stiffness else terms.elastic
         Ct = C.swapaxes(1, 2)
-        M = assembly.stage_mass_product(C)
+        M = assembly.stage_mass_product(C, Q)
         K = Ct @ stiffness @ C
         K = 0.5 * (K + K.swapaxes(1, 2))
         forces = {n: assembly.force_vector(ch) for n, ch in self.data.inputs.items()}

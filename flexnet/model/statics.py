@@ -450,22 +450,30 @@ def solve_operating_points(
     force_scale = np.maximum(1.0, np.abs(loads).max(axis=1, initial=0.0))
     z = np.array(initial, float)
     residual, steps = np.full(len(z), np.inf), np.zeros(len(z), int)
-    pending = np.arange(len(z))
+    pending = np.ones(len(z), bool)
+    n, length = assembly.n, _length_scale(assembly)
     for step in range(STACKED_ITERATIONS + 1):
-        r, J = _stacked_system(assembly, problem, z[pending], targets[pending], loads[pending])
-        scaled = _stacked_residual(assembly.n, r, force_scale[pending], _length_scale(assembly))
-        residual[pending], steps[pending] = scaled, step + 1
-        going = ~(scaled < RESIDUAL_TOLERANCE)
+        # every point is evaluated at each step (a converged one where it stopped), so
+        # the stack keeps its size: elements that solve an interior start it from the
+        # last call's state (spatial beams), and that state is the final points' after
+        r, J = _stacked_system(assembly, problem, z, targets, loads)
+        correction = _stacked_steps(J[pending], r[pending])
+        force, geometric = _stacked_residual(n, r[pending], force_scale[pending], length)
+        asked = np.abs(correction[:, :n] / problem.step_scale).max(axis=1, initial=0.0)
+        residual[pending], steps[pending] = floor_residual(force, geometric, asked), step + 1
+        going = ~(residual[pending] < RESIDUAL_TOLERANCE)
         if not going.any() or step == STACKED_ITERATIONS:
             break
-        z[pending[going]] -= _stacked_steps(J[going], r[going])
-        pending = pending[going]
+        z[np.flatnonzero(pending)[going]] -= correction[going]
+        pending[pending] = going
+    axial, unstable = assembly.stacked_checks(z[:, : assembly.n])
     out: list[OperatingPoint | None] = []
     for k in range(len(z)):
         problem.evaluations = int(steps[k])
         converged = residual[k] < RESIDUAL_TOLERANCE
+        checks = (axial[k], unstable[k])
         out.append(
-            operating_point_of(problem, z[k], float(residual[k]), int(steps[k]), "newton")
+            operating_point_of(problem, z[k], float(residual[k]), int(steps[k]), "newton", checks)
             if converged
             else None
         )
@@ -491,11 +499,15 @@ def _stacked_system(assembly: Assembly, problem: _Solve, z, targets, loads) -> t
     return r, J
 
 
-def _stacked_residual(n: int, r: np.ndarray, force_scale: np.ndarray, length: float) -> np.ndarray:
-    """The scaled residual of each point: max(|forces|/scale, |constraints|/L) (NaN stays NaN)."""
+def _stacked_residual(
+    n: int, r: np.ndarray, force_scale: np.ndarray, length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's scaled residual in its parts, |forces|/scale and |constraints|/L
+    (NaN where either is not finite: the point fails)."""
     force = np.abs(r[:, :n]).max(axis=1, initial=0.0) / force_scale
     geometric = np.abs(r[:, n:]).max(axis=1, initial=0.0) / length
-    return np.where(np.isfinite(force) & np.isfinite(geometric), np.maximum(force, geometric), np.nan)
+    bad = ~(np.isfinite(force) & np.isfinite(geometric))
+    return np.where(bad, np.nan, force), np.where(bad, np.nan, geometric)
 
 
 def _stacked_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -538,6 +550,24 @@ def static_problem(assembly: Assembly, prescriptions: list, targets: Affine, loa
     return problem
 
 
+def at_force_floor(force, geometric):
+    """Where a scaled residual (forces against their scale, constraints against L;
+    arrays or floats) has its constraints met and its forces above
+    RESIDUAL_TOLERANCE but within FORCE_FLOOR: their roundoff floor, where the
+    Newton correction they still ask for decides (:func:`floor_residual`)."""
+    return (geometric < RESIDUAL_TOLERANCE) & (force >= RESIDUAL_TOLERANCE) & (force < FORCE_FLOOR)
+
+
+def floor_residual(force, geometric, step):
+    """The scaled residual Newton accepts: max(force, geometric), and at the forces'
+    roundoff floor (:func:`at_force_floor`) the smaller of that and the correction
+    they still ask for, ``step`` (the largest in units of its coordinate's scale)
+    times RESIDUAL_TOLERANCE/STEP_TOLERANCE."""
+    plain = np.maximum(force, geometric)
+    asked = np.asarray(step, float) * (RESIDUAL_TOLERANCE / STEP_TOLERANCE)
+    return np.where(at_force_floor(force, geometric), np.minimum(plain, asked), plain)
+
+
 def _length_scale(assembly: Assembly) -> float:
     """The shortest flexure length [m] (1 without one): the scale of constraints and steps."""
     return min([e.length_scale for e in assembly.elements if e.length_scale] or [1.0])
@@ -558,17 +588,13 @@ def _problem(assembly: Assembly, fun, load_scale: float) -> _Solve:
         so that STEP_TOLERANCE maps onto RESIDUAL_TOLERANCE)."""
         force = np.abs(r[:n]).max(initial=0) / force_scale
         geometric = np.abs(r[n:]).max(initial=0) / length
-        if (
-            max(force, geometric) < RESIDUAL_TOLERANCE
-            or geometric >= RESIDUAL_TOLERANCE
-            or force >= FORCE_FLOOR
-        ):
+        if not at_force_floor(force, geometric):
             return max(force, geometric)
         try:
             step = np.abs(factor(J)(r)[:n] / step_scale).max(initial=0)
         except np.linalg.LinAlgError:
             return max(force, geometric)
-        return min(max(force, geometric), step * RESIDUAL_TOLERANCE / STEP_TOLERANCE)
+        return float(floor_residual(force, geometric, step))
 
     return _Solve(fun, scaled, step_scale, factor)
 
@@ -599,19 +625,27 @@ def _minpack(assembly: Assembly, problem: _Solve, z: np.ndarray) -> OperatingPoi
 
 
 def operating_point_of(
-    problem: _Solve, z: np.ndarray, residual: float, iterations: int, method: str
+    problem: _Solve,
+    z: np.ndarray,
+    residual: float,
+    iterations: int,
+    method: str,
+    checks: tuple[dict[str, float], list[str]] | None = None,
 ) -> OperatingPoint:
     """Package a solved z = [q, λ, F] of ``problem``: deflections, axial forces,
-    validity checks (:class:`~flexnet.errors.BeyondModelError` beyond them)."""
+    validity checks (:class:`~flexnet.errors.BeyondModelError` beyond them).
+    ``checks`` are the elements' own axial forces and unstable interiors at q,
+    when the caller has them (:meth:`~flexnet.model.kinematics.Assembly.stacked_checks`)."""
     assembly = problem.assembly
     n, m = assembly.n, assembly.n_constraints
     q, lam, F = z[:n], z[n : n + m], z[n + m :]
     deflections = assembly.deflections(q)
-    axial = _axial_forces(assembly, q, lam)
+    own, unstable = checks if checks is not None else (None, assembly.unstable_interiors(q))
+    axial = _axial_forces(assembly, q, lam, own)
     warnings = _check_deflections(assembly, deflections) + [
         f"{name} is beyond its own buckling between its ends (compressed past its Euler load, or in space "
         "bent across its height past its lateral-torsional buckling moment): this equilibrium is unstable"
-        for name in assembly.unstable_interiors(q)
+        for name in unstable
     ]
     holding = {p.coordinate: float(F[k]) for k, p in enumerate(problem.prescriptions)}
     return OperatingPoint(
@@ -629,9 +663,12 @@ def operating_point_of(
     )
 
 
-def _axial_forces(assembly: Assembly, q: np.ndarray, lam: np.ndarray) -> dict[str, float]:
-    """Axial force [N] of each flexure: a parallelogram's arc-length multiplier, or a beam's own."""
-    axial = assembly.element_axial_forces(q)
+def _axial_forces(
+    assembly: Assembly, q: np.ndarray, lam: np.ndarray, own: dict[str, float] | None = None
+) -> dict[str, float]:
+    """Axial force [N] of each flexure: a parallelogram's arc-length multiplier, or a
+    beam's own (``own``, when the caller has them)."""
+    axial = dict(own) if own is not None else assembly.element_axial_forces(q)
     for e in assembly.elements:
         if e.name in assembly.constraint_rows and "deflection" in e.supports:
             axial[e.name] = float(lam[assembly.constraint_rows[e.name]][0])

@@ -56,9 +56,14 @@ def test_stacked_terms_equal_each_configuration(sr4dof, path):
         assert close(terms.geometric[k], A.constraint_hessian_sum(q, lam))
 
 
-def test_only_stateless_elements_on_a_dense_assembly_stack(sr4dof):
-    assert sr4dof.assembly.stacks()
-    assert not flexnet.load("sr4dof_beams").assembly.stacks()  # beams keep their interior's state
+def test_only_elements_that_take_many_configurations_stack(sr4dof, monkeypatch):
+    from flexnet.model.elements import Beam
+
+    beams = flexnet.load("sr4dof_beams").assembly
+    assert sr4dof.assembly.stacks() and beams.stacks()  # beams start their interiors from the bank's last
+    assert flexnet.load("sr4dof_3d").assembly.stacks()
+    monkeypatch.setattr(Beam, "supports", Beam.supports - {"points"})
+    assert not beams.stacks()
 
 
 def test_stacked_equilibria_are_the_one_by_one_equilibria(sr4dof, path):
@@ -101,10 +106,13 @@ def test_linearize_many_equals_linearize(sr4dof, path):
         assert model.operating_point is op
 
 
-def test_linearize_many_of_beams_goes_one_by_one():
+def test_linearize_many_of_beams_is_linearize_to_the_interiors_tolerance():
+    # the stacked bank solves each beam's interior again, from its own last state, to
+    # the interior's increment tolerance: the tangents agree to its O(1e-10), 1e-8 here
     mech = flexnet.load("sr4dof_beams", Y1o=0.05)
     (model,) = mech.linearize_many([mech.operating_point()])
-    assert close(model.K, mech.linearize().K)
+    reference = mech.linearize().K
+    assert np.abs(model.K - reference).max() <= 1e-8 * np.abs(reference).max()
 
 
 def test_stacked_velocity_maps_refuse_a_singular_split(sr4dof):

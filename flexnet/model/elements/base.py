@@ -106,7 +106,9 @@ def space_of(name: str) -> Space:
 
 #: What an element class may declare it supports.
 #: ``points``: the batched methods may be given a bank of the elements repeated
-#: over many configurations at once (the class keeps no state between calls).
+#: over many configurations at once (what they return at a configuration does not
+#: depend on the calls before, beyond where an internal solve starts: the spatial
+#: beam's interior, solved to its tolerance from its last state).
 #: ``space``: the class acts in a three-dimensional file (its pose vector has
 #: :attr:`Element.pose_size` = 6 components per end); without it, the plane only.
 CAPABILITIES = frozenset(
@@ -373,6 +375,15 @@ class Element:
         stability [-]: positive while stable, zero where it buckles internally
         (elements with internal coordinates, as beams), or None (none)."""
         return None
+
+    @classmethod
+    def interior_stable_batch(cls, bank, P: np.ndarray) -> np.ndarray | None:
+        """Whether each element's condensed internal equilibrium is stable (bool),
+        or None (no internal coordinates): :meth:`interior_margin_batch` > 0.  An
+        element that knows it more cheaply (from a factorization it has made
+        anyway) says so here."""
+        margins = cls.interior_margin_batch(bank, P)
+        return None if margins is None else margins > 0
 
     @classmethod
     def stress_batch(cls, bank, P: np.ndarray, multipliers: np.ndarray) -> np.ndarray:

@@ -277,7 +277,9 @@ class Beam(CondensedState, Element):
     arm_b: np.ndarray = field(default_factory=lambda: np.zeros(2))
     strength: float | None = None
 
-    supports: ClassVar[frozenset[str]] = frozenset({"drawing", "fe", "tolerance", "deflection", "stress"})
+    supports: ClassVar[frozenset[str]] = frozenset(
+        {"drawing", "fe", "tolerance", "deflection", "stress", "points"}
+    )
     kind: ClassVar[str] = "beam"
     noun: ClassVar[str] = "beams"
     mass_field: ClassVar[str] = "density"

@@ -21,6 +21,7 @@ exp(ŵ) drops out of the skew part), which is all a tangent needs.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -61,10 +62,39 @@ def _series_coefficients(offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 _SERIES = {offset: _series_coefficients(offset) for offset in range(4)}
 
 
-def _series_with_derivatives(s: np.ndarray, offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """f(s) = Σₖ cₖ sᵏ, cₖ = (-1)ᵏ/(2k + offset)!, and f', f'' by Horner's rule."""
-    polyval = np.polynomial.polynomial.polyval
-    return tuple(polyval(s, c) for c in _SERIES[offset])
+#: Relative size, against the leading term, of the first term a sum leaves out.
+SERIES_CUTOFF = 1e-18
+
+
+def _enough(c: np.ndarray) -> list[float]:
+    """s_K below which the first K terms of Σ cₖ sᵏ suffice (|c_K| s^K ≤
+    :data:`SERIES_CUTOFF` |c₀|), K = 1, 2, …: ascending."""
+    return [(SERIES_CUTOFF * abs(c[0]) / abs(c[k])) ** (1.0 / k) for k in range(1, c.size)]
+
+
+#: The series' coefficients by offset, each with its :func:`_enough` table.
+_SERIES_TERMS = {
+    offset: tuple((list(map(float, c)), _enough(c)) for c in series) for offset, series in _SERIES.items()
+}
+
+
+def _horner(s, c: list[float], enough: list[float], s_max: float):
+    """Σₖ cₖ sᵏ by Horner's rule over the terms that matter up to s_max: the series
+    alternate with terms falling in size for s ≤ π², so the sum stops before the
+    first term below :data:`SERIES_CUTOFF` of the leading one (small rotations
+    need a handful of the :data:`SERIES_TERMS`)."""
+    terms = bisect.bisect_left(enough, s_max) + 1
+    out = c[terms - 1]
+    for coefficient in c[terms - 2 :: -1]:
+        out = out * s + coefficient
+    return out
+
+
+def _series_with_derivatives(s, offset: int):
+    """f(s) = Σₖ cₖ sᵏ, cₖ = (-1)ᵏ/(2k + offset)!, and f', f'' by Horner's rule
+    (s an array, or a float for a float)."""
+    s_max = abs(s) if isinstance(s, float) else float(np.max(np.abs(s), initial=0.0))
+    return tuple(_horner(s, c, enough, s_max) for c, enough in _SERIES_TERMS[offset])
 
 
 def rotation_matrix(psi: np.ndarray) -> np.ndarray:
@@ -79,18 +109,22 @@ def turn(w: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def left_jacobian(psi: np.ndarray) -> np.ndarray:
-    """T(ψ) (3 × 3) with ω = T(ψ) ψ̇ the angular velocity, global axes, of R(ψ):
+    """T(ψ) (3 × 3, or ... × 3 × 3 for rotation vectors ψ (..., 3)) with ω = T(ψ) ψ̇
+    the angular velocity, global axes, of R(ψ):
 
         T = I + ((1 - cos θ)/θ²) ψ̂ + ((θ - sin θ)/θ³) ψ̂²   (θ = |ψ|).
 
     Also the map from a change δψ of the rotation vector to the small global
     rotation δw it makes: δw = T δψ."""
     psi = np.asarray(psi, float)
-    s = float(psi @ psi)
     hat = skew_matrix(psi)
-    vers, _, _ = _series_with_derivatives(np.array(s), 2)
-    third, _, _ = _series_with_derivatives(np.array(s), 3)
-    return np.eye(3) + float(vers) * hat + float(third) * hat @ hat
+    if psi.ndim == 1:
+        s = float(psi @ psi)
+        vers, third = _series_with_derivatives(s, 2)[0], _series_with_derivatives(s, 3)[0]
+        return np.eye(3) + vers * hat + third * hat @ hat
+    s = np.einsum("...i,...i->...", psi, psi)
+    vers, third = _series_with_derivatives(s, 2)[0], _series_with_derivatives(s, 3)[0]
+    return np.eye(3) + vers[..., None, None] * hat + third[..., None, None] * hat @ hat
 
 
 def skew_matrix(v: np.ndarray) -> np.ndarray:

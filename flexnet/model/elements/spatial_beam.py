@@ -168,7 +168,9 @@ class SpatialBeam(CondensedState, Element):
     strength: float | None = None
 
     pose_size: ClassVar[int] = SPATIAL_POSE
-    supports: ClassVar[frozenset[str]] = frozenset({"space", "drawing", "fe", "stress", "deflection"})
+    supports: ClassVar[frozenset[str]] = frozenset(
+        {"space", "drawing", "fe", "stress", "deflection", "points"}
+    )
     #: |t|/L the chain was measured to against the 3-D beam FE (10 %; docs/validation-fe.md)
     #: and the limit of the planar chain's measurements it shares in the plane (40 %).
     accurate_deflection: ClassVar[float] = 0.1001  # 10 %, a stroke of exactly 10 % of L inside
@@ -356,6 +358,13 @@ class SpatialBeam(CondensedState, Element):
         return st["margin"]
 
     @classmethod
+    def interior_stable_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
+        """Whether each chain's interior K_ii is positive definite (its margin above
+        is positive), from the banded Cholesky factorization the interior's Newton
+        made of it anyway: no eigensolver."""
+        return _state(bank, P)["definite"]
+
+    @classmethod
     def axial_force_batch(cls, bank: _Bank, P: np.ndarray) -> np.ndarray:
         """Mean axial force of the sub-elements [N], tension positive (N = EA·ε with
         the shallow-arch strain of both planes)."""
@@ -486,10 +495,10 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
     (x0, xN), (A0, AN), J, He = _end_jets(bank, P)
     x, A = _start(bank, x0, A0, xN, AN)
     try:
-        x, A, V, G, K, X = equilibrium(x, A, bank.sub, bank.length, bank.names)
+        x, A, V, G, K, X, definite = equilibrium(x, A, bank.sub, bank.length, bank.names)
     except ConvergenceError:
         x, A = _fresh(bank, x0, A0, xN, AN)
-        x, A, V, G, K, X = equilibrium(x, A, bank.sub, bank.length, bank.names)
+        x, A, V, G, K, X, definite = equilibrium(x, A, bank.sub, bank.length, bank.names)
     N = bank.segments
     ends, inner = end_indices(N), interior(N)
     Kc = K[:, ends][:, :, ends] - K[:, inner][:, :, ends].swapaxes(1, 2) @ X
@@ -504,6 +513,7 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
         "x": x,
         "A": A,
         "K_ii": K[:, inner][:, :, inner],
+        "definite": definite,
     }
     bank.cache.clear()
     bank.cache["last"] = {"x": x, "A": A, "X": X}

@@ -530,6 +530,7 @@ class InteriorFactors:
         for ab in upper_band(K_ii):
             factor, info = dpbtrf(ab)
             self.factors.append(factor if info == 0 else None)
+        self.definite = np.array([factor is not None for factor in self.factors])
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K_ii⁻¹ rhs for each chain, rhs (E, n, k).
@@ -598,8 +599,10 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
     additive and triads turned by the exponential map, each followed by chord
     steps (:func:`_chord_steps`) until the next is below the tolerance.
 
-    Returns x, A at equilibrium, the chain's V, G, K there and the interior's static
-    response to its ends, X = K_ii⁻¹ K_ie (E, 6(N-1), 12), solved with each step.
+    Returns x, A at equilibrium, the chain's V, G, K there, the interior's static
+    response to its ends, X = K_ii⁻¹ K_ie (E, 6(N-1), 12), solved with each step,
+    and whether each K_ii is positive definite (its banded Cholesky succeeded: the
+    interior is a stable equilibrium), (E) bool.
     The step stops when the last increment is below 10⁻¹⁰ (relative to the beam's
     length; rotations absolute), its error then the square of that.
 
@@ -613,14 +616,14 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
     for _ in range(_INNER_ITERATIONS + 1):
         V, G, K = chain(x, A, sub)
         if N == 1:
-            return x, A, V, G, K, np.zeros((E, 0, 2 * NODE))
+            return x, A, V, G, K, np.zeros((E, 0, 2 * NODE)), np.ones(E, bool)
         K_i = K[:, inner]
         factors = InteriorFactors(K_i[:, :, inner])
         solved = factors.solve(np.concatenate([G[:, inner, None], K_i[:, :, ends]], axis=2))
         X, step = solved[:, :, 1:], solved[:, :, 0].reshape(E, N - 1, NODE)
         size = _step_size(step, length)
         if size < _ROUNDOFF_STEP:
-            return x, A, V, G, K, X
+            return x, A, V, G, K, X, factors.definite
         x, A = _moved(x, A, step)
         if size < _INNER_TOLERANCE:
             # the last increment s is tiny: carry the chain to the new interior to first
@@ -629,7 +632,7 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
             flat = step.reshape(E, -1)
             V = V - np.einsum("ei,ei->e", G[:, inner], flat)
             G = G - np.einsum("eij,ej->ei", K[:, :, inner], flat)
-            return x, A, V, G, K, X
+            return x, A, V, G, K, X, factors.definite
         x, A = _chord_steps(x, A, sub, length, factors, size)
     worst = names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
     raise ConvergenceError(
