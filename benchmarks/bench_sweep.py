@@ -39,7 +39,7 @@ SR4DOF_3D = ROOT / "mechanisms" / "sr4dof_3d.yaml"
 SECONDARY_MASSES = [f"dm{c}" for c in "abcdefgh"]
 MEMORY_LIMIT_BYTES = 2 * 1024**3
 
-FULL = {"map": 201, "loop": 1000, "xy": 100_000, "memory": 1_000_000, "space_path": 11}
+FULL = {"map": 201, "loop": 1000, "xy": 100_000, "memory": 1_000_000, "space_path": 201}
 SMOKE = {"map": 11, "loop": 20, "xy": 2_000, "memory": 20_000, "space_path": 2}
 
 TARGETS = {
@@ -123,19 +123,21 @@ def memory_child(count: int) -> None:
 
 
 def space_map(grid: dict[str, np.ndarray], path_points: int, t_beams: float) -> float:
-    """The map of sr4dof_3d (the SR4DOF in space, 24 sub-elements per leaf), timed on
-    ``path_points`` of the grid's operating points (Y1o) and every dm23 value, and
-    extrapolated in proportion to the operating points [s]: each one is a nonlinear
-    solve of the spatial chains and the batched analysis of its dm23 row, which
-    scale together with the rows."""
+    """The map of sr4dof_3d (the SR4DOF in space, 24 sub-elements per leaf) on
+    ``path_points`` of the grid's operating points (Y1o) and every dm23 value [s]:
+    the whole map at full size; at smoke sizes a part, extrapolated in proportion to
+    the operating points (the output says so)."""
     space = flexnet.load(SR4DOF_3D)
+    sweep(space, "P", "X1", grid=map_grid(3), progress=False)  # warm-up
     sub = {"Y1o": np.linspace(grid["Y1o"][0], grid["Y1o"][-1], path_points), "dm23": grid["dm23"]}
     t_sub, result = timed(lambda: sweep(space, "P", "X1", grid=sub, progress=False))
     t_space = t_sub * len(grid["Y1o"]) / path_points
+    whole = path_points == len(grid["Y1o"])
     print(
         f"    the map of sr4dof_3d ({space.dof} DOF in space): {t_sub:.2f} s for {path_points} x {len(grid['dm23'])}"
-        f" points ({int(np.count_nonzero(result.data['cnmp']))} with CNMP zeros), so {t_space:.0f} s"
-        f" for the whole map, {t_space / t_beams:.0f}x the sr4dof_beams map"
+        f" points ({int(np.count_nonzero(result.data['cnmp']))} with CNMP zeros)"
+        + ("" if whole else f", so {t_space:.0f} s for the whole map (extrapolated)")
+        + f", {t_space / t_beams:.1f}x the sr4dof_beams map"
     )
     return t_space
 

@@ -38,7 +38,10 @@
 # each a leaf from ground to the intermediate stage along +y, bending along x:
 # clamped at both ends (the stage does not turn), it has k = 12 E I/l^3, its thickness
 # T_k chosen for 4.4 kN/m exactly; its stiffness along y and z and in rotation acts on
-# coordinates the bearing holds.
+# coordinates the bearing holds.  It bends by the intermediate stage's x motion alone, a
+# fraction of a millimetre (under 1 % of l_k at Y1o = 10 %), where its cubic sub-elements
+# are all but exact: `segments: 4` gives the frequencies of 24 sub-elements to 2e-10
+# over Y1o = 0 ... 10 % (the leaves of the parallelograms keep the default 24).
 #
 # In-plane modes against sr4dof_beams (Y1o = 5 %, dm23 = 0, massless beams; the
 # numbers of docs/beyond-the-paper.md, "Is out-of-plane motion negligible?"):
@@ -104,9 +107,9 @@ elements:
      separation: s_in, thickness: T, height: H, modulus: Ep, poisson: nu, density: rho}
   # the X springs of the bearings: a leaf from ground along +y to each intermediate stage
   - {type: beam, name: k4, from: ground, to: "4", start: ["-0.5*L", "-l_k", 0], end: ["-0.5*L", 0, 0],
-     thickness: T_k, height: H_k, modulus: E, poisson: nu}
+     thickness: T_k, height: H_k, modulus: E, poisson: nu, segments: 4}
   - {type: beam, name: k5, from: ground, to: "5", start: ["0.5*L", "-l_k", 0], end: ["0.5*L", 0, 0],
-     thickness: T_k, height: H_k, modulus: E, poisson: nu}
+     thickness: T_k, height: H_k, modulus: E, poisson: nu, segments: 4}
 
 inputs:
   P: {stage: "4", direction: +x}      # X force on stage 4 [N]
