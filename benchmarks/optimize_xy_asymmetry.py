@@ -6,6 +6,7 @@ each checked by an independent plain Monte Carlo of 10⁴ samples.
 
     python benchmarks/optimize_xy_asymmetry.py            # about 20 minutes
     python benchmarks/optimize_xy_asymmetry.py --refine   # 40 more steps from the cached design
+    python benchmarks/optimize_xy_asymmetry.py --refine --samples 4000   # the same on more samples
     python benchmarks/optimize_xy_asymmetry.py --figure-only
     python benchmarks/optimize_xy_asymmetry.py --smoke    # a few minutes, coarse
 
@@ -134,15 +135,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--smoke", action="store_true", help="coarse sizes (a check that it runs)")
     parser.add_argument("--refine", action="store_true", help="continue from the cached design")
     parser.add_argument("--figure-only", action="store_true", help="redraw the figure from the cache")
+    parser.add_argument("--samples", type=int, help="samples per design of the search's P(CNMP) estimate")
     args = parser.parse_args(argv)
     if args.figure_only:
         figure(json.loads(CACHE.read_text()), FIGURE)
         return 0
-    sizes = SMOKE if args.smoke else FULL
+    sizes = dict(SMOKE if args.smoke else FULL)
+    if args.samples:
+        sizes["samples"] = args.samples
     mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
     if args.refine:
         result = json.loads(CACHE.read_text())
         result["first_pass"] = result["optimized"]
+        result["settings"]["refine_samples"] = sizes["samples"]
         result["optimized"] = optimized(
             mech.with_parameters(**result["optimized"]["variables"]), sizes, starts=0
         )

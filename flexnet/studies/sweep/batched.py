@@ -25,6 +25,8 @@ __all__ = [
     "ChannelGroup",
     "analyze_chunk",
     "batched_modes",
+    "batched_eigenvalues",
+    "decoupled_blocks",
     "channel_vectors",
     "channel_shapes",
     "mass_matrices",
