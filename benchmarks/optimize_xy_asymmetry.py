@@ -7,6 +7,7 @@ each checked by an independent plain Monte Carlo of 10⁴ samples.
     python benchmarks/optimize_xy_asymmetry.py            # about 20 minutes
     python benchmarks/optimize_xy_asymmetry.py --refine   # 40 more steps from the cached design
     python benchmarks/optimize_xy_asymmetry.py --refine --samples 4000   # the same on more samples
+    python benchmarks/optimize_xy_asymmetry.py --first-order --samples 4000   # is it a KKT point?
     python benchmarks/optimize_xy_asymmetry.py --figure-only
     python benchmarks/optimize_xy_asymmetry.py --smoke    # a few minutes, coarse
 
@@ -76,6 +77,22 @@ def optimized(mech, sizes: dict, starts: int | None = None) -> dict:
     }
 
 
+def summary(design: dict, settings: dict) -> dict:
+    """One run of the search, for the cache's ``history``: its samples per design,
+    steps, added mass [kg], own certificate and independent check."""
+    return {
+        "samples": settings.get("refine_samples", settings["samples"]),
+        "steps": design["steps"],
+        "runs": design["runs"],
+        "added_mass_kg": design["added_mass_kg"],
+        "feasible": design["feasible"],
+        "constraint_upper_bound_worst": design.get("constraint_upper_bound_worst"),
+        "check_worst": design["check"]["worst"],
+        "check_worst_upper": design["check"]["worst_upper"],
+        "wall_time_s": design["wall_time_s"],
+    }
+
+
 def one_parameter(mech, sizes: dict) -> dict:
     """design-asymmetry's answer: one offset (dma) along Ymso at Xmso = 0, Fx → Xms."""
     start = time.perf_counter()
@@ -102,6 +119,40 @@ def checked(mech, variables: dict, sizes: dict, seed: int) -> dict:
         "probability": P.tolist(),
         "worst": float(P.max()),
         "worst_per_channel": P.max(axis=(0, 1)).tolist(),
+    }
+
+
+def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
+    """Whether a design is a first-order (KKT) point of its problem, on fresh samples:
+    the added mass's gradient against the cone of the active constraints' gradients
+    (upper bounds of P(CNMP) within two standard errors of the target) and of the
+    variables at their lower bound, by non-negative least squares.  The residual is
+    relative to the mass gradient: 0 at a KKT point; where it is large, a lighter
+    design keeps the active bounds to first order."""
+    from scipy.optimize import nnls
+
+    from flexnet.studies.optimize import CnmpProbability, _Designs, stage_mass_slope
+
+    names = list(variables)
+    x = np.array([variables[n] for n in names])
+    cnmp = CnmpProbability(
+        _Designs(mech, names), CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["samples"], seed
+    )
+    cnmp.resample(x)
+    bound, gradient = cnmp.evaluate(x)
+    _, _, variance, _ = cnmp.estimate(x)
+    mass_gradient = stage_mass_slope(mech, names, x).sum(axis=0)  # [kg] per unit of each variable
+    active = np.flatnonzero(bound >= TARGET - 2 * np.sqrt(variance))
+    at_lower = [i for i, value in enumerate(x) if value <= 1e-9]
+    cone = np.column_stack([gradient[active].T, -np.eye(len(names))[:, at_lower]])
+    multipliers, residual = nnls(cone, -mass_gradient)
+    return {
+        "samples": sizes["samples"],
+        "seed": seed,
+        "active": len(active),
+        "at_lower_bound": [names[i] for i in at_lower],
+        "residual": float(residual / np.linalg.norm(mass_gradient)),
+        "worst_bound": float(bound.max()),
     }
 
 
@@ -136,9 +187,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--refine", action="store_true", help="continue from the cached design")
     parser.add_argument("--figure-only", action="store_true", help="redraw the figure from the cache")
     parser.add_argument("--samples", type=int, help="samples per design of the search's P(CNMP) estimate")
+    parser.add_argument(
+        "--first-order", action="store_true", help="only the cached design's first-order check"
+    )
     args = parser.parse_args(argv)
     if args.figure_only:
         figure(json.loads(CACHE.read_text()), FIGURE)
+        return 0
+    if args.first_order:
+        result = json.loads(CACHE.read_text())
+        sizes = {**FULL, "samples": args.samples or FULL["samples"]}
+        mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
+        result["first_order"] = first_order(mech, result["optimized"]["variables"], sizes, SEED + 11)
+        print("first-order check:", result["first_order"])
+        CACHE.write_text(json.dumps(result, indent=1) + "\n")
         return 0
     sizes = dict(SMOKE if args.smoke else FULL)
     if args.samples:
@@ -146,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
     mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
     if args.refine:
         result = json.loads(CACHE.read_text())
-        result["first_pass"] = result["optimized"]
+        result.setdefault("history", []).append(summary(result["optimized"], result["settings"]))
+        result.pop("first_pass", None)
         result["settings"]["refine_samples"] = sizes["samples"]
         result["optimized"] = optimized(
             mech.with_parameters(**result["optimized"]["variables"]), sizes, starts=0
@@ -158,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
         print("design-asymmetry:", result["one_parameter"])
         result["one_parameter_fine"] = checked(mech, result["one_parameter"]["chosen"], sizes, SEED + 7)
     print("optimized:", json.dumps(result["optimized"], indent=1))
+    result["first_order"] = first_order(mech, result["optimized"]["variables"], sizes, SEED + 11)
+    print("first-order check:", result["first_order"])
     result["optimized_fine"] = checked(mech, result["optimized"]["variables"], sizes, SEED + 7)
     print("worst P over the fine grid: optimized", result["optimized_fine"]["worst"],
           "one-parameter", result["one_parameter_fine"]["worst"])  # fmt: skip

@@ -185,7 +185,7 @@ def test_the_stress_gradient_goes_through_the_operating_point():
 def test_the_shipped_xy_design_and_its_page_agree():
     """docs/beyond-the-paper.md, section 7 quotes benchmarks/optimize_xy_asymmetry.py's
     cache; the cached pattern's worst point is recomputed on 3000 fresh samples
-    (the cache: 0.71 % on 10⁴; 3000 samples put 2.5 % far above its 99.9 % range)."""
+    (the cache: 0.56 % on 10⁴; 3000 samples put 2.5 % far above its 99.9 % range)."""
     import json
 
     from .conftest import ROOT
