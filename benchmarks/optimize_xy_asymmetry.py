@@ -131,13 +131,11 @@ def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
     design keeps the active bounds to first order."""
     from scipy.optimize import nnls
 
-    from flexnet.studies.optimize import CnmpProbability, _Designs, stage_mass_slope
+    from flexnet.studies.optimize import CnmpProbability, stage_mass_slope
 
     names = list(variables)
     x = np.array([variables[n] for n in names])
-    cnmp = CnmpProbability(
-        _Designs(mech, names), CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["samples"], seed
-    )
+    cnmp = CnmpProbability.of(mech, names, CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["samples"], seed)
     cnmp.resample(x)
     bound, gradient = cnmp.evaluate(x)
     _, _, variance, _ = cnmp.estimate(x)

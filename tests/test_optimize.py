@@ -36,8 +36,7 @@ def test_an_active_frequency_constraint_is_met():
 @pytest.fixture(scope="module")
 def cnmp():
     mech = flexnet.load("mechanisms/sr4dof.yaml")
-    designs = _Designs(mech, ["dm23"])
-    p = CnmpProbability(designs, [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 400, 5)
+    p = CnmpProbability.of(mech, ["dm23"], [("P", "X1")], {"Y1o": np.array([0.03, 0.05])}, 0.02, 400, 5)
     p.resample(np.array([0.0]))
     return mech, p
 

@@ -235,6 +235,12 @@ class CnmpProbability:
         )
         self.reference: np.ndarray | None = None
 
+    @classmethod
+    def of(cls, mech, variables: list[str], channels, workspace: dict, sigma: float, samples: int, seed: int):
+        """The estimator for designs of ``mech`` over the mass-only parameters
+        ``variables`` (the others as in the constructor)."""
+        return cls(_Designs(mech, variables), channels, workspace, sigma, samples, seed)
+
     def masses_and_gradient(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Stage masses m(x) [kg] and dm/dx (stages × variables) by the affine model
         m_ref + G (x − x_ref) of the last :meth:`resample` (exact where stage masses
