@@ -39,7 +39,6 @@ import dataclasses
 import datetime
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -47,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from flexnet import analysis
+from flexnet.checks.fe.maps import cache_versions
 from flexnet.paper.published import TABLE2
 from flexnet.studies.out_of_plane import (
     MATCH_HZ,
@@ -198,13 +198,6 @@ def _figure(record: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _versions() -> dict[str, str]:
-    """The versions the cache was computed with."""
-    import scipy
-
-    return {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__}
-
-
 def _record(results: dict, wall: float) -> dict:
     """The cache: settings, findings, every point, the checks, how to regenerate it."""
     main = results["main"]
@@ -217,7 +210,7 @@ def _record(results: dict, wall: float) -> dict:
         ),
         "regenerate": REGENERATE,
         "computed_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "versions": _versions(),
+        "versions": cache_versions(),
         "wall_time_s": wall,
         "settings": {
             "spatial": "mechanisms/xy_stage_3d.yaml",

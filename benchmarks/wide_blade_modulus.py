@@ -42,7 +42,6 @@ import argparse
 import datetime
 import json
 import os
-import platform
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -50,8 +49,7 @@ from dataclasses import asdict, replace
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
-
+from flexnet.checks.fe.maps import cache_versions
 from flexnet.checks.fe.model import FEUnavailableError, opensees
 from flexnet.checks.fe.solid_blade import (
     DELTA_OVER_L,
@@ -143,17 +141,6 @@ def _run(jobs: list[tuple], workers: int) -> dict:
         return dict(map(_task, order))
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
         return dict(pool.map(_task, order))
-
-
-def _versions() -> dict[str, str]:
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": platform.python_version(), "numpy": np.__version__}
-    try:
-        out["openseespy"] = version("openseespy")
-    except PackageNotFoundError:
-        out["openseespy"] = "unknown"
-    return out
 
 
 def _summary(results: dict, smoke: bool, mesh: Mesh) -> dict:
@@ -331,7 +318,7 @@ def main(argv=None) -> int:
         ),
         "regenerate": REGENERATE,
         "computed_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "versions": _versions(),
+        "versions": cache_versions(),
         "wall_time_s": wall,
         "workers": args.jobs,
         "settings": {

@@ -26,13 +26,13 @@ import argparse
 import datetime
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from flexnet.checks.fe.maps import cache_versions
 from flexnet.paper.workspace_tolerance import (
     CHANNELS,
     GRID,
@@ -54,13 +54,6 @@ SMOKE_GRID = {name: np.linspace(-0.05, 0.05, 5) for name in GRID}
 SMOKE_SAMPLES = 50
 
 
-def _versions() -> dict[str, str]:
-    """The versions the cache was computed with."""
-    import scipy
-
-    return {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__}
-
-
 def _record(maps, wall: float, backend: str) -> dict:
     """The cache: settings, every channel's counts, how long it took, how to regenerate it."""
     first = maps[0][1]
@@ -72,7 +65,7 @@ def _record(maps, wall: float, backend: str) -> dict:
         ),
         "regenerate": REGENERATE,
         "computed_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "versions": _versions(),
+        "versions": cache_versions(),
         "wall_time_s": wall,
         "cores": len(os.sched_getaffinity(0)),
         "backend": backend,

@@ -22,7 +22,7 @@ import numpy as np
 from flexnet import analysis
 from flexnet.model.mechanism import Mechanism, load
 from flexnet.paper import published as paper
-from flexnet.paper.fe_cache import FE_TABLE1, cached_cnmp_map, cached_data
+from flexnet.paper.fe_cache import FE_TABLE1, cached_cnmp_map, cached_data, provenance
 from flexnet.studies.findings import Figure, Section, Table
 
 __all__ = [
@@ -246,11 +246,8 @@ def _table1_with_beam_mass(path: Path) -> tuple[list[str], dict, str]:
 def _cache_summary(cache: dict, command: str) -> dict:
     settings = cache["settings"]
     return {
-        "cached": True,
-        "regenerate": command,
-        "computed": cache.get("computed_utc"),
+        **provenance(cache, command),
         "versions": settings.get("versions", {}),
-        "wall_time_s": cache.get("wall_time_s"),
         "elements_per_beam": settings.get("elements_per_beam"),
     }
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from importlib import resources
 
-__all__ = ["cached_data", "cached_cnmp_map", "FE_CNMP_MAP", "FE_TABLE1"]
+__all__ = ["cached_data", "cached_cnmp_map", "provenance", "FE_CNMP_MAP", "FE_TABLE1"]
 
 #: The FE CNMP map of the SR4DOF (written by benchmarks/fe_cnmp_map.py).
 FE_CNMP_MAP = "fe_cnmp_sr4dof.json"
@@ -29,3 +29,15 @@ def cached_cnmp_map() -> dict:
     refined band edges, the disagreements, the wall time it took [s] and how to
     regenerate it.  Read it instead of recomputing (several minutes)."""
     return cached_data(FE_CNMP_MAP)
+
+
+def provenance(cache: dict, regenerate: str | None = None) -> dict:
+    """Where a cached result the report quotes comes from: that it is cached, the
+    command that regenerates it (``regenerate``, or the cache's own), when it was
+    computed (UTC) and how long it took [s]."""
+    return {
+        "cached": True,
+        "regenerate": regenerate or cache["regenerate"],
+        "computed": cache.get("computed_utc"),
+        "wall_time_s": cache.get("wall_time_s"),
+    }

@@ -9,7 +9,7 @@ frequencies in Hz, strokes as fractions of L (shown in %).
 
 from __future__ import annotations
 
-from flexnet.paper.fe_cache import cached_data
+from flexnet.paper.fe_cache import cached_data, provenance
 from flexnet.studies.findings import Section, Table
 
 __all__ = ["OUT_OF_PLANE", "REGENERATE", "out_of_plane_note", "out_of_plane_section"]
@@ -146,10 +146,7 @@ def out_of_plane_section(cache: dict | None = None) -> Section:
         f"<p>{note}</p>",
     ]
     data = {
-        "cached": True,
-        "regenerate": cache["regenerate"],
-        "computed": cache["computed_utc"],
-        "wall_time_s": cache["wall_time_s"],
+        **provenance(cache),
         "band_hz": cache["band_hz"],
         "findings": cache["findings"],
         "plain_E": cache["plain_E"]["findings"],

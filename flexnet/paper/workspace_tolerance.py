@@ -21,7 +21,7 @@ import numpy as np
 
 from flexnet.model.mechanism import load
 from flexnet.paper.beyond import MC_SEED, MC_SIGMA
-from flexnet.paper.fe_cache import cached_data
+from flexnet.paper.fe_cache import cached_data, provenance
 from flexnet.studies.findings import Section, Table
 from flexnet.studies.monte_carlo import ToleranceGrid, ToleranceOptions, tolerance_grid, wilson_interval
 
@@ -270,10 +270,7 @@ def workspace_tolerance_section(cache: dict | None = None) -> Section:
         f"<p>{note}</p>",
     ]
     data = {
-        "cached": True,
-        "regenerate": cache["regenerate"],
-        "computed": cache["computed_utc"],
-        "wall_time_s": cache["wall_time_s"],
+        **provenance(cache),
         "settings": cache["settings"],
         "findings": findings,
         "probability": {f"{i}→{o}": t.probability for (i, o), t in maps},

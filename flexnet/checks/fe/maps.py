@@ -203,13 +203,14 @@ def _edge(outside: float, inside: float, count_at, tolerance: float) -> float:
 
 
 def cache_versions() -> dict[str, str]:
-    """The versions of flexnet, numpy, scipy and OpenSeesPy, which an FE cache
-    records beside its results ("unknown" for a package not installed)."""
+    """The versions of Python, flexnet, numpy, scipy and OpenSeesPy, which a cache
+    of computed results records beside them ("unknown" for a package not installed)."""
+    import platform
     from importlib.metadata import PackageNotFoundError, version
 
     from flexnet import __version__
 
-    out = {"flexnet": __version__, "numpy": np.__version__}
+    out = {"python": platform.python_version(), "flexnet": __version__, "numpy": np.__version__}
     for package in ("openseespy", "scipy"):
         try:
             out[package] = version(package)
