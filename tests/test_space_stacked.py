@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import flexnet
+from flexnet.model.elements import spatial_beam
 from flexnet.model.elements import spatial_chain as chain_module
 from flexnet.model.elements.jets import Jet, cross, dot
 from flexnet.model.elements.rotations import (
@@ -35,6 +36,7 @@ from flexnet.model.elements.spatial_chain import (
     initial_interior,
     interior,
     sub_elements,
+    upper_band,
 )
 from flexnet.studies.sweep import sweep
 from tests.conftest import MECHANISMS
@@ -223,15 +225,72 @@ def test_the_ends_closed_form_derivatives_are_the_rotation_jets():
         )
 
 
+@pytest.mark.parametrize("segments", [1, 2, 3, 6])
+def test_the_chain_tangents_parts_are_those_of_the_assembled_matrix(segments):
+    # the band, the interior-to-ends and ends blocks and the product with an interior
+    # increment are read from the sub-elements' blocks; the same numbers as cut from
+    # the assembled K (the band and product add the same terms in another order:
+    # 1e-13 of the largest entry)
+    x, A, sub = _chains(scatter=1e-4, turns=0.02)
+    keep = slice(0, segments + 1)
+    x, A, sub = x[:, keep], A[:, keep], tuple(v[:, :segments] for v in sub)
+    K = chain_module.chain(x, A, sub)[2]
+    dense = K.dense()
+    inner, ends, scale = interior(segments), chain_module.end_indices(segments), np.abs(dense).max()
+    np.testing.assert_array_equal(K.end_block(), dense[:, ends][:, :, ends])
+    if segments == 1:
+        return
+    np.testing.assert_array_equal(K.interior_ends(), dense[:, inner][:, :, ends])
+    np.testing.assert_allclose(K.band(), upper_band(dense[:, inner][:, :, inner]), rtol=0, atol=1e-13 * scale)
+    step = np.random.default_rng(3).standard_normal((E_CHAINS, segments - 1, 6))
+    product = np.einsum("eij,ej->ei", dense[:, :, inner], step.reshape(E_CHAINS, -1))
+    np.testing.assert_allclose(
+        K.times_interior(step), product, rtol=0, atol=1e-13 * scale * np.abs(step).max()
+    )
+
+
+def test_chains_whose_ends_stand_still_keep_their_tangent_and_the_others_are_solved(monkeypatch):
+    # a stack of chains evaluated again with half its ends moved: the still ones keep
+    # their tangent (checked by the gradient), the moved ones are solved; both as a
+    # fresh bank gives them, to the interior's tolerance (1e-10 of L: the stretched
+    # leaves' tangent moves by ~1e3 times that, so 1e-6 of the largest entry)
+    mech = flexnet.load(SR4DOF_3D)
+    ops = [flexnet.load(SR4DOF_3D, Y1o=y).operating_point() for y in (0.02, 0.05)]
+    Q = np.array([op.q for op in ops])
+    assembly, lam = mech.assembly, np.zeros((2, mech.assembly.n_constraints))
+    first = assembly.stacked_static_terms(Q, lam)
+    moved = Q.copy()
+    moved[1] = flexnet.load(SR4DOF_3D, Y1o=0.051).operating_point().q
+    solved = []
+
+    def spy(x, *args):
+        solved.append(len(x))
+        return equilibrium(x, *args)
+
+    monkeypatch.setattr(spatial_beam, "equilibrium", spy)
+    kept = assembly.stacked_static_terms(moved, lam)
+    monkeypatch.undo()
+    assert solved == [8, 2]  # the moved point's eight leaves and two bearing leaves; none of the still one's
+    fresh = flexnet.load(SR4DOF_3D).assembly.stacked_static_terms(moved, lam)
+    for part in ("gradient", "elastic", "geometric"):
+        a, b = getattr(kept, part), getattr(fresh, part)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-6 * np.abs(b).max())
+    # the still point's terms are the first call's (its gradient evaluated again:
+    # roundoff), the moved one's have moved with it (by far more)
+    scale = np.abs(first.elastic).max()
+    np.testing.assert_allclose(kept.elastic[0], first.elastic[0], rtol=0, atol=1e-12 * scale)
+    assert np.abs(kept.elastic[1] - first.elastic[1]).max() > 1e-6 * scale
+
+
 def test_banded_cholesky_solves_as_the_dense_lu_and_falls_back_where_not_definite():
     x, A, sub = _chains(scatter=0, turns=0)  # at rest: K_ii positive definite
-    _, _, K = chain_module.chain(x, A, sub)
+    K = chain_module.chain(x, A, sub)[2].dense()
     inner = interior(N_SUB)
     K_ii = K[:, inner][:, :, inner]
     lowest = np.linalg.eigvalsh(K_ii[1])[:2]
     K_ii[1] -= lowest.mean() * np.eye(K_ii.shape[1])  # one negative eigenvalue: indefinite
     rhs = np.random.default_rng(2).standard_normal((E_CHAINS, K_ii.shape[1], 3))
-    factors = InteriorFactors(K_ii)
+    factors = InteriorFactors.of_matrices(K_ii)
     assert factors.factors[1] is None and factors.factors[0] is not None
     # both backward stable; the shifted matrix's condition (~1e10) bounds their
     # agreement: 1e-5 relative
@@ -240,15 +299,15 @@ def test_banded_cholesky_solves_as_the_dense_lu_and_falls_back_where_not_definit
 
 def test_the_banded_lowest_eigenvalue_is_the_dense_one():
     x, A, sub = _chains(turns=0.01)
-    _, _, K = chain_module.chain(x, A, sub)
+    K = chain_module.chain(x, A, sub)[2].dense()
     inner = interior(N_SUB)
     K_ii = K[:, inner][:, :, inner]
     D = 1 / np.sqrt(np.abs(np.einsum("eii->ei", K_ii)))  # any scaling serves the comparison
     scaled = D[:, :, None] * K_ii * D[:, None, :]
     dense = np.linalg.eigvalsh(0.5 * (scaled + scaled.swapaxes(1, 2)))[:, 0]
     # two backward-stable eigensolvers of matrices of norm ~1: ~1e-15 absolute
-    np.testing.assert_allclose(_lowest_eigenvalues(scaled), dense, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(_lowest_eigenvalues(K_ii, D), dense, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(_lowest_eigenvalues(upper_band(scaled)), dense, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(_lowest_eigenvalues(upper_band(K_ii), D), dense, rtol=0, atol=1e-12)
 
 
 def test_chord_steps_reach_newtons_equilibrium(monkeypatch):
@@ -265,7 +324,8 @@ def test_chord_steps_reach_newtons_equilibrium(monkeypatch):
     newton = equilibrium(x, A, sub, length, names)
     np.testing.assert_allclose(chord[0], newton[0], rtol=0, atol=1e-9 * LENGTH)
     np.testing.assert_allclose(chord[1], newton[1], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(chord[4], newton[4], rtol=1e-8, atol=1e-8 * np.abs(newton[4]).max())
+    K_chord, K_newton = chord[4].dense(), newton[4].dense()
+    np.testing.assert_allclose(K_chord, K_newton, rtol=1e-8, atol=1e-8 * np.abs(K_newton).max())
 
 
 def _frequencies(model) -> np.ndarray:

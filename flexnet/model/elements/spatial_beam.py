@@ -42,6 +42,8 @@ from flexnet.model.elements.rotations import (
 from flexnet.model.elements.spatial_chain import (
     BAND,
     NODE,
+    ChainTangent,
+    InteriorFactors,
     assemble_matrix,
     chain,
     consistent_mass,
@@ -49,10 +51,10 @@ from flexnet.model.elements.spatial_chain import (
     equilibrium,
     initial_interior,
     interior,
+    kept_tangent,
     section_forces,
     section_frame,
     torsion_constant,
-    upper_band,
 )
 
 _BLAS = None
@@ -354,7 +356,7 @@ class SpatialBeam(CondensedState, Element):
         if "margin" not in st:
             D, lowest = _rest_interior_scale(bank)
             with single_threaded_blas():
-                st["margin"] = _lowest_eigenvalues(st["K_ii"], D) / lowest
+                st["margin"] = _lowest_eigenvalues(st["band"], D) / lowest
         return st["margin"]
 
     @classmethod
@@ -414,27 +416,23 @@ def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
     D K_ii D there (computed once)."""
     if "rest_scale" not in bank.fixed:
         rest_triads = np.broadcast_to(bank.triad[:, None], bank.rest.shape[:2] + (3, 3))
-        _, _, K = chain(bank.rest, rest_triads, bank.sub)
-        inner = interior(bank.segments)
-        K_ii = K[:, inner][:, :, inner]
-        D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
+        band = chain(bank.rest, rest_triads, bank.sub)[2].band()
+        D = 1.0 / np.sqrt(band[:, BAND])
         with single_threaded_blas():
-            bank.fixed["rest_scale"] = (D, _lowest_eigenvalues(K_ii, D))
+            bank.fixed["rest_scale"] = (D, _lowest_eigenvalues(band, D))
     return bank.fixed["rest_scale"]
 
 
-def _lowest_eigenvalues(K: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
-    """The lowest eigenvalue of each of the chains' symmetrized interior matrices K
-    (E, n, n), banded (half-bandwidth :data:`~flexnet.model.elements.spatial_chain.BAND`),
-    or of D K D with D = diag(``scale``) (E, n): LAPACK's banded symmetric eigensolver,
-    for the one eigenvalue alone."""
-    # symmetrized and scaled on the band alone (E × 12 × n, not the whole E × n × n:
-    # those products had cost half the time of the eigensolver)
-    band = 0.5 * (upper_band(K) + upper_band(K.swapaxes(1, 2)))
+def _lowest_eigenvalues(band: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """The lowest eigenvalue of each of the chains' symmetric interior matrices K, given
+    by their upper bands (E, BAND + 1, n) (half-bandwidth
+    :data:`~flexnet.model.elements.spatial_chain.BAND`), or of D K D with
+    D = diag(``scale``) (E, n): LAPACK's banded symmetric eigensolver, for the one
+    eigenvalue alone."""
     if scale is not None:
-        n = K.shape[1]
+        n = band.shape[2]
         rows = np.maximum(np.arange(n)[None, :] - BAND + np.arange(BAND + 1)[:, None], 0)
-        band *= scale[:, rows] * scale[:, None, :]
+        band = band * scale[:, rows] * scale[:, None, :]
     # dsbevx as scipy.linalg.eigvals_banded calls it (range by index, abstol 2·safe
     # minimum), without its checks: those cost more than the banded solve
     tolerance = 2 * dlamch("s")
@@ -494,14 +492,9 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
     """:func:`_state` at poses P not seen last (``key`` their bytes), cached."""
     (x0, xN), (A0, AN), J, He = _end_jets(bank, P)
     x, A = _start(bank, x0, A0, xN, AN)
-    try:
-        x, A, V, G, K, X, definite = equilibrium(x, A, bank.sub, bank.length, bank.names)
-    except ConvergenceError:
-        x, A = _fresh(bank, x0, A0, xN, AN)
-        x, A, V, G, K, X, definite = equilibrium(x, A, bank.sub, bank.length, bank.names)
-    N = bank.segments
-    ends, inner = end_indices(N), interior(N)
-    Kc = K[:, ends][:, :, ends] - K[:, inner][:, :, ends].swapaxes(1, 2) @ X
+    x, A, V, G, K, X, factors, tangent_at = _interiors(bank, x, A)
+    ends = end_indices(bank.segments)
+    Kc = K.end_block() - K.interior_ends().swapaxes(1, 2) @ X
     g_e = G[:, ends]
     hessian = J.swapaxes(1, 2) @ (0.5 * (Kc + Kc.swapaxes(1, 2))) @ J + np.einsum("ek,ekij->eij", g_e, He)
     result = {
@@ -512,13 +505,109 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
         "J": J,
         "x": x,
         "A": A,
-        "K_ii": K[:, inner][:, :, inner],
-        "definite": definite,
+        "band": None if factors is None else factors.band,
+        "definite": np.ones(len(P), bool) if factors is None else factors.definite,
     }
     bank.cache.clear()
-    bank.cache["last"] = {"x": x, "A": A, "X": X}
+    bank.cache["last"] = {"x": x, "A": A, "X": X, "K": K, "factors": factors, "tangent_at": tangent_at}
     bank.cache[key] = result
     return result
+
+
+#: Ends that have moved by less than this since their chain's last tangent (positions
+#: relative to the beam's length, rotations [rad]) keep that tangent, their interior
+#: checked by the gradient alone (:func:`~flexnet.model.elements.spatial_chain.kept_tangent`):
+#: roundoff, so that the tangent is the one a fresh evaluation gives.  Not more: the
+#: condensed tangent of a stretched leaf moves by some 10³ times the ends' relative
+#: motion (its axial stiffness over its bending one), and a tangent kept over 3·10⁻¹¹
+#: moved sr4dof_3d's frequencies by 10⁻⁷.  The points of a block that converged
+#: before the others stand still while those take their last step: their chains
+#: keep their tangents (docs/performance.md, "Kept tangents, banded chains, a
+#: longer predictor").
+KEPT_TANGENT = 1e-14
+
+
+def _interiors(bank: _Bank, x: np.ndarray, A: np.ndarray):
+    """The chains' interiors at equilibrium from the prediction x, A: x, A, V, G, K,
+    X, the interior factors and where each chain's tangent was computed (its end
+    nodes' x, A).  A chain whose ends have moved by less than :data:`KEPT_TANGENT`
+    since keeps its last tangent where the gradient confirms its interior; the
+    others are solved by :func:`equilibrium`."""
+    E, ends = len(x), [0, bank.segments]
+    here = (x[:, ends], A[:, ends])
+    keep = _keepable(bank, *here)
+    parts = []
+    if keep.any():
+        index = np.flatnonzero(keep)
+        last = bank.cache["last"]
+        kept = kept_tangent(
+            x[index], A[index], _chains(bank.sub, index), bank.length[index],
+            last["factors"].subset(index), last["K"].subset(index),
+        )  # fmt: skip
+        confirmed = kept[-1]
+        keep[index[~confirmed]] = False
+        index = index[confirmed]
+        at = (last["tangent_at"][0][index], last["tangent_at"][1][index])
+        parts.append((index, *(v[confirmed] for v in kept[:4]), last["K"].subset(index), last["X"][index],
+                      last["factors"].subset(index), at))  # fmt: skip
+    if not keep.all():
+        index = np.flatnonzero(~keep)
+        parts.append(
+            (index, *_equilibrium(bank, x[index], A[index], index), (here[0][index], here[1][index]))
+        )
+    return _joined(E, parts)
+
+
+def _keepable(bank: _Bank, x_ends: np.ndarray, A_ends: np.ndarray) -> np.ndarray:
+    """Which chains' ends (x, A of their end nodes) have moved by less than
+    :data:`KEPT_TANGENT` since their last tangent."""
+    last = bank.cache.get("last")
+    if last is None or last["factors"] is None or last["x"].shape[0] != len(x_ends):
+        return np.zeros(len(x_ends), bool)
+    x_at, A_at = last["tangent_at"]
+    moved = np.abs(x_ends - x_at).max(axis=(1, 2)) / bank.length
+    Q = A_ends @ A_at.swapaxes(-1, -2)
+    turned = np.abs(Q - Q.swapaxes(-1, -2)).max(axis=(1, 2, 3)) / 2
+    return np.maximum(moved, turned) < KEPT_TANGENT
+
+
+def _chains(sub: tuple, index: np.ndarray) -> tuple:
+    """The sub-element properties (each (E, N)) of the chains at ``index``."""
+    return tuple(np.asarray(v)[index] for v in sub)
+
+
+def _equilibrium(bank: _Bank, x, A, index):
+    """:func:`equilibrium` of the chains at ``index`` from x, A, or from the Hermite
+    curve between their ends where that start does not converge."""
+    sub, length, names = _chains(bank.sub, index), bank.length[index], [bank.names[k] for k in index]
+    try:
+        return equilibrium(x, A, sub, length, names)
+    except ConvergenceError:
+        N = bank.segments
+        x, A = _fresh(bank, x[:, 0], A[:, 0], x[:, N], A[:, N])
+        return equilibrium(x, A, sub, length, names)
+
+
+def _joined(count: int, parts: list):
+    """The chains' states from parts (index, x, A, V, G, K, X, factors, (x_at, A_at))."""
+    if len(parts) == 1:
+        return parts[0][1:]
+    out = []
+    for k in range(1, 7):
+        if k == 5:
+            out.append(ChainTangent.joined(count, [(part[0], part[5]) for part in parts]))
+            continue
+        first = parts[0][k]
+        whole = np.empty((count,) + first.shape[1:], first.dtype)
+        for part in parts:
+            whole[part[0]] = part[k]
+        out.append(whole)
+    factors = [(part[0], part[7]) for part in parts if part[7] is not None]
+    joined = InteriorFactors.joined(count, factors) if len(factors) == len(parts) else None
+    at = tuple(np.empty((count,) + parts[0][8][i].shape[1:]) for i in range(2))
+    for part in parts:
+        at[0][part[0]], at[1][part[0]] = part[8]
+    return (*out, joined, at)
 
 
 def _fresh(bank: _Bank, x0, A0, xN, AN):

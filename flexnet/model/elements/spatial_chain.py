@@ -37,6 +37,8 @@ with K_ii factored banded (it couples nodes only to their neighbours).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
@@ -47,6 +49,9 @@ __all__ = ["sub_elements", "chain", "equilibrium", "NODE", "torsion_constant", "
 
 #: Coordinates of one node of the chain: position (3) [m] and small rotation (3) [rad].
 NODE = 6
+#: Half-bandwidth of a chain's interior tangent K_ii: a sub-element couples the 12
+#: coordinates of its two nodes, so Kₐᵦ = 0 for |a - b| > 11.
+BAND = 2 * NODE - 1
 _INNER_TOLERANCE = 1e-10
 _INNER_ITERATIONS = 30
 _ROUNDOFF_STEP = 1e-14
@@ -466,9 +471,98 @@ def assemble_matrix(H: np.ndarray) -> np.ndarray:
 
 
 def chain(x: np.ndarray, A: np.ndarray, sub: tuple, tangent: bool = True):
-    """Energy (E,), gradient (E, 6(N+1)) and tangent of whole chains (None without ``tangent``)."""
+    """Energy (E,), gradient (E, 6(N+1)) and tangent (:class:`ChainTangent`; None
+    without ``tangent``) of whole chains."""
     V, g, H = sub_elements(x, A, sub, tangent)
-    return V.sum(axis=1), assemble_vector(g), None if H is None else assemble_matrix(H)
+    return V.sum(axis=1), assemble_vector(g), None if H is None else ChainTangent(H)
+
+
+def _local_band_indices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where a sub-element's 12 × 12 block H lands in LAPACK's upper band storage of
+    half-bandwidth :data:`BAND` over its own 12 columns: lb[r, b] = H[a, b] with
+    a = r + b - BAND, for 0 ≤ a ≤ b (``valid``)."""
+    r, b = np.meshgrid(np.arange(BAND + 1), np.arange(2 * NODE), indexing="ij")
+    a = r + b - BAND
+    return np.maximum(a, 0), b, a >= 0
+
+
+_LOCAL_ROWS, _LOCAL_COLUMNS, _LOCAL_VALID = _local_band_indices()
+
+
+class ChainTangent:
+    """The tangent of chains held as their sub-elements' 12 × 12 blocks H (E, N, 12,
+    12) over (xᵢ, wᵢ, xⱼ, wⱼ): the assembled K (E, 6(N+1), 6(N+1)) couples a node to
+    its neighbours alone, so its parts are read from the blocks without forming it
+    (the interior's band for LAPACK, the interior-to-ends and the ends' blocks)."""
+
+    def __init__(self, H: np.ndarray):
+        self.H = H
+        self._band: np.ndarray | None = None
+
+    @property
+    def segments(self) -> int:
+        return self.H.shape[1]
+
+    def band(self) -> np.ndarray:
+        """The interior block K_ii (n = 6(N-1) square) in LAPACK's upper band storage
+        (E, BAND + 1, n), ab[BAND + i - j, j] = K_ii[i, j]; zero outside the matrix.
+        Sub-element k fills the chain's columns 6k … 6k + 11, so the even ones and the
+        odd ones each fill disjoint columns: two sums, no loop."""
+        if self._band is None:
+            E, N = self.H.shape[:2]
+            local = np.where(_LOCAL_VALID, self.H[:, :, _LOCAL_ROWS, _LOCAL_COLUMNS], 0.0)
+            local[:, 0] *= _LOCAL_ROWS >= NODE  # rows of the end node 0 are outside K_ii
+            out = np.zeros((E, BAND + 1, NODE * (N + 1)))
+            for first in (0, 1):
+                blocks = local[:, first::2].transpose(0, 2, 1, 3).reshape(E, BAND + 1, -1)
+                start = NODE * first
+                out[:, :, start : start + blocks.shape[2]] += blocks
+            self._band = out[:, :, NODE : NODE * N]
+        return self._band
+
+    def interior_ends(self) -> np.ndarray:
+        """K_ie (E, n, 12): the interior's coupling to the end nodes (0, then N), through
+        the first and the last sub-element alone."""
+        E, N = self.H.shape[:2]
+        out = np.zeros((E, NODE * (N - 1), 2 * NODE))
+        out[:, :NODE, :NODE] = self.H[:, 0, NODE:, :NODE]
+        out[:, NODE * (N - 2) :, NODE:] += self.H[:, -1, :NODE, NODE:]
+        return out
+
+    def end_block(self) -> np.ndarray:
+        """K_ee (E, 12, 12) over the end nodes (0, then N)."""
+        if self.segments == 1:
+            return self.H[:, 0]
+        out = np.zeros((len(self.H), 2 * NODE, 2 * NODE))
+        out[:, :NODE, :NODE] = self.H[:, 0, :NODE, :NODE]
+        out[:, NODE:, NODE:] = self.H[:, -1, NODE:, NODE:]
+        return out
+
+    def times_interior(self, step: np.ndarray) -> np.ndarray:
+        """K[:, :, interior] s (E, 6(N+1)) for interior increments s (E, N-1, 6)."""
+        E, N = self.H.shape[:2]
+        nodes = np.zeros((E, N + 1, NODE))
+        nodes[:, 1:N] = step.reshape(E, N - 1, NODE)
+        pairs = np.concatenate([nodes[:, :-1], nodes[:, 1:]], axis=2)  # (E, N, 12)
+        return assemble_vector(np.einsum("enab,enb->ena", self.H, pairs))
+
+    def dense(self) -> np.ndarray:
+        """The assembled K (E, 6(N+1), 6(N+1))."""
+        return assemble_matrix(self.H)
+
+    def subset(self, index: np.ndarray) -> ChainTangent:
+        """The tangents of the chains at ``index``."""
+        out = ChainTangent(self.H[index])
+        out._band = None if self._band is None else self._band[index]
+        return out
+
+    @classmethod
+    def joined(cls, count: int, parts: list[tuple[np.ndarray, ChainTangent]]) -> ChainTangent:
+        """The tangents of ``count`` chains from parts (chain indices, their tangents)."""
+        H = np.empty((count,) + parts[0][1].H.shape[1:])
+        for index, part in parts:
+            H[index] = part.H
+        return cls(H)
 
 
 def interior(N: int) -> slice:
@@ -503,11 +597,6 @@ def initial_interior(x0, A0, xN, AN, N: int):
     return x, A
 
 
-#: Half-bandwidth of a chain's interior tangent K_ii: a sub-element couples the 12
-#: coordinates of its two nodes, so Kₐᵦ = 0 for |a - b| > 11.
-BAND = 2 * NODE - 1
-
-
 def upper_band(K: np.ndarray) -> np.ndarray:
     """The upper band of square matrices K (E, n, n) in LAPACK's storage (E, BAND + 1, n):
     ab[BAND + i - j, j] = K[i, j] for j - BAND ≤ i ≤ j (zero outside the matrix)."""
@@ -519,18 +608,58 @@ def upper_band(K: np.ndarray) -> np.ndarray:
 
 
 class InteriorFactors:
-    """The chains' interior tangents K_ii (E, n, n) factored for solves: banded
-    Cholesky (LAPACK dpbtrf, O(n·BAND²) against a dense LU's O(n³)) of each
-    symmetric K_ii, or where one is not positive definite (an interior beyond its
-    own buckling) that matrix itself, for a dense LU at each solve."""
+    """The chains' interior tangents K_ii factored for solves, from their upper bands
+    ``band`` (E, BAND + 1, n): banded Cholesky (LAPACK dpbtrf, O(n·BAND²) against a
+    dense LU's O(n³)) of each symmetric K_ii, or where one is not positive definite
+    (an interior beyond its own buckling) that matrix itself, ``dense(e)``, for a
+    dense LU at each solve."""
 
-    def __init__(self, K_ii: np.ndarray):
-        self.K_ii = K_ii
+    def __init__(self, band: np.ndarray, dense: Callable[[int], np.ndarray]):
+        self.band, self.dense = band, dense
         self.factors: list[np.ndarray | None] = []
-        for ab in upper_band(K_ii):
+        for ab in band:
             factor, info = dpbtrf(ab)
             self.factors.append(factor if info == 0 else None)
         self.definite = np.array([factor is not None for factor in self.factors])
+
+    @classmethod
+    def of(cls, tangent: ChainTangent) -> InteriorFactors:
+        """The factors of chains' interiors from their :class:`ChainTangent`."""
+        inner, built = interior(tangent.segments), {}
+
+        def dense(e: int) -> np.ndarray:  # built once per chain: a solve may ask again
+            if e not in built:
+                built[e] = tangent.subset([e]).dense()[0][inner, inner]
+            return built[e]
+
+        return cls(tangent.band(), dense)
+
+    @classmethod
+    def of_matrices(cls, K_ii: np.ndarray) -> InteriorFactors:
+        """The factors of dense interior matrices K_ii (E, n, n)."""
+        return cls(upper_band(K_ii), K_ii.__getitem__)
+
+    @classmethod
+    def joined(cls, count: int, parts: list[tuple[np.ndarray, InteriorFactors]]) -> InteriorFactors:
+        """The factors of ``count`` chains from parts (chain indices, their factors)."""
+        out = cls.__new__(cls)
+        out.band = np.empty((count,) + parts[0][1].band.shape[1:])
+        out.factors, owners = [None] * count, [None] * count
+        for index, part in parts:
+            out.band[index] = part.band
+            for k, e in enumerate(index):
+                out.factors[e], owners[e] = part.factors[k], (part, k)
+        out.dense = lambda e: owners[e][0].dense(owners[e][1])
+        out.definite = np.array([factor is not None for factor in out.factors])
+        return out
+
+    def subset(self, index: np.ndarray) -> InteriorFactors:
+        """The factors of the chains at ``index``."""
+        out = type(self).__new__(type(self))
+        out.band, out.factors = self.band[index], [self.factors[k] for k in index]
+        out.dense = lambda e: self.dense(index[e])
+        out.definite = self.definite[index]
+        return out
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K_ii⁻¹ rhs for each chain, rhs (E, n, k).
@@ -541,7 +670,7 @@ class InteriorFactors:
             Where a K_ii that is not positive definite is singular."""
         out = np.empty_like(rhs)
         for e, factor in enumerate(self.factors):
-            out[e] = np.linalg.solve(self.K_ii[e], rhs[e]) if factor is None else dpbtrs(factor, rhs[e])[0]
+            out[e] = np.linalg.solve(self.dense(e), rhs[e]) if factor is None else dpbtrs(factor, rhs[e])[0]
         return out
 
 
@@ -567,7 +696,7 @@ def _moved(x: np.ndarray, A: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, 
 _CHORD_STEPS, _CHORD_RATE = 8, 0.3
 
 
-def _chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, previous: float):
+def chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, previous: float):
     """Chord (simplified Newton) steps on the interior after a Newton step of size
     ``previous``: the tangent of the state before it (``factors``) and the gradient
     alone (:meth:`_Deformations.gradient`), a fifth of a full evaluation's cost.  They
@@ -593,6 +722,33 @@ def _chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors,
     return x, A
 
 
+def _carried(V, G, K: ChainTangent, step, inner):
+    """The chain's energy and gradient carried to an interior moved by -step to first
+    order, V ← V - G_i·s and G ← G - K[:, i] s (errors O(s²))."""
+    flat = step.reshape(len(G), -1)
+    return V - np.einsum("ei,ei->e", G[:, inner], flat), G - K.times_interior(step)
+
+
+def kept_tangent(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, K: np.ndarray):
+    """The interiors predicted at x, A checked by the gradient alone against tangents
+    K (E, n, n) kept from states their ends have barely left (and their interior
+    ``factors``): (x, A, V, G) with the last increment applied and carried
+    (:func:`_carried`), and which chains that increment left below the Newton
+    tolerance (E) bool, the others for :func:`equilibrium` to take."""
+    E, N = x.shape[0], x.shape[1] - 1
+    inner = interior(N)
+    V, G, _ = chain(x, A, sub, tangent=False)
+    try:
+        step = factors.solve(G[:, inner, None])[..., 0].reshape(E, N - 1, NODE)
+    except np.linalg.LinAlgError:
+        return x, A, V, G, np.zeros(E, bool)
+    sizes = np.maximum(
+        np.abs(step[..., :3]).max(axis=(1, 2)) / length, np.abs(step[..., 3:]).max(axis=(1, 2))
+    )
+    x, A = _moved(x, A, step)
+    return (x, A, *_carried(V, G, K, step, inner), sizes < _INNER_TOLERANCE)
+
+
 def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, names: list[str]):
     """Newton on the interior nodes of chains whose end nodes are given in
     ``x``, ``A`` (the interior there is the start): full steps, positions
@@ -601,8 +757,9 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
 
     Returns x, A at equilibrium, the chain's V, G, K there, the interior's static
     response to its ends, X = K_ii⁻¹ K_ie (E, 6(N-1), 12), solved with each step,
-    and whether each K_ii is positive definite (its banded Cholesky succeeded: the
-    interior is a stable equilibrium), (E) bool.
+    and the :class:`InteriorFactors` of K_ii (``definite``: whether each is
+    positive definite, its banded Cholesky succeeded: the interior is a stable
+    equilibrium).
     The step stops when the last increment is below 10⁻¹⁰ (relative to the beam's
     length; rotations absolute), its error then the square of that.
 
@@ -612,28 +769,24 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
         When the interior does not converge (a deflection beyond the model).
     """
     E, N = x.shape[0], x.shape[1] - 1
-    inner, ends = interior(N), end_indices(N)
+    inner = interior(N)
     for _ in range(_INNER_ITERATIONS + 1):
         V, G, K = chain(x, A, sub)
         if N == 1:
-            return x, A, V, G, K, np.zeros((E, 0, 2 * NODE)), np.ones(E, bool)
-        K_i = K[:, inner]
-        factors = InteriorFactors(K_i[:, :, inner])
-        solved = factors.solve(np.concatenate([G[:, inner, None], K_i[:, :, ends]], axis=2))
+            return x, A, V, G, K, np.zeros((E, 0, 2 * NODE)), None
+        factors = InteriorFactors.of(K)
+        solved = factors.solve(np.concatenate([G[:, inner, None], K.interior_ends()], axis=2))
         X, step = solved[:, :, 1:], solved[:, :, 0].reshape(E, N - 1, NODE)
         size = _step_size(step, length)
         if size < _ROUNDOFF_STEP:
-            return x, A, V, G, K, X, factors.definite
+            return x, A, V, G, K, X, factors
         x, A = _moved(x, A, step)
         if size < _INNER_TOLERANCE:
             # the last increment s is tiny: carry the chain to the new interior to first
-            # order, G ← G - K[:, i] s and V ← V - G_i·s (errors O(s²) ~ 1e-20 relative;
-            # the tangent's, O(s), is far below the outer Newton's tolerance)
-            flat = step.reshape(E, -1)
-            V = V - np.einsum("ei,ei->e", G[:, inner], flat)
-            G = G - np.einsum("eij,ej->ei", K[:, :, inner], flat)
-            return x, A, V, G, K, X, factors.definite
-        x, A = _chord_steps(x, A, sub, length, factors, size)
+            # order (errors O(s²) ~ 1e-20 relative; the tangent's, O(s), is far below
+            # the outer Newton's tolerance)
+            return (x, A, *_carried(V, G, K, step, inner), K, X, factors)
+        x, A = chord_steps(x, A, sub, length, factors, size)
     worst = names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
     raise ConvergenceError(
         f"beam `{worst}`: its interior did not reach equilibrium in {_INNER_ITERATIONS} Newton steps "

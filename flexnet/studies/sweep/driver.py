@@ -258,23 +258,38 @@ def _path_groups(mech, input, output, plan: Plan, done: np.ndarray):
             yield indices[block[i]], mech, _group(mech, input, output, model, masses=masses)
 
 
+#: The path's points a block's predictions go through, counted back from its last
+#: point, once it holds that many: a quartic over the last block, whose error along
+#: sr4dof_3d's path is some 10⁻¹² of L where three neighbours' parabola leaves 10⁻⁹
+#: (docs/performance.md, "Kept tangents, banded chains, a longer predictor").
+SPREAD = (16, 12, 8, 4, 0)
+
+
+def _predictors(path: list) -> list:
+    """The points of ``path`` a block's predictions go through: :data:`SPREAD`, or
+    its last three while it is shorter."""
+    if len(path) > SPREAD[0]:
+        return [path[-1 - back] for back in SPREAD]
+    return path[-3:]
+
+
 def _path_block(mech, plan: Plan, keys: list[np.ndarray], path: list) -> tuple[list, list]:
     """The operating points at ``keys`` (structural values) and the path's last
-    three points after them: one by one while the path holds fewer than three,
-    then together from predictions through its last three."""
+    points after them: one by one while the path holds fewer than three, then
+    together from predictions through :func:`_predictors`."""
     values = [dict(zip(plan.structural, map(float, key))) for key in keys]
     ops = []
     while len(path) < 3 and len(ops) < len(keys):
         k = len(ops)
         ops.append(mech.operating_point_at(predict_operating_point(path, keys[k]), **values[k]))
-        path = [*path[-2:], (keys[k], ops[-1])]
+        path = [*path, (keys[k], ops[-1])]
     rest = range(len(ops), len(keys))
     if rest:
-        guesses = predict_unknowns(path, [keys[k] for k in rest])
+        guesses = predict_unknowns(_predictors(path), [keys[k] for k in rest])
         solved = mech.operating_points_at(guesses, [values[k] for k in rest])
-        path = [*path, *zip((keys[k] for k in rest), solved)][-3:]
+        path = [*path, *zip((keys[k] for k in rest), solved)]
         ops += solved
-    return ops, path
+    return ops, path[-1 - SPREAD[0] :]
 
 
 #: Dtypes of the result arrays that are not float64 (a partial result read
