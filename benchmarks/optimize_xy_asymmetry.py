@@ -8,6 +8,7 @@ each checked by an independent plain Monte Carlo of 10⁴ samples.
     python benchmarks/optimize_xy_asymmetry.py --refine   # 40 more steps from the cached design
     python benchmarks/optimize_xy_asymmetry.py --refine --samples 4000   # the same on more samples
     python benchmarks/optimize_xy_asymmetry.py --first-order --samples 4000   # is it a KKT point?
+    python benchmarks/optimize_xy_asymmetry.py --settle 5 --samples 4000   # a round of 5 fixed-sample optima
     python benchmarks/optimize_xy_asymmetry.py --figure-only
     python benchmarks/optimize_xy_asymmetry.py --smoke    # a few minutes, coarse
 
@@ -27,7 +28,7 @@ import numpy as np
 
 import flexnet
 from flexnet.studies import ToleranceOptions, design_asymmetry
-from flexnet.studies.optimize import Goal, check_cnmp, optimize
+from flexnet.studies.optimize import Goal, check_cnmp, fixed_sample_optimum, monte_carlo_check, optimize
 from flexnet.studies.sweep import stage_masses
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -154,6 +155,82 @@ def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
     }
 
 
+def fixed_optima(mech, variables: dict, sizes: dict, sets: int, seed: int) -> list[dict]:
+    """The optimum of the sample-average problem on ``sets`` independent sample sets
+    (seeds ``seed``, ``seed`` + 2, …), each drawn once at ``variables`` and kept
+    (``fixed_sample_optimum``), with its first-order residual on its own samples and
+    its independent plain Monte Carlo check on fresh ones."""
+    nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
+    at = mech.with_parameters(**variables)
+    out = []
+    for r in range(sets):
+        start = time.perf_counter()
+        design = fixed_sample_optimum(
+            at, dict.fromkeys(SECONDARY, (0.0, 1.0)), "added-mass", [Goal("p-cnmp", "<=", TARGET)],
+            CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["samples"], seed + 2 * r,
+            check_samples=sizes["check"],
+        )  # fmt: skip
+        out.append(
+            {
+                "seed": seed + 2 * r,
+                "samples": sizes["samples"],
+                "variables": design.variables,
+                "added_mass_kg": added_mass(nominal, design.variables),
+                "constraint_upper_bound_worst": max(design.constraints[0]["values"]),
+                "first_order": design.first_order,
+                "trust_region_binds": bool(design.notes),
+                "check": {k: v for k, v in design.check.items() if k != "probability"},
+                "wall_time_s": time.perf_counter() - start,
+            }
+        )
+        print(f"sample set {r}:", json.dumps(out[-1]))
+    return out
+
+
+def added_mass(nominal, variables: dict) -> float:
+    """Σ stage masses [kg] at ``variables`` minus the nominal file's."""
+    return float(stage_masses(nominal.with_parameters(**variables)).sum() - stage_masses(nominal).sum())
+
+
+def settle_round(mech, result: dict, sizes: dict, sets: int) -> dict:
+    """One round from the cached design: its fixed-sample optima on ``sets`` sample
+    sets, and their mean pattern checked by a plain Monte Carlo on fresh samples
+    (the search's workspace grid, ``check`` samples).  The mean replaces the design
+    where the check's upper 95 % bound meets the target at every point and channel."""
+    start = time.perf_counter()
+    rounds = result.setdefault("settle_rounds", [])
+    seed = SEED + 100 + 20 * len(rounds)
+    optima = fixed_optima(mech, result["optimized"]["variables"], sizes, sets, seed)
+    mean = {n: float(np.mean([o["variables"][n] for o in optima])) for n in SECONDARY}
+    check = monte_carlo_check(mech, mean, CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["check"], seed - 1)
+    check.pop("probability")
+    nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
+    accepted = check["worst_upper"] <= TARGET
+    rounds.append(
+        {
+            "from_added_mass_kg": result["optimized"]["added_mass_kg"],
+            "optima": optima,
+            "mean": {"variables": mean, "added_mass_kg": added_mass(nominal, mean), "check": check},
+            "accepted": accepted,
+        }
+    )
+    print("mean pattern:", json.dumps(rounds[-1]["mean"]), "accepted" if accepted else "not accepted")
+    if accepted:
+        result.setdefault("history", []).append(summary(result["optimized"], result["settings"]))
+        result["optimized"] = {
+            "variables": mean,
+            "added_mass_kg": rounds[-1]["mean"]["added_mass_kg"],
+            "feasible": True,
+            "constraint_upper_bound_worst": check["worst_upper"],
+            "steps": sets,
+            "runs": 1,
+            "notes": [f"the mean pattern of {sets} fixed-sample optima (settle round {len(rounds)})"],
+            "check": check,
+            "wall_time_s": time.perf_counter() - start,
+        }
+    return result
+
+
 def figure(result: dict, path: Path) -> None:
     from flexnet.viz.figures import new_figure, save
 
@@ -188,6 +265,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--first-order", action="store_true", help="only the cached design's first-order check"
     )
+    parser.add_argument(
+        "--settle",
+        type=int,
+        metavar="SETS",
+        help="a settle round: the cached design's fixed-sample optima on SETS sample sets, their mean",
+    )
     args = parser.parse_args(argv)
     if args.figure_only:
         figure(json.loads(CACHE.read_text()), FIGURE)
@@ -204,7 +287,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.samples:
         sizes["samples"] = args.samples
     mech = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
-    if args.refine:
+    if args.settle:
+        result = settle_round(mech, json.loads(CACHE.read_text()), sizes, args.settle)
+    elif args.refine:
         result = json.loads(CACHE.read_text())
         result.setdefault("history", []).append(summary(result["optimized"], result["settings"]))
         result.pop("first_pass", None)

@@ -14,7 +14,15 @@ from scipy.optimize import brentq
 
 import flexnet
 from flexnet.analysis import modes
-from flexnet.studies.optimize import CnmpProbability, Goal, _Designs, check_cnmp, optimize
+from flexnet.studies.optimize import (
+    CnmpProbability,
+    Goal,
+    _Designs,
+    check_cnmp,
+    first_order_residual,
+    fixed_sample_optimum,
+    optimize,
+)
 
 
 def _f(mech, mode, **values):
@@ -102,6 +110,37 @@ def test_an_intentional_offset_keeps_the_sr4dof_clear():
     assert design.feasible
     assert 0.1 < design.variables["dm23"] < 0.25
     assert design.check["worst_upper"] <= 0.01
+
+
+def test_the_first_order_residual_vanishes_at_a_kkt_point_alone():
+    # min x + y on the disc x² + y² ≤ 2: the KKT point (-1, -1), where the
+    # gradient (1, 1) is -λ∇c with ∇c = (-2, -2), λ = 1/2; at (1, -1) on the circle
+    # ∇c = (2, -2) is orthogonal to it: the residual is the whole gradient
+    gradient, bounds = np.array([1.0, 1.0]), [(-5.0, 5.0)] * 2
+    assert first_order_residual(gradient, np.array([[-2.0, -2.0]]), np.array([-1.0, -1.0]), bounds) < 1e-14
+    assert first_order_residual(gradient, np.array([[2.0, -2.0]]), np.array([1.0, -1.0]), bounds) == 1.0
+    # a variable at its lower bound takes the place of a constraint
+    at_lower = first_order_residual(gradient, np.zeros((0, 2)), np.array([-5.0, -5.0]), bounds)
+    assert at_lower < 1e-14
+
+
+def test_one_fixed_sample_problem_has_one_first_order_optimum():
+    """The SR4DOF's dm23 on 1000 samples kept at dm23 = 0.16 (near the design of the
+    test above): the optimum lies inside the trust region, meets its bound with
+    equality (SLSQP's tolerance, 1e-8), is a first-order point of its problem
+    (residual below 1e-8: one variable, one active entry), and the same samples give
+    the same design again: no dithering."""
+    mech = flexnet.load("mechanisms/sr4dof.yaml", dm23=0.16)
+    args = (
+        mech, {"dm23": (0.0, 0.3)}, "added-mass", [Goal("p-cnmp", "<=", 0.01)], [("P", "X1")],
+        {"Y1o": np.linspace(0, 0.05, 6)}, 0.02, 1000, 5,
+    )  # fmt: skip
+    design = fixed_sample_optimum(*args)
+    assert design.feasible and not design.notes
+    assert 0.14 < design.variables["dm23"] < 0.16
+    assert abs(max(design.constraints[0]["values"]) - 0.01) < 1e-8
+    assert design.first_order < 1e-8
+    assert fixed_sample_optimum(*args).variables == design.variables
 
 
 def test_p_cnmp_needs_mass_only_variables():

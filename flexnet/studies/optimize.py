@@ -34,6 +34,9 @@ zeros that never leave the axis.)  Each step of the sample-average
 approximation minimizes within a trust region around m_ref,
 ‖(m − m_ref)/(σ m_ref)‖ ≤ :data:`TRUST`, where the weights stay well spread,
 then resamples at the new design; the steps stop when a design stays put.
+Near the bound they dither by the samples' noise; :func:`fixed_sample_optimum`
+keeps one set of samples instead and solves that one problem to its
+first-order point (:func:`first_order_residual` measures how near).
 
 The optimizer is SLSQP (:func:`scipy.optimize.minimize`) from the file's values
 and from ``starts`` Sobol points of the box (with P(CNMP) bounded: the
@@ -69,6 +72,9 @@ __all__ = [
     "Goal",
     "Design",
     "optimize",
+    "fixed_sample_optimum",
+    "first_order_residual",
+    "monte_carlo_check",
     "check_cnmp",
     "stage_mass_slope",
     "quantity",
@@ -89,6 +95,13 @@ MAX_STEPS = 40
 #: A step whose stage masses move by less than this many σ (norm) has settled: the
 #: resampled estimate moves the design by about its own sampling noise.
 SETTLE = 0.05
+#: A constraint counts as active within this of its bound (its units: P(CNMP) [-],
+#: 10⁻⁶ = 10⁻⁴ %; SLSQP keeps an active constraint far tighter, and a margin this
+#: small has a negligible multiplier), a variable within BOUND_ACTIVE of a bound.
+ACTIVE, BOUND_ACTIVE = 1e-6, 1e-9
+#: The trust region counts as binding on a design within this fraction of TRUST² of
+#: its edge (SLSQP's own tolerance on a constraint it keeps is far tighter).
+TRUST_ACTIVE = 1e-6
 #: Runs made from the screened starts where P(CNMP) is bounded (the best by
 #: their worst P(CNMP); each run is a sequence of sample-average steps).
 LOCAL_RUNS = 3
@@ -383,6 +396,9 @@ class Design:
         (:func:`check_cnmp`): ``samples``, ``seed``, ``probability`` (workspace grid ×
         channels), ``worst``, its 95 % Wilson ``worst_upper`` bound and ``worst_at``.
     notes
+    first_order
+        :func:`fixed_sample_optimum` only: the first-order residual of its problem at
+        the design (:func:`first_order_residual`), 0 at a KKT point.
     """
 
     variables: dict[str, float]
@@ -398,6 +414,7 @@ class Design:
     effective_samples: float | None = None
     check: dict | None = None
     notes: list[str] = field(default_factory=list)
+    first_order: float | None = None
 
 
 class _Cached:
@@ -524,6 +541,36 @@ def optimize(
         For an unknown quantity or parameter, or a ``p-cnmp`` goal without mass-only
         variables, channels or σ.
     """
+    names, obj, sense, cached, cnmp, bounds, x0 = _problem(
+        mech, variables, objective, goals, channels, workspace, mass_sigma, samples, seed
+    )
+    candidates = [x0] + list(sobol_points(bounds, starts, seed))
+    if cnmp is not None and starts:
+        candidates = _screened(cnmp, candidates)[:LOCAL_RUNS]
+    runs = []
+    for start in candidates:
+        result, steps = _run(obj, sense, goals, cached, start, bounds, cnmp)
+        runs.append(_design(names, start, objective, sense, obj, goals, cached, result, steps, cnmp))
+    best = min(
+        runs, key=lambda d: (not d.feasible, d.objective_value if d.sense == "min" else -d.objective_value)
+    )
+    best.starts = len(runs)
+    if best.steps >= MAX_STEPS:
+        best.notes.append(
+            f"the run stopped at the step limit ({MAX_STEPS}) before its design settled; the design is the "
+            "best of its steps that met the bound on its own samples, if any did"
+        )
+    if cnmp is not None and check_samples:
+        best.check = monte_carlo_check(
+            mech, best.variables, channels, workspace or {}, mass_sigma, check_samples, seed + 1
+        )
+    return best
+
+
+def _problem(mech, variables: dict, objective: str, goals, channels, workspace, mass_sigma, samples, seed):
+    """What :func:`optimize` solves: the variables' names, the objective (cached) and
+    its sense, the goals' quantities (cached; ``p-cnmp``'s estimator apart, or None),
+    the variables' bounds and the file's values clipped to them."""
     names = list(variables)
     designs = _Designs(mech, names)
     kind = objective.partition(":")[0]
@@ -543,33 +590,85 @@ def optimize(
     obj = _Cached(quantity(objective, designs, channel))
     bounds = [variables[n] for n in names]
     x0 = np.clip([float(mech.parameters[n]) for n in names], *np.array(bounds).T)
-    candidates = [x0] + list(sobol_points(bounds, starts, seed))
-    if cnmp is not None and starts:
-        candidates = _screened(cnmp, candidates)[:LOCAL_RUNS]
-    runs = []
-    for start in candidates:
-        result, steps = _run(obj, OBJECTIVES[kind], goals, cached, start, bounds, cnmp)
-        runs.append(
-            _design(names, start, objective, OBJECTIVES[kind], obj, goals, cached, result, steps, cnmp)
-        )
-    best = min(
-        runs, key=lambda d: (not d.feasible, d.objective_value if d.sense == "min" else -d.objective_value)
+    return names, obj, OBJECTIVES[kind], cached, cnmp, bounds, x0
+
+
+def fixed_sample_optimum(
+    mech,
+    variables: dict[str, tuple[float, float]],
+    objective: str,
+    goals: list[Goal],
+    channels: list[tuple[str, str]],
+    workspace: dict,
+    mass_sigma: float,
+    samples: int,
+    seed: int,
+    check_samples: int = 0,
+) -> Design:
+    """The optimum of one sample-average problem: ``samples`` drawn once (``seed``)
+    around ``mech``'s values of ``variables`` and kept, and SLSQP on that one smooth
+    problem to its convergence, within the trust region (arguments as
+    :func:`optimize`, which re-centres the samples at each step and so dithers by
+    their noise near the bound).  Its ``constraints`` are those of its own samples;
+    a note says where the trust region binds (the design then is not a first-order
+    point of the problem without it).  Independent sample sets give independent
+    optima: their spread is how well ``samples`` samples determine the optimum."""
+    names, obj, sense, cached, cnmp, bounds, x0 = _problem(
+        mech, variables, objective, goals, channels, workspace, mass_sigma, samples, seed
     )
-    best.starts = len(runs)
-    if best.steps >= MAX_STEPS:
-        best.notes.append(
-            f"the run stopped at the step limit ({MAX_STEPS}) before its design settled; the design is the "
-            "best of its steps that met the bound on its own samples, if any did"
+    if cnmp is None:
+        raise ModelError("fixed_sample_optimum needs a p-cnmp goal", file=mech.data.file)
+    cnmp.resample(x0)
+    cached["p-cnmp"] = _Cached(cnmp.quantity())
+    result = _slsqp(obj, sense, goals, cached, x0, bounds, cnmp.trust)
+    design = _design(names, x0, objective, sense, obj, goals, cached, result, 1, cnmp)
+    x, trust = result.x, cnmp.trust(result.x)
+    rows = []
+    for g in goals:
+        values, gradients = cached[g.quantity](x)
+        rows.append((1.0 if g.sense == "<=" else -1.0) * gradients[np.abs(values - g.bound) <= ACTIVE])
+    if trust[0][0] <= TRUST_ACTIVE * TRUST**2:
+        design.notes.append(
+            "the trust region binds: the design is the best within it, not the problem's optimum"
         )
-    if cnmp is not None and check_samples:
-        best.check = _check(
-            mech, best.variables, channels, workspace or {}, mass_sigma, check_samples, seed + 1
+        rows.append(-trust[1])
+    gradient = (1.0 if sense == "min" else -1.0) * obj(x)[1][0]
+    design.first_order = first_order_residual(gradient, np.vstack(rows), x, bounds)
+    if check_samples:
+        design.check = monte_carlo_check(
+            mech, design.variables, channels, workspace, mass_sigma, check_samples, seed + 1
         )
-    return best
+    return design
 
 
-def _check(mech, variables: dict, channels, workspace: dict, sigma: float, samples: int, seed: int) -> dict:
-    """The independent plain Monte Carlo of a design (:attr:`Design.check`)."""
+def first_order_residual(gradient: np.ndarray, active: np.ndarray, x: np.ndarray, bounds) -> float:
+    """How far x is from a first-order (KKT) point of minimizing f subject to
+    c(x) ≤ 0 and the bounds: ‖∇f + Σ λᵢ∇cᵢ + Σ μⱼ(±eⱼ)‖/‖∇f‖ for the best λ, μ ≥ 0
+    (non-negative least squares) over the rows ∇cᵢ of the ``active`` constraints
+    (rows × variables) and the variables at their lower (−eⱼ) or upper (+eⱼ) bound:
+    0 at a KKT point; where it is large, a direction that lowers f keeps the active
+    constraints to first order."""
+    from scipy.optimize import nnls
+
+    at_bound = [
+        sign * np.eye(len(x))[j]
+        for j, (low, high) in enumerate(bounds)
+        for sign, on in ((-1.0, x[j] <= low + BOUND_ACTIVE), (1.0, x[j] >= high - BOUND_ACTIVE))
+        if on
+    ]
+    cone = np.vstack([np.asarray(active, float).reshape(-1, len(x)), *at_bound]).T
+    norm = float(np.linalg.norm(gradient))
+    if cone.shape[1] == 0 or norm == 0:
+        return 1.0 if norm else 0.0
+    return float(nnls(cone, -gradient)[1] / norm)
+
+
+def monte_carlo_check(
+    mech, variables: dict, channels, workspace: dict, sigma: float, samples: int, seed: int
+) -> dict:
+    """The independent plain Monte Carlo of a design, ``variables`` of ``mech``
+    (:attr:`Design.check`; :func:`check_cnmp` on fresh samples, the worst point with
+    its 95 % Wilson upper bound)."""
     P = check_cnmp(mech.with_parameters(**variables), channels, workspace, sigma, samples, seed)
     k = int(np.argmax(P))
     at = np.unravel_index(k, P.shape)
