@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from scipy.linalg.lapack import dlamch, dsbevx
@@ -492,13 +492,14 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
     """:func:`_state` at poses P not seen last (``key`` their bytes), cached."""
     (x0, xN), (A0, AN), J, He = _end_jets(bank, P)
     x, A = _start(bank, x0, A0, xN, AN)
-    x, A, V, G, K, X, factors, tangent_at = _interiors(bank, x, A)
+    chains = _interiors(bank, x, A)
+    x, A, G, K, X, factors = chains.x, chains.A, chains.G, chains.K, chains.X, chains.factors
     ends = end_indices(bank.segments)
     Kc = K.end_block() - K.interior_ends().swapaxes(1, 2) @ X
     g_e = G[:, ends]
     hessian = J.swapaxes(1, 2) @ (0.5 * (Kc + Kc.swapaxes(1, 2))) @ J + np.einsum("ek,ekij->eij", g_e, He)
     result = {
-        "V": V,
+        "V": chains.V,
         "gradient": np.einsum("eki,ek->ei", J, g_e),
         "hessian": hessian,
         "X": X,
@@ -509,7 +510,7 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
         "definite": np.ones(len(P), bool) if factors is None else factors.definite,
     }
     bank.cache.clear()
-    bank.cache["last"] = {"x": x, "A": A, "X": X, "K": K, "factors": factors, "tangent_at": tangent_at}
+    bank.cache["last"] = chains
     bank.cache[key] = result
     return result
 
@@ -527,12 +528,28 @@ def _solved_state(bank: _Bank, P: np.ndarray, key: bytes) -> dict[str, Any]:
 KEPT_TANGENT = 1e-14
 
 
-def _interiors(bank: _Bank, x: np.ndarray, A: np.ndarray):
-    """The chains' interiors at equilibrium from the prediction x, A: x, A, V, G, K,
-    X, the interior factors and where each chain's tangent was computed (its end
-    nodes' x, A).  A chain whose ends have moved by less than :data:`KEPT_TANGENT`
-    since keeps its last tangent where the gradient confirms its interior; the
-    others are solved by :func:`equilibrium`."""
+class _Chains(NamedTuple):
+    """Some chains' states (the chains at ``index`` of a bank): node positions x and
+    triads A, energy V, gradient G, tangent K, the interior's static response X, the
+    interior factors (None without an interior) and the end nodes' (x, A) where K
+    was computed."""
+
+    index: np.ndarray
+    x: np.ndarray
+    A: np.ndarray
+    V: np.ndarray
+    G: np.ndarray
+    K: ChainTangent
+    X: np.ndarray
+    factors: InteriorFactors | None
+    tangent_at: tuple[np.ndarray, np.ndarray]
+
+
+def _interiors(bank: _Bank, x: np.ndarray, A: np.ndarray) -> _Chains:
+    """The chains' interiors at equilibrium from the prediction x, A.  A chain whose
+    ends have moved by less than :data:`KEPT_TANGENT` since its last tangent keeps
+    that tangent where the gradient confirms its interior; the others are solved by
+    :func:`equilibrium`."""
     E, ends = len(x), [0, bank.segments]
     here = (x[:, ends], A[:, ends])
     keep = _keepable(bank, *here)
@@ -542,29 +559,35 @@ def _interiors(bank: _Bank, x: np.ndarray, A: np.ndarray):
         last = bank.cache["last"]
         kept = kept_tangent(
             x[index], A[index], _chains(bank.sub, index), bank.length[index],
-            last["factors"].subset(index), last["K"].subset(index),
+            last.factors.subset(index), last.K.subset(index),
         )  # fmt: skip
         confirmed = kept[-1]
         keep[index[~confirmed]] = False
         index = index[confirmed]
-        at = (last["tangent_at"][0][index], last["tangent_at"][1][index])
-        parts.append((index, *(v[confirmed] for v in kept[:4]), last["K"].subset(index), last["X"][index],
-                      last["factors"].subset(index), at))  # fmt: skip
+        parts.append(
+            _Chains(
+                index,
+                *(v[confirmed] for v in kept[:4]),
+                last.K.subset(index),
+                last.X[index],
+                last.factors.subset(index),
+                (last.tangent_at[0][index], last.tangent_at[1][index]),
+            )  # fmt: skip
+        )
     if not keep.all():
         index = np.flatnonzero(~keep)
-        parts.append(
-            (index, *_equilibrium(bank, x[index], A[index], index), (here[0][index], here[1][index]))
-        )
-    return _joined(E, parts)
+        solved = _equilibrium(bank, x[index], A[index], index)
+        parts.append(_Chains(index, *solved, (here[0][index], here[1][index])))
+    return parts[0] if len(parts) == 1 else _joined(E, parts)
 
 
 def _keepable(bank: _Bank, x_ends: np.ndarray, A_ends: np.ndarray) -> np.ndarray:
     """Which chains' ends (x, A of their end nodes) have moved by less than
     :data:`KEPT_TANGENT` since their last tangent."""
     last = bank.cache.get("last")
-    if last is None or last["factors"] is None or last["x"].shape[0] != len(x_ends):
+    if last is None or last.factors is None or last.x.shape[0] != len(x_ends):
         return np.zeros(len(x_ends), bool)
-    x_at, A_at = last["tangent_at"]
+    x_at, A_at = last.tangent_at
     moved = np.abs(x_ends - x_at).max(axis=(1, 2)) / bank.length
     Q = A_ends @ A_at.swapaxes(-1, -2)
     turned = np.abs(Q - Q.swapaxes(-1, -2)).max(axis=(1, 2, 3)) / 2
@@ -588,26 +611,25 @@ def _equilibrium(bank: _Bank, x, A, index):
         return equilibrium(x, A, sub, length, names)
 
 
-def _joined(count: int, parts: list):
-    """The chains' states from parts (index, x, A, V, G, K, X, factors, (x_at, A_at))."""
-    if len(parts) == 1:
-        return parts[0][1:]
-    out = []
-    for k in range(1, 7):
-        if k == 5:
-            out.append(ChainTangent.joined(count, [(part[0], part[5]) for part in parts]))
-            continue
-        first = parts[0][k]
-        whole = np.empty((count,) + first.shape[1:], first.dtype)
+def _joined(count: int, parts: list[_Chains]) -> _Chains:
+    """The states of ``count`` chains from parts that hold them all."""
+
+    def whole(name: str) -> np.ndarray:
+        first = getattr(parts[0], name)
+        out = np.empty((count,) + first.shape[1:], first.dtype)
         for part in parts:
-            whole[part[0]] = part[k]
-        out.append(whole)
-    factors = [(part[0], part[7]) for part in parts if part[7] is not None]
-    joined = InteriorFactors.joined(count, factors) if len(factors) == len(parts) else None
-    at = tuple(np.empty((count,) + parts[0][8][i].shape[1:]) for i in range(2))
+            out[part.index] = getattr(part, name)
+        return out
+
+    factors = [(part.index, part.factors) for part in parts]
+    at = [np.empty((count,) + parts[0].tangent_at[i].shape[1:]) for i in range(2)]
     for part in parts:
-        at[0][part[0]], at[1][part[0]] = part[8]
-    return (*out, joined, at)
+        at[0][part.index], at[1][part.index] = part.tangent_at
+    return _Chains(
+        np.arange(count), whole("x"), whole("A"), whole("V"), whole("G"),
+        ChainTangent.joined(count, [(part.index, part.K) for part in parts]), whole("X"),
+        None if any(f is None for _, f in factors) else InteriorFactors.joined(count, factors), tuple(at),
+    )  # fmt: skip
 
 
 def _fresh(bank: _Bank, x0, A0, xN, AN):
@@ -624,17 +646,17 @@ def _start(bank: _Bank, x0, A0, xN, AN):
     (to first order in the ends' motion), or the Hermite curve between the ends."""
     last = bank.cache.get("last")
     N = bank.segments
-    if last is None or last["x"].shape[0] != len(x0) or N == 1:
+    if last is None or last.x.shape[0] != len(x0) or N == 1:
         return _fresh(bank, x0, A0, xN, AN)
     moved = []
     for xe, Ae, k in ((x0, A0, 0), (xN, AN, N)):
-        Q = Ae @ last["A"][:, k].swapaxes(1, 2)
+        Q = Ae @ last.A[:, k].swapaxes(1, 2)
         w = 0.5 * np.stack(
             [Q[:, 2, 1] - Q[:, 1, 2], Q[:, 0, 2] - Q[:, 2, 0], Q[:, 1, 0] - Q[:, 0, 1]], axis=1
         )
-        moved += [xe - last["x"][:, k], w]
-    delta = -np.einsum("eij,ej->ei", last["X"], np.concatenate(moved, axis=1)).reshape(len(x0), N - 1, NODE)
-    x, A = last["x"].copy(), last["A"].copy()
+        moved += [xe - last.x[:, k], w]
+    delta = -np.einsum("eij,ej->ei", last.X, np.concatenate(moved, axis=1)).reshape(len(x0), N - 1, NODE)
+    x, A = last.x.copy(), last.A.copy()
     x[:, 0], x[:, N], A[:, 0], A[:, N] = x0, xN, A0, AN
     x[:, 1:-1] += delta[..., :3]
     A[:, 1:-1] = turn(delta[..., 3:].reshape(-1, 3), A[:, 1:-1].reshape(-1, 3, 3)).reshape(A[:, 1:-1].shape)
