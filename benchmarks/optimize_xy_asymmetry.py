@@ -28,7 +28,8 @@ import numpy as np
 
 import flexnet
 from flexnet.studies import ToleranceOptions, design_asymmetry
-from flexnet.studies.optimize import Goal, check_cnmp, fixed_sample_optimum, monte_carlo_check, optimize
+from flexnet.studies.optimize import Goal, check_cnmp, optimize
+from flexnet.studies.optimize import settle_round as flexnet_settle_round
 from flexnet.studies.sweep import stage_masses
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -155,70 +156,56 @@ def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
     }
 
 
-def fixed_optima(mech, variables: dict, sizes: dict, sets: int, seed: int) -> list[dict]:
-    """The optimum of the sample-average problem on ``sets`` independent sample sets
-    (seeds ``seed``, ``seed`` + 2, …), each drawn once at ``variables`` and kept
-    (``fixed_sample_optimum``), with its first-order residual on its own samples and
-    its independent plain Monte Carlo check on fresh ones."""
-    nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
-    at = mech.with_parameters(**variables)
-    out = []
-    for r in range(sets):
-        start = time.perf_counter()
-        design = fixed_sample_optimum(
-            at, dict.fromkeys(SECONDARY, (0.0, 1.0)), "added-mass", [Goal("p-cnmp", "<=", TARGET)],
-            CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["samples"], seed + 2 * r,
-            check_samples=sizes["check"],
-        )  # fmt: skip
-        out.append(
-            {
-                "seed": seed + 2 * r,
-                "samples": sizes["samples"],
-                "variables": design.variables,
-                "added_mass_kg": added_mass(nominal, design.variables),
-                "constraint_upper_bound_worst": max(design.constraints[0]["values"]),
-                "first_order": design.first_order,
-                "trust_region_binds": bool(design.notes),
-                "check": {k: v for k, v in design.check.items() if k != "probability"},
-                "wall_time_s": time.perf_counter() - start,
-            }
-        )
-        print(f"sample set {r}:", json.dumps(out[-1]))
-    return out
-
-
 def added_mass(nominal, variables: dict) -> float:
     """Σ stage masses [kg] at ``variables`` minus the nominal file's."""
     return float(stage_masses(nominal.with_parameters(**variables)).sum() - stage_masses(nominal).sum())
 
 
+def optimum_record(design, nominal, samples: int) -> dict:
+    """A fixed-sample optimum for the cache: its pattern, added mass [kg], bound on
+    its own samples, first-order residual, whether the trust region binds, check."""
+    return {
+        "seed": design.check["seed"] - 1,
+        "samples": samples,
+        "variables": design.variables,
+        "added_mass_kg": added_mass(nominal, design.variables),
+        "constraint_upper_bound_worst": max(design.constraints[0]["values"]),
+        "first_order": design.first_order,
+        "trust_region_binds": bool(design.notes),
+        "check": {k: v for k, v in design.check.items() if k != "probability"},
+    }
+
+
 def settle_round(mech, result: dict, sizes: dict, sets: int) -> dict:
-    """One round from the cached design: its fixed-sample optima on ``sets`` sample
-    sets, and their mean pattern checked by a plain Monte Carlo on fresh samples
-    (the search's workspace grid, ``check`` samples).  The mean replaces the design
-    where the check's upper 95 % bound meets the target at every point and channel."""
+    """One round of ``settle_round`` from the cached design: its fixed-sample optima on
+    ``sets`` sample sets and their mean pattern, which replaces the design where its
+    fresh check's upper 95 % bound meets the target at every point and channel."""
     start = time.perf_counter()
     rounds = result.setdefault("settle_rounds", [])
-    seed = SEED + 100 + 20 * len(rounds)
-    optima = fixed_optima(mech, result["optimized"]["variables"], sizes, sets, seed)
-    mean = {n: float(np.mean([o["variables"][n] for o in optima])) for n in SECONDARY}
-    check = monte_carlo_check(mech, mean, CHANNELS, workspace(sizes["grid"]), SIGMA, sizes["check"], seed - 1)
-    check.pop("probability")
+    found = flexnet_settle_round(
+        mech.with_parameters(**result["optimized"]["variables"]), dict.fromkeys(SECONDARY, (0.0, 1.0)),
+        "added-mass", [Goal("p-cnmp", "<=", TARGET)], CHANNELS, workspace(sizes["grid"]), SIGMA,
+        sizes["samples"], SEED + 100 + 20 * len(rounds), sets, sizes["check"],
+    )  # fmt: skip
     nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
-    accepted = check["worst_upper"] <= TARGET
+    check = {k: v for k, v in found.check.items() if k != "probability"}
     rounds.append(
         {
             "from_added_mass_kg": result["optimized"]["added_mass_kg"],
-            "optima": optima,
-            "mean": {"variables": mean, "added_mass_kg": added_mass(nominal, mean), "check": check},
-            "accepted": accepted,
+            "optima": [optimum_record(d, nominal, sizes["samples"]) for d in found.optima],
+            "mean": {
+                "variables": found.mean,
+                "added_mass_kg": added_mass(nominal, found.mean),
+                "check": check,
+            },
+            "accepted": found.kept,
         }
     )
-    print("mean pattern:", json.dumps(rounds[-1]["mean"]), "accepted" if accepted else "not accepted")
-    if accepted:
+    print("settle round:", json.dumps(rounds[-1]))
+    if found.kept:
         result.setdefault("history", []).append(summary(result["optimized"], result["settings"]))
         result["optimized"] = {
-            "variables": mean,
+            "variables": found.mean,
             "added_mass_kg": rounds[-1]["mean"]["added_mass_kg"],
             "feasible": True,
             "constraint_upper_bound_worst": check["worst_upper"],

@@ -22,6 +22,7 @@ from flexnet.studies.optimize import (
     first_order_residual,
     fixed_sample_optimum,
     optimize,
+    settle,
 )
 
 
@@ -143,6 +144,25 @@ def test_one_fixed_sample_problem_has_one_first_order_optimum():
     assert fixed_sample_optimum(*args).variables == design.variables
 
 
+def test_settle_keeps_each_mean_whose_check_meets_the_bound_and_returns_the_lightest():
+    """Two rounds of two fixed-sample problems on the SR4DOF's dm23 from 0.16: a round
+    is kept exactly where its mean's fresh check bounds P(CNMP) below 1 % (95 %), the
+    next starts from it, and the result is the lightest kept mean (the start where
+    none is)."""
+    mech = flexnet.load("mechanisms/sr4dof.yaml", dm23=0.16)
+    problem = ({"dm23": (0.0, 0.3)}, "added-mass", [Goal("p-cnmp", "<=", 0.01)], [("P", "X1")])
+    workspace = {"Y1o": np.linspace(0, 0.05, 6)}
+    final, rounds = settle(mech, *problem, workspace, 0.02, 1000, 5, sets=2, check_samples=2000, rounds=2)
+    assert 1 <= len(rounds) <= 2 and all(len(r.optima) == 2 for r in rounds)
+    for r in rounds:
+        assert r.kept == (r.check["worst_upper"] <= 0.01)
+        assert r.mean["dm23"] == pytest.approx(np.mean([d.variables["dm23"] for d in r.optima]), rel=1e-12)
+    if len(rounds) == 2:
+        assert rounds[0].kept and rounds[1].start == rounds[0].mean
+    kept = [r for r in rounds if r.kept]
+    assert final == (min(kept, key=lambda r: r.objective_value).mean if kept else {"dm23": 0.16})
+
+
 def test_p_cnmp_needs_mass_only_variables():
     mech = flexnet.load("mechanisms/sr4dof.yaml")
     with pytest.raises(flexnet.ModelError, match="mass-only"):
@@ -172,6 +192,26 @@ def test_cli_json():
     assert data["constraints"][0]["values"][0] == pytest.approx(166.0, abs=1e-4)
 
 
+def test_cli_settle_json():
+    # rounds of one fixed-sample problem each after the search (until one is not
+    # kept): their records, and the settled pattern is the lightest kept mean
+    run = _cli(
+        "optimize", "mechanisms/sr4dof.yaml", "--set", "dm23=0.16", "--vary", "dm23=0:0.3",
+        "--objective", "added-mass", "--constraint", "p-cnmp<=0.01", "--channel", "P:X1",
+        "--workspace", "Y1o=0:0.05:6", "--samples", "500", "--check-samples", "1000", "--settle", "1", "--json",
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    settled = json.loads(run.stdout)["settled"]
+    for r in settled["rounds"]:
+        assert len(r["optima"]) == 1 and r["kept"] == (r["check"]["worst_upper"] <= 0.01)
+    assert all(r["kept"] for r in settled["rounds"][:-1])
+    kept = [r for r in settled["rounds"] if r["kept"]]
+    expected = (
+        min(kept, key=lambda r: r["objective_value"])["mean"] if kept else json.loads(run.stdout)["variables"]
+    )
+    assert settled["variables"] == expected
+
+
 @pytest.mark.parametrize(
     "flags, words",
     [
@@ -182,6 +222,7 @@ def test_cli_json():
             ["--constraint"],
         ),
         (["--vary", "nope=0:1", "--objective", "added-mass"], ["--vary", "`nope`"]),
+        (["--vary", "dm23=0:0.3", "--objective", "added-mass", "--settle", "2"], ["--settle", "p-cnmp"]),
     ],
 )
 def test_cli_user_errors(flags, words):

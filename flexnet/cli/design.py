@@ -453,7 +453,24 @@ def optimize_record(design, units) -> dict:
     }
 
 
-def _optimize_text(name: str, design, units) -> str:
+def _settled_text(settled: dict, objective: str) -> list[str]:
+    lines = [
+        "",
+        "settle rounds (fixed-sample problems; a round's mean is kept where its check meets the bound):",
+    ]
+    for k, r in enumerate(settled["rounds"], 1):
+        values = [d["check"]["worst"] for d in r["optima"]]
+        lines.append(
+            f"  round {k}: {len(r['optima'])} optima, their checks' worst P(CNMP) {min(values):.4g}-{max(values):.4g}; "
+            f"mean {objective} = {r['objective_value']:.6g}, check {r['check']['worst']:.4g} "
+            f"(upper {r['check']['worst_upper']:.4g}): {'kept' if r['kept'] else 'not kept'}"
+        )
+    lines.append(f"  settled: {objective} = {settled['objective_value']:.6g}")
+    lines += [f"    {p:<14} {v:>12.6g}" for p, v in settled["variables"].items()]
+    return lines
+
+
+def _optimize_text(name: str, design, units, settled: dict | None = None) -> str:
     state = "feasible" if design.feasible else "NOT feasible"
     lines = [f"{name}: {design.sense} {design.objective} = {design.objective_value:.6g} ({state})", ""]
     for p, v in design.variables.items():
@@ -473,7 +490,50 @@ def _optimize_text(name: str, design, units) -> str:
             f"{verdict} p-cnmp <= {bound:g}"
         )
     lines.append(f"  {design.starts} run(s), {design.steps} step(s) in the best; {design.message}")
+    if settled is not None:
+        lines += _settled_text(settled, design.objective)
     return "\n".join(lines + [f"note: {n}" for n in design.notes])
+
+
+def _settled(mech, design, variables: dict, args, goals, problem: dict) -> dict:
+    """``--settle``: rounds of fixed-sample problems from the optimized design
+    (:func:`~flexnet.studies.optimize.settle`), as JSON: the last kept pattern, its
+    objective, and each round's optima, mean pattern, check and whether it was kept."""
+    from flexnet.studies.optimize import settle
+
+    final, rounds = settle(
+        mech.with_parameters(**design.variables), variables, args.objective, goals, problem["channels"],
+        problem["workspace"], problem["mass_sigma"], problem["samples"], problem["seed"], args.settle,
+        args.check_samples, base=mech,
+    )  # fmt: skip
+    kept = [r.objective_value for r in rounds if r.mean == final]
+
+    def brief(check: dict) -> dict:
+        return {k: check[k] for k in ("samples", "seed", "worst", "worst_upper", "worst_at")}
+
+    return {
+        "variables": final,
+        "objective_value": kept[0] if kept else design.objective_value,
+        "rounds": [
+            {
+                "start": r.start,
+                "optima": [
+                    {
+                        "variables": d.variables,
+                        "first_order": d.first_order,
+                        "notes": d.notes,
+                        "check": brief(d.check),
+                    }
+                    for d in r.optima
+                ],
+                "mean": r.mean,
+                "objective_value": r.objective_value,
+                "check": brief(r.check),
+                "kept": r.kept,
+            }
+            for r in rounds
+        ],
+    }
 
 
 def _channel_pairs(items: list[str]) -> list[tuple[str, str]]:
@@ -517,14 +577,21 @@ def _optimize(parser):
     parser.add_argument(
         "--starts", type=int, default=0, metavar="N", help="extra runs from Sobol points of the box"
     )
+    parser.add_argument(
+        "--settle", type=int, default=0, metavar="SETS",
+        help="p-cnmp: then rounds of fixed-sample problems on SETS sample sets each, keeping their mean "
+        "pattern while its check meets the bound",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0)
 
     def run(args):
         from flexnet.cli.options import check_given, parse_ranges
         from flexnet.studies.optimize import optimize
 
-        if args.samples < 1 or args.check_samples < 0 or args.starts < 0:
-            raise UsageError("--samples must be at least 1, --check-samples and --starts non-negative")
+        if args.samples < 1 or args.check_samples < 0 or args.starts < 0 or args.settle < 0:
+            raise UsageError(
+                "--samples must be at least 1, --check-samples, --starts and --settle non-negative"
+            )
         mech = load_from_args(args)
         names, boxes = fit_list(args.vary, "--vary", mech)
         if len(boxes) != len(names):
@@ -533,12 +600,20 @@ def _optimize(parser):
         goals = [parse_goal(c, "--constraint") for c in args.constraint]
         workspace = parse_ranges(args.workspace, "--workspace")
         check_given(args, mech, list(workspace.values()), "--workspace")
-        design = optimize(
-            mech, {b.name: (float(b.values[0]), float(b.values[1])) for b in boxes}, args.objective, goals,
+        if args.settle and not (any(g.quantity == "p-cnmp" for g in goals) and args.check_samples):
+            raise UsageError("--settle needs a p-cnmp constraint and --check-samples above 0")
+        variables = {b.name: (float(b.values[0]), float(b.values[1])) for b in boxes}
+        problem = dict(
             channels=_channel_pairs(args.channel), workspace={k: r.values for k, r in workspace.items()},
-            mass_sigma=args.mass_sigma, samples=args.samples, seed=args.seed, starts=args.starts,
-            check_samples=args.check_samples,
+            mass_sigma=args.mass_sigma, samples=args.samples, seed=args.seed,
         )  # fmt: skip
-        emit(args, optimize_record(design, mech.units), lambda: _optimize_text(mech.name, design, mech.units))
+        design = optimize(
+            mech, variables, args.objective, goals, starts=args.starts, check_samples=args.check_samples,
+            **problem,
+        )  # fmt: skip
+        record = optimize_record(design, mech.units)
+        if args.settle:
+            record["settled"] = _settled(mech, design, variables, args, goals, problem)
+        emit(args, record, lambda: _optimize_text(mech.name, design, mech.units, record.get("settled")))
 
     return run

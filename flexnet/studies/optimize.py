@@ -73,6 +73,9 @@ __all__ = [
     "Design",
     "optimize",
     "fixed_sample_optimum",
+    "settle_round",
+    "settle",
+    "SettleRound",
     "first_order_residual",
     "monte_carlo_check",
     "check_cnmp",
@@ -102,6 +105,8 @@ ACTIVE, BOUND_ACTIVE = 1e-6, 1e-9
 #: The trust region counts as binding on a design within this fraction of TRUST² of
 #: its edge (SLSQP's own tolerance on a constraint it keeps is far tighter).
 TRUST_ACTIVE = 1e-6
+#: Rounds of fixed-sample problems :func:`settle` runs at most.
+SETTLE_ROUNDS = 5
 #: Runs made from the screened starts where P(CNMP) is bounded (the best by
 #: their worst P(CNMP); each run is a sequence of sample-average steps).
 LOCAL_RUNS = 3
@@ -639,6 +644,72 @@ def fixed_sample_optimum(
             mech, design.variables, channels, workspace, mass_sigma, check_samples, seed + 1
         )
     return design
+
+
+@dataclass
+class SettleRound:
+    """One round of :func:`settle_round`: the pattern it started from, its
+    fixed-sample optima (one :class:`Design` per sample set), their mean pattern,
+    that mean's plain Monte Carlo check (:func:`monte_carlo_check`) and whether the
+    mean was kept (the check's 95 % upper bound within every ``p-cnmp`` bound)."""
+
+    start: dict[str, float]
+    optima: list[Design]
+    mean: dict[str, float]
+    objective_value: float
+    check: dict
+    kept: bool
+
+
+def settle_round(
+    mech, variables: dict[str, tuple[float, float]], objective: str, goals: list[Goal], channels,
+    workspace: dict, mass_sigma: float, samples: int, seed: int, sets: int, check_samples: int,
+    base=None,
+) -> SettleRound:  # fmt: skip
+    """:func:`fixed_sample_optimum` from ``mech``'s values of ``variables`` on ``sets``
+    independent sample sets (seeds ``seed``, ``seed`` + 2, …) and the mean of their
+    optima, checked by a plain Monte Carlo of ``check_samples`` fresh samples (seed
+    ``seed`` - 1).  The mean of several sample sets' optima has less of any one set's
+    noise than each of them (whose checks scatter about the bound by it).  The mean's
+    objective is evaluated on ``base`` (default ``mech``): added mass counts from its
+    values."""
+    problem = (variables, objective, goals, channels, workspace, mass_sigma, samples)
+    optima = [fixed_sample_optimum(mech, *problem, seed + 2 * k, check_samples) for k in range(sets)]
+    mean = {n: float(np.mean([d.variables[n] for d in optima])) for n in variables}
+    check = monte_carlo_check(mech, mean, channels, workspace, mass_sigma, check_samples, seed - 1)
+    bound = min(g.bound for g in goals if g.quantity == "p-cnmp" and g.sense == "<=")
+    start = {n: float(mech.parameters[n]) for n in variables}
+    designs = _Designs(mech if base is None else base, list(variables))
+    channel = channels[0] if channels else None
+    value = float(quantity(objective, designs, channel).evaluate(np.array(list(mean.values())))[0][0])
+    return SettleRound(start, optima, mean, value, check, check["worst_upper"] <= bound)
+
+
+def settle(
+    mech, variables: dict[str, tuple[float, float]], objective: str, goals: list[Goal], channels,
+    workspace: dict, mass_sigma: float, samples: int, seed: int, sets: int, check_samples: int,
+    rounds: int = SETTLE_ROUNDS, base=None,
+) -> tuple[dict[str, float], list[SettleRound]]:  # fmt: skip
+    """Rounds of :func:`settle_round` from ``mech``'s values of ``variables`` (round
+    r's seeds from ``seed`` + 100 + 20 r), each from the last kept mean, until a
+    round's mean is not kept or ``rounds`` have run: the kept mean with the best
+    objective (the start where none was kept) and the rounds.  Objectives are
+    evaluated on ``base`` (default ``mech``)."""
+    done: list[SettleRound] = []
+    current = {n: float(mech.parameters[n]) for n in variables}
+    problem = (variables, objective, goals, channels, workspace, mass_sigma, samples)
+    for r in range(rounds):
+        at = mech.with_parameters(**current)
+        base_r = mech if base is None else base
+        done.append(settle_round(at, *problem, seed + 100 + 20 * r, sets, check_samples, base=base_r))
+        if not done[-1].kept:
+            break
+        current = done[-1].mean
+    kept = [r for r in done if r.kept]
+    if not kept:
+        return {n: float(mech.parameters[n]) for n in variables}, done
+    sign = 1.0 if OBJECTIVES[objective.partition(":")[0]] == "min" else -1.0
+    return min(kept, key=lambda r: sign * r.objective_value).mean, done
 
 
 def first_order_residual(gradient: np.ndarray, active: np.ndarray, x: np.ndarray, bounds) -> float:
