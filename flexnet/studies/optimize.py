@@ -691,7 +691,8 @@ def settle(
     rounds: int = SETTLE_ROUNDS, base=None,
 ) -> tuple[dict[str, float], list[SettleRound]]:  # fmt: skip
     """Rounds of :func:`settle_round` from ``mech``'s values of ``variables`` (round
-    r's seeds from ``seed`` + 100 + 20 r), each from the last kept mean, until a
+    r's seeds from ``seed`` + 100 + r·max(20, 2 ``sets`` + 2), so that no two rounds
+    share a seed), each from the last kept mean, until a
     round's mean is not kept or ``rounds`` have run: the kept mean with the best
     objective (the start where none was kept) and the rounds.  Objectives are
     evaluated on ``base`` (default ``mech``)."""
@@ -701,7 +702,8 @@ def settle(
     for r in range(rounds):
         at = mech.with_parameters(**current)
         base_r = mech if base is None else base
-        done.append(settle_round(at, *problem, seed + 100 + 20 * r, sets, check_samples, base=base_r))
+        round_seed = seed + 100 + r * max(20, 2 * sets + 2)
+        done.append(settle_round(at, *problem, round_seed, sets, check_samples, base=base_r))
         if not done[-1].kept:
             break
         current = done[-1].mean
