@@ -507,7 +507,7 @@ class ChainTangent:
         """The interior block K_ii (n = 6(N-1) square) in LAPACK's upper band storage
         (E, BAND + 1, n), ab[BAND + i - j, j] = K_ii[i, j]; zero outside the matrix.
         Sub-element k fills the chain's columns 6k … 6k + 11, so the even ones and the
-        odd ones each fill disjoint columns: two sums, no loop."""
+        odd ones each fill disjoint columns: two sums, no loop over the sub-elements."""
         if self._band is None:
             E, N = self.H.shape[:2]
             local = np.where(_LOCAL_VALID, self.H[:, :, _LOCAL_ROWS, _LOCAL_COLUMNS], 0.0)
