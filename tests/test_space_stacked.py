@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import flexnet
+from flexnet.errors import ConvergenceError
 from flexnet.model.elements import spatial_beam
 from flexnet.model.elements import spatial_chain as chain_module
 from flexnet.model.elements.jets import Jet, cross, dot
@@ -308,6 +309,17 @@ def test_the_banded_lowest_eigenvalue_is_the_dense_one():
     # two backward-stable eigensolvers of matrices of norm ~1: ~1e-15 absolute
     np.testing.assert_allclose(_lowest_eigenvalues(upper_band(scaled)), dense, rtol=0, atol=1e-12)
     np.testing.assert_allclose(_lowest_eigenvalues(upper_band(K_ii), D), dense, rtol=0, atol=1e-12)
+
+
+def test_a_singular_interior_is_a_convergence_error_naming_the_beam():
+    # chains that stretch but neither bend nor twist: their interior tangent at rest is
+    # singular (not positive definite, and the dense LU fails too); the error names
+    # the first such chain instead of leaking numpy's LinAlgError
+    x, A, sub = _chains(scatter=0, turns=0)
+    sub = (sub[0], sub[1], 0 * sub[2], 0 * sub[3], 0 * sub[4])
+    names = [f"c{k}" for k in range(E_CHAINS)]
+    with pytest.raises(ConvergenceError, match="beam `c0`: the stiffness of its interior is singular"):
+        equilibrium(x, A, sub, np.full(E_CHAINS, LENGTH), names)
 
 
 def test_chord_steps_reach_newtons_equilibrium(monkeypatch):

@@ -46,7 +46,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from flexnet.errors import ConvergenceError
+from flexnet.errors import ConvergenceError, ModelError
 from flexnet.format.schema import Name, Number
 from flexnet.model.elements.base import (
     CLAMPED_CLAMPED,
@@ -554,7 +554,15 @@ def _rest_interior_scale(bank: _Bank) -> tuple[np.ndarray, np.ndarray]:
         _, _, K = _chain(bank, bank.rest, np.zeros(bank.rest.shape[:2]))
         _, interior = _ends_and_interior(bank.segments)
         K_ii = K[:, interior][:, :, interior]
-        D = 1.0 / np.sqrt(np.einsum("eii->ei", K_ii))
+        diagonal = np.einsum("eii->ei", K_ii)
+        bad = ~np.all(np.isfinite(K_ii), axis=(1, 2)) | ~np.all(diagonal > 0, axis=1)
+        if bad.any():
+            raise ModelError(
+                f"beam `{bank.names[int(np.argmax(bad))]}`: its stiffness at rest is not a finite positive "
+                "number in double precision: its length, section or modulus is beyond what the beam model "
+                "can represent"
+            )
+        D = 1.0 / np.sqrt(diagonal)
         lowest = np.linalg.eigvalsh(D[:, :, None] * K_ii * D[:, None, :])[:, 0]
         bank.fixed["rest_scale"] = (D, lowest)
     return bank.fixed["rest_scale"]

@@ -615,12 +615,20 @@ class InteriorFactors:
     dense LU at each solve."""
 
     def __init__(self, band: np.ndarray, dense: Callable[[int], np.ndarray]):
-        self.band, self.dense = band, dense
+        self.band = band
         self.factors: list[np.ndarray | None] = []
         for ab in band:
             factor, info = dpbtrf(ab)
             self.factors.append(factor if info == 0 else None)
         self.definite = np.array([factor is not None for factor in self.factors])
+        # each chain's dense K_ii as (the function that builds it, its index there):
+        # subsets and joins pick from these, so they never nest
+        self.sources = [(dense, e) for e in range(len(band))]
+
+    def dense(self, e: int) -> np.ndarray:
+        """The dense K_ii of chain e."""
+        build, index = self.sources[e]
+        return build(index)
 
     @classmethod
     def of(cls, tangent: ChainTangent) -> InteriorFactors:
@@ -640,26 +648,28 @@ class InteriorFactors:
         return cls(upper_band(K_ii), K_ii.__getitem__)
 
     @classmethod
+    def _picked(cls, band: np.ndarray, factors: list, sources: list) -> InteriorFactors:
+        out = cls.__new__(cls)
+        out.band, out.factors, out.sources = band, factors, sources
+        out.definite = np.array([factor is not None for factor in factors], bool)
+        return out
+
+    @classmethod
     def joined(cls, count: int, parts: list[tuple[np.ndarray, InteriorFactors]]) -> InteriorFactors:
         """The factors of ``count`` chains from parts (chain indices, their factors)."""
-        out = cls.__new__(cls)
-        out.band = np.empty((count,) + parts[0][1].band.shape[1:])
-        out.factors, owners = [None] * count, [None] * count
+        band = np.empty((count,) + parts[0][1].band.shape[1:])
+        factors, sources = [None] * count, [None] * count
         for index, part in parts:
-            out.band[index] = part.band
+            band[index] = part.band
             for k, e in enumerate(index):
-                out.factors[e], owners[e] = part.factors[k], (part, k)
-        out.dense = lambda e: owners[e][0].dense(owners[e][1])
-        out.definite = np.array([factor is not None for factor in out.factors])
-        return out
+                factors[e], sources[e] = part.factors[k], part.sources[k]
+        return cls._picked(band, factors, sources)
 
     def subset(self, index: np.ndarray) -> InteriorFactors:
         """The factors of the chains at ``index``."""
-        out = type(self).__new__(type(self))
-        out.band, out.factors = self.band[index], [self.factors[k] for k in index]
-        out.dense = lambda e: self.dense(index[e])
-        out.definite = self.definite[index]
-        return out
+        return self._picked(
+            self.band[index], [self.factors[k] for k in index], [self.sources[k] for k in index]
+        )
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K_ii⁻¹ rhs for each chain, rhs (E, n, k).
@@ -749,6 +759,16 @@ def kept_tangent(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors,
     return (x, A, *_carried(V, G, K, step, inner), sizes < _INNER_TOLERANCE)
 
 
+def _singular(names: list[str], factors: InteriorFactors) -> ConvergenceError:
+    """The error of a chain whose interior tangent is singular (the first of the
+    chains that are not positive definite)."""
+    worst = names[int(np.argmin(factors.definite))]
+    return ConvergenceError(
+        f"beam `{worst}`: the stiffness of its interior is singular, so it has no equilibrium to follow "
+        "(a leaf at its buckling load, or dimensions and moduli beyond what double precision represents)"
+    )
+
+
 def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, names: list[str]):
     """Newton on the interior nodes of chains whose end nodes are given in
     ``x``, ``A`` (the interior there is the start): full steps, positions
@@ -775,7 +795,10 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
         if N == 1:
             return x, A, V, G, K, np.zeros((E, 0, 2 * NODE)), None
         factors = InteriorFactors.of(K)
-        solved = factors.solve(np.concatenate([G[:, inner, None], K.interior_ends()], axis=2))
+        try:
+            solved = factors.solve(np.concatenate([G[:, inner, None], K.interior_ends()], axis=2))
+        except np.linalg.LinAlgError:
+            raise _singular(names, factors) from None
         X, step = solved[:, :, 1:], solved[:, :, 0].reshape(E, N - 1, NODE)
         size = _step_size(step, length)
         if size < _ROUNDOFF_STEP:
