@@ -28,7 +28,7 @@ import numpy as np
 
 import flexnet
 from flexnet.studies import ToleranceOptions, design_asymmetry
-from flexnet.studies.optimize import Goal, check_cnmp, optimize
+from flexnet.studies.optimize import Goal, check_cnmp, optimize, settle_seed
 from flexnet.studies.optimize import settle_round as flexnet_settle_round
 from flexnet.studies.sweep import stage_masses
 
@@ -65,10 +65,9 @@ def optimized(mech, sizes: dict, starts: int | None = None) -> dict:
         channels=CHANNELS, workspace=workspace(sizes["grid"]), mass_sigma=SIGMA, samples=sizes["samples"],
         seed=SEED, starts=sizes["starts"] if starts is None else starts, check_samples=sizes["check"],
     )  # fmt: skip
-    added = stage_masses(nominal.with_parameters(**design.variables)).sum() - stage_masses(nominal).sum()
     return {
         "variables": design.variables,
-        "added_mass_kg": float(added),
+        "added_mass_kg": added_mass(nominal, design.variables),
         "feasible": design.feasible,
         "constraint_upper_bound_worst": max(design.constraints[0]["values"]),
         "steps": design.steps,
@@ -128,12 +127,10 @@ def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
     """Whether a design is a first-order (KKT) point of its problem, on fresh samples:
     the added mass's gradient against the cone of the active constraints' gradients
     (upper bounds of P(CNMP) within two standard errors of the target) and of the
-    variables at their lower bound, by non-negative least squares.  The residual is
+    variables at their lower bound (``first_order_residual``).  The residual is
     relative to the mass gradient: 0 at a KKT point; where it is large, a lighter
     design keeps the active bounds to first order."""
-    from scipy.optimize import nnls
-
-    from flexnet.studies.optimize import CnmpProbability, stage_mass_slope
+    from flexnet.studies.optimize import CnmpProbability, first_order_residual, stage_mass_slope
 
     names = list(variables)
     x = np.array([variables[n] for n in names])
@@ -144,14 +141,13 @@ def first_order(mech, variables: dict, sizes: dict, seed: int) -> dict:
     mass_gradient = stage_mass_slope(mech, names, x).sum(axis=0)  # [kg] per unit of each variable
     active = np.flatnonzero(bound >= TARGET - 2 * np.sqrt(variance))
     at_lower = [i for i, value in enumerate(x) if value <= 1e-9]
-    cone = np.column_stack([gradient[active].T, -np.eye(len(names))[:, at_lower]])
-    multipliers, residual = nnls(cone, -mass_gradient)
+    residual = first_order_residual(mass_gradient, gradient[active], x, [(0.0, 1.0)] * len(names))
     return {
         "samples": sizes["samples"],
         "seed": seed,
         "active": len(active),
         "at_lower_bound": [names[i] for i in at_lower],
-        "residual": float(residual / np.linalg.norm(mass_gradient)),
+        "residual": residual,
         "worst_bound": float(bound.max()),
     }
 
@@ -185,7 +181,7 @@ def settle_round(mech, result: dict, sizes: dict, sets: int) -> dict:
     found = flexnet_settle_round(
         mech.with_parameters(**result["optimized"]["variables"]), dict.fromkeys(SECONDARY, (0.0, 1.0)),
         "added-mass", [Goal("p-cnmp", "<=", TARGET)], CHANNELS, workspace(sizes["grid"]), SIGMA,
-        sizes["samples"], SEED + 100 + 20 * len(rounds), sets, sizes["check"],
+        sizes["samples"], settle_seed(SEED, len(rounds), sets), sets, sizes["check"],
     )  # fmt: skip
     nominal = flexnet.load(ROOT / "mechanisms" / "xy_stage.yaml")
     check = {k: v for k, v in found.check.items() if k != "probability"}

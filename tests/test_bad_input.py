@@ -503,20 +503,15 @@ def test_operating_point_beyond_what_a_beam_can_reach(run_cli):
     assert "fractions" in message
 
 
-@pytest.mark.parametrize(
-    "name, says",
-    [
-        ("xy_stage_beams.yaml", [r"beam `a\.ps\.1`", "double precision"]),
-    ],
-)
-def test_beams_beyond_double_precision_are_refused(name, says, run_cli):
+def test_beams_beyond_double_precision_are_refused(run_cli):
     # L = 1e29 m (meant 1e29 of something else): below the 1e30 of any number, but
     # the beams' stiffness at rest no longer exists in double precision; one clear
     # error, no traceback (a spatial beam's singular interior: test_space_stacked)
-    path = SR4DOF.parent / name
+    path = SR4DOF.parent / "xy_stage_beams.yaml"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        _assert_one_clear_error(*run_cli("modes", path, "--set", "L=1e29m"), path, says=says)
+        run = run_cli("modes", path, "--set", "L=1e29m")
+    _assert_one_clear_error(*run, path, says=[r"beam `a\.ps\.1`", "double precision"])
 
 
 def test_deflection_beyond_ten_percent_is_warned_not_refused(run_cli):

@@ -147,12 +147,12 @@ def test_one_fixed_sample_problem_has_one_first_order_optimum():
 def test_settle_keeps_each_mean_whose_check_meets_the_bound_and_returns_the_lightest():
     """Two rounds of two fixed-sample problems on the SR4DOF's dm23 from 0.16: a round
     is kept exactly where its mean's fresh check bounds P(CNMP) below 1 % (95 %), the
-    next starts from it, and the result is the lightest kept mean (the start where
-    none is)."""
+    next starts from it, and the result is the round with the lightest kept mean
+    (None where none is)."""
     mech = flexnet.load("mechanisms/sr4dof.yaml", dm23=0.16)
     problem = ({"dm23": (0.0, 0.3)}, "added-mass", [Goal("p-cnmp", "<=", 0.01)], [("P", "X1")])
     workspace = {"Y1o": np.linspace(0, 0.05, 6)}
-    final, rounds = settle(mech, *problem, workspace, 0.02, 1000, 5, sets=2, check_samples=2000, rounds=2)
+    best, rounds = settle(mech, *problem, workspace, 0.02, 1000, 5, sets=2, check_samples=2000, rounds=2)
     assert 1 <= len(rounds) <= 2 and all(len(r.optima) == 2 for r in rounds)
     for r in rounds:
         assert r.kept == (r.check["worst_upper"] <= 0.01)
@@ -160,7 +160,7 @@ def test_settle_keeps_each_mean_whose_check_meets_the_bound_and_returns_the_ligh
     if len(rounds) == 2:
         assert rounds[0].kept and rounds[1].start == rounds[0].mean
     kept = [r for r in rounds if r.kept]
-    assert final == (min(kept, key=lambda r: r.objective_value).mean if kept else {"dm23": 0.16})
+    assert best is (min(kept, key=lambda r: r.objective_value) if kept else None)
 
 
 def test_p_cnmp_needs_mass_only_variables():
@@ -264,7 +264,7 @@ def test_the_stress_gradient_goes_through_the_operating_point():
 def test_the_shipped_xy_design_and_its_page_agree():
     """docs/beyond-the-paper.md, section 7 quotes benchmarks/optimize_xy_asymmetry.py's
     cache; the cached pattern's worst point is recomputed on 3000 fresh samples
-    (the cache: 0.56 % on 10⁴; 3000 samples put 2.5 % far above its 99.9 % range)."""
+    (the cache: 0.74 % on 10⁴; 3000 samples put 2.5 % far above its 99.9 % range)."""
     import json
 
     from .conftest import ROOT

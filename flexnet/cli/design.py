@@ -497,23 +497,22 @@ def _optimize_text(name: str, design, units, settled: dict | None = None) -> str
 
 def _settled(mech, design, variables: dict, args, goals, problem: dict) -> dict:
     """``--settle``: rounds of fixed-sample problems from the optimized design
-    (:func:`~flexnet.studies.optimize.settle`), as JSON: the last kept pattern, its
-    objective, and each round's optima, mean pattern, check and whether it was kept."""
+    (:func:`~flexnet.studies.optimize.settle`), as JSON: the best kept mean pattern
+    (the optimized one where none was kept), its objective, and each round's optima, mean pattern, check and whether it was kept."""
     from flexnet.studies.optimize import settle
 
-    final, rounds = settle(
+    best, rounds = settle(
         mech.with_parameters(**design.variables), variables, args.objective, goals, problem["channels"],
         problem["workspace"], problem["mass_sigma"], problem["samples"], problem["seed"], args.settle,
         args.check_samples, base=mech,
     )  # fmt: skip
-    kept = [r.objective_value for r in rounds if r.mean == final]
 
     def brief(check: dict) -> dict:
         return {k: check[k] for k in ("samples", "seed", "worst", "worst_upper", "worst_at")}
 
     return {
-        "variables": final,
-        "objective_value": kept[0] if kept else design.objective_value,
+        "variables": design.variables if best is None else best.mean,
+        "objective_value": design.objective_value if best is None else best.objective_value,
         "rounds": [
             {
                 "start": r.start,

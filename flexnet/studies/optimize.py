@@ -75,6 +75,7 @@ __all__ = [
     "fixed_sample_optimum",
     "settle_round",
     "settle",
+    "settle_seed",
     "SettleRound",
     "first_order_residual",
     "monte_carlo_check",
@@ -689,12 +690,11 @@ def settle(
     mech, variables: dict[str, tuple[float, float]], objective: str, goals: list[Goal], channels,
     workspace: dict, mass_sigma: float, samples: int, seed: int, sets: int, check_samples: int,
     rounds: int = SETTLE_ROUNDS, base=None,
-) -> tuple[dict[str, float], list[SettleRound]]:  # fmt: skip
+) -> tuple[SettleRound | None, list[SettleRound]]:  # fmt: skip
     """Rounds of :func:`settle_round` from ``mech``'s values of ``variables`` (round
-    r's seeds from ``seed`` + 100 + r·max(20, 2 ``sets`` + 2), so that no two rounds
-    share a seed), each from the last kept mean, until a
-    round's mean is not kept or ``rounds`` have run: the kept mean with the best
-    objective (the start where none was kept) and the rounds.  Objectives are
+    r's seeds from :func:`settle_seed`), each from the last kept mean, until a
+    round's mean is not kept or ``rounds`` have run: the kept round whose mean has
+    the best objective (None where none was kept) and the rounds.  Objectives are
     evaluated on ``base`` (default ``mech``)."""
     done: list[SettleRound] = []
     current = {n: float(mech.parameters[n]) for n in variables}
@@ -702,16 +702,20 @@ def settle(
     for r in range(rounds):
         at = mech.with_parameters(**current)
         base_r = mech if base is None else base
-        round_seed = seed + 100 + r * max(20, 2 * sets + 2)
-        done.append(settle_round(at, *problem, round_seed, sets, check_samples, base=base_r))
+        done.append(settle_round(at, *problem, settle_seed(seed, r, sets), sets, check_samples, base=base_r))
         if not done[-1].kept:
             break
         current = done[-1].mean
     kept = [r for r in done if r.kept]
-    if not kept:
-        return {n: float(mech.parameters[n]) for n in variables}, done
     sign = 1.0 if OBJECTIVES[objective.partition(":")[0]] == "min" else -1.0
-    return min(kept, key=lambda r: sign * r.objective_value).mean, done
+    return min(kept, key=lambda r: sign * r.objective_value, default=None), done
+
+
+def settle_seed(seed: int, round_index: int, sets: int) -> int:
+    """The first seed of round ``round_index`` of :func:`settle`: ``seed`` + 100 +
+    round·max(20, 2 ``sets`` + 2), so that no two rounds share one (a round uses
+    its seed - 1 and the ``sets`` pairs from it)."""
+    return seed + 100 + round_index * max(20, 2 * sets + 2)
 
 
 def first_order_residual(gradient: np.ndarray, active: np.ndarray, x: np.ndarray, bounds) -> float:

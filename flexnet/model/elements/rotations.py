@@ -36,6 +36,7 @@ __all__ = [
     "rotation_derivatives",
     "LEVI_CIVITA",
     "turn",
+    "increment",
     "SERIES_TERMS",
     "skew_matrix",
     "left_jacobian",
@@ -106,6 +107,15 @@ def rotation_matrix(psi: np.ndarray) -> np.ndarray:
 def turn(w: np.ndarray, R: np.ndarray) -> np.ndarray:
     """exp(ŵ) R: the rotations R (E, 3, 3) turned further by the rotation vectors w (E, 3) [rad]."""
     return rotation_matrix(w) @ R
+
+
+def increment(R: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """w = vee(skew(R baseᵀ)) (..., 3) [rad] of rotations R and ``base`` (..., 3, 3):
+    the small rotation that takes ``base`` to R, to first order."""
+    Q = R @ np.swapaxes(base, -1, -2)
+    return 0.5 * np.stack(
+        [Q[..., 2, 1] - Q[..., 1, 2], Q[..., 0, 2] - Q[..., 2, 0], Q[..., 1, 0] - Q[..., 0, 1]], axis=-1
+    )
 
 
 def left_jacobian(psi: np.ndarray) -> np.ndarray:

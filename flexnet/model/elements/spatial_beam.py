@@ -34,6 +34,7 @@ from flexnet.errors import ConvergenceError
 from flexnet.model.elements.base import CLAMPED_CLAMPED, CondensedState, Element
 from flexnet.model.elements.rotations import (
     LEVI_CIVITA,
+    increment,
     rotation_derivatives,
     rotation_matrix,
     skew_matrix,
@@ -589,8 +590,7 @@ def _keepable(bank: _Bank, x_ends: np.ndarray, A_ends: np.ndarray) -> np.ndarray
         return np.zeros(len(x_ends), bool)
     x_at, A_at = last.tangent_at
     moved = np.abs(x_ends - x_at).max(axis=(1, 2)) / bank.length
-    Q = A_ends @ A_at.swapaxes(-1, -2)
-    turned = np.abs(Q - Q.swapaxes(-1, -2)).max(axis=(1, 2, 3)) / 2
+    turned = np.abs(increment(A_ends, A_at)).max(axis=(1, 2))
     return np.maximum(moved, turned) < KEPT_TANGENT
 
 
@@ -650,11 +650,7 @@ def _start(bank: _Bank, x0, A0, xN, AN):
         return _fresh(bank, x0, A0, xN, AN)
     moved = []
     for xe, Ae, k in ((x0, A0, 0), (xN, AN, N)):
-        Q = Ae @ last.A[:, k].swapaxes(1, 2)
-        w = 0.5 * np.stack(
-            [Q[:, 2, 1] - Q[:, 1, 2], Q[:, 0, 2] - Q[:, 2, 0], Q[:, 1, 0] - Q[:, 0, 1]], axis=1
-        )
-        moved += [xe - last.x[:, k], w]
+        moved += [xe - last.x[:, k], increment(Ae, last.A[:, k])]
     delta = -np.einsum("eij,ej->ei", last.X, np.concatenate(moved, axis=1)).reshape(len(x0), N - 1, NODE)
     x, A = last.x.copy(), last.A.copy()
     x[:, 0], x[:, N], A[:, 0], A[:, N] = x0, xN, A0, AN

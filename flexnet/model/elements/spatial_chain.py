@@ -684,12 +684,15 @@ class InteriorFactors:
         return out
 
 
+def _step_sizes(step: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """Each chain's largest increment of its interior nodes (E, N-1, 6): positions
+    relative to the beam's length, rotations [rad]."""
+    return np.maximum(np.abs(step[..., :3]).max(axis=(1, 2)) / length, np.abs(step[..., 3:]).max(axis=(1, 2)))
+
+
 def _step_size(step: np.ndarray, length: np.ndarray) -> float:
-    """The largest increment of interior nodes (E, N-1, 6): positions relative to the
-    beam's length, rotations [rad]."""
-    return max(
-        float(np.max(np.abs(step[..., :3]) / length[:, None, None])), float(np.max(np.abs(step[..., 3:])))
-    )
+    """The largest increment of all chains' interior nodes (:func:`_step_sizes`)."""
+    return float(_step_sizes(step, length).max())
 
 
 def _moved(x: np.ndarray, A: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -706,7 +709,7 @@ def _moved(x: np.ndarray, A: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, 
 _CHORD_STEPS, _CHORD_RATE = 8, 0.3
 
 
-def chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, previous: float):
+def _chord_steps(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, previous: float):
     """Chord (simplified Newton) steps on the interior after a Newton step of size
     ``previous``: the tangent of the state before it (``factors``) and the gradient
     alone (:meth:`_Deformations.gradient`), a fifth of a full evaluation's cost.  They
@@ -739,9 +742,9 @@ def _carried(V, G, K: ChainTangent, step, inner):
     return V - np.einsum("ei,ei->e", G[:, inner], flat), G - K.times_interior(step)
 
 
-def kept_tangent(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, K: np.ndarray):
+def kept_tangent(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors, K: ChainTangent):
     """The interiors predicted at x, A checked by the gradient alone against tangents
-    K (E, n, n) kept from states their ends have barely left (and their interior
+    K kept from states their ends have barely left (and their interior
     ``factors``): (x, A, V, G) with the last increment applied and carried
     (:func:`_carried`), and which chains that increment left below the Newton
     tolerance (E) bool, the others for :func:`equilibrium` to take."""
@@ -752,11 +755,8 @@ def kept_tangent(x, A, sub: tuple, length: np.ndarray, factors: InteriorFactors,
         step = factors.solve(G[:, inner, None])[..., 0].reshape(E, N - 1, NODE)
     except np.linalg.LinAlgError:
         return x, A, V, G, np.zeros(E, bool)
-    sizes = np.maximum(
-        np.abs(step[..., :3]).max(axis=(1, 2)) / length, np.abs(step[..., 3:]).max(axis=(1, 2))
-    )
     x, A = _moved(x, A, step)
-    return (x, A, *_carried(V, G, K, step, inner), sizes < _INNER_TOLERANCE)
+    return (x, A, *_carried(V, G, K, step, inner), _step_sizes(step, length) < _INNER_TOLERANCE)
 
 
 def _singular(names: list[str], factors: InteriorFactors) -> ConvergenceError:
@@ -809,7 +809,7 @@ def equilibrium(x: np.ndarray, A: np.ndarray, sub: tuple, length: np.ndarray, na
             # order (errors O(s²) ~ 1e-20 relative; the tangent's, O(s), is far below
             # the outer Newton's tolerance)
             return (x, A, *_carried(V, G, K, step, inner), K, X, factors)
-        x, A = chord_steps(x, A, sub, length, factors, size)
+        x, A = _chord_steps(x, A, sub, length, factors, size)
     worst = names[int(np.argmax(np.abs(step).reshape(E, -1).max(axis=1)))]
     raise ConvergenceError(
         f"beam `{worst}`: its interior did not reach equilibrium in {_INNER_ITERATIONS} Newton steps "
